@@ -21,7 +21,7 @@ bool cholesky_in_place(Matrix& a, Index k, double tol) {
   return true;
 }
 
-bool LeastDistance::feasible(const Matrix& G, const Vector& h, double tol) {
+bool LeastDistance::feasible(const Eigen::Ref<const Matrix>& G, const Eigen::Ref<const Vector>& h, double tol) {
   const Index m = G.rows(), p = G.cols();
   t_.setZero(p);
   if (lam_.size() < p + 1) {

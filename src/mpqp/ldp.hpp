@@ -20,12 +20,11 @@ bool cholesky_in_place(Matrix& a, Index k, double tol);
 class LeastDistance {
 public:
   /// True when {t : G t <= h + tol} is non-empty; t() is then the least-norm point found.
-  bool feasible(const Matrix& G, const Vector& h, double tol);
+  bool feasible(const Eigen::Ref<const Matrix>& G, const Eigen::Ref<const Vector>& h, double tol);
   const Vector& t() const { return t_; }
   int iterations() const { return iterations_; }
 
 private:
-  bool solve_step(const Matrix& G, int q);
   Vector t_, lam_, r_, z_, work_;
   Matrix N_;    // p x k, working rows as columns
   Matrix NtN_;  // k x k, Cholesky factor of N'N

@@ -7,7 +7,6 @@
 #include <cstdint>
 #include <limits>
 #include <unordered_map>
-#include <unordered_set>
 
 #include "empc/core/error.hpp"
 #include "empc/qp/lp_solver.hpp"
@@ -31,7 +30,7 @@ namespace {
 
 constexpr double kZero = 1e-12;
 
-// An active set as a bit mask, hashable.
+// An active set as a bit mask.
 struct Mask {
   std::vector<std::uint64_t> w;
   explicit Mask(Index m = 0) : w(static_cast<std::size_t>((m + 63) / 64), 0) {}
@@ -40,10 +39,19 @@ struct Mask {
   bool test(int i) const { return (w[static_cast<std::size_t>(i) >> 6] >> (i & 63)) & 1U; }
   bool operator==(const Mask& o) const { return w == o.w; }
 };
+
+std::uint64_t mix64(std::uint64_t x) {  // the splitmix64 finaliser
+  x ^= x >> 30;
+  x *= 0xBF58476D1CE4E5B9ULL;
+  x ^= x >> 27;
+  x *= 0x94D049BB133111EBULL;
+  return x ^ (x >> 31);
+}
+
 struct MaskHash {
   std::size_t operator()(const Mask& m) const noexcept {
-    std::uint64_t h = 1469598103934665603ULL;
-    for (auto x : m.w) h = (h ^ x) * 1099511628211ULL ^ (x >> 29);
+    std::uint64_t h = 0x9E3779B97F4A7C15ULL;
+    for (auto x : m.w) h = mix64(h ^ x);
     return static_cast<std::size_t>(h);
   }
 };
@@ -53,6 +61,48 @@ Mask to_mask(const std::vector<int>& as, Index m) {
   for (int i : as) k.set(i);
   return k;
 }
+
+// Every active set met so far, as masks of a fixed number of words in one pool, with an
+// open-addressing hash index (linear probing, load <= 1/2): no allocation per set.
+class ActiveSetPool {
+public:
+  explicit ActiveSetPool(Index m) : words_(static_cast<std::size_t>((m + 63) / 64)), index_(1024, -1) {}
+  std::size_t words() const { return words_; }
+  /// Adds the mask (words() words) unless present; returns its id and whether it was new.
+  std::pair<int, bool> insert(const std::uint64_t* key) {
+    if (2 * (size_ + 1) > index_.size()) grow();
+    std::size_t slot = hash(key) & (index_.size() - 1);
+    while (index_[slot] >= 0) {
+      if (std::equal(key, key + words_, get(index_[slot]))) return {index_[slot], false};
+      slot = (slot + 1) & (index_.size() - 1);
+    }
+    const int id = static_cast<int>(size_++);
+    pool_.insert(pool_.end(), key, key + words_);
+    index_[slot] = id;
+    return {id, true};
+  }
+  const std::uint64_t* get(int id) const { return pool_.data() + static_cast<std::size_t>(id) * words_; }
+
+private:
+  std::size_t hash(const std::uint64_t* key) const {
+    std::uint64_t h = 0x9E3779B97F4A7C15ULL;
+    for (std::size_t i = 0; i < words_; ++i) h = mix64(h ^ key[i]);
+    return static_cast<std::size_t>(h);
+  }
+  void grow() {
+    std::vector<int> bigger(2 * index_.size(), -1);
+    for (std::size_t id = 0; id < size_; ++id) {
+      std::size_t slot = hash(get(static_cast<int>(id))) & (bigger.size() - 1);
+      while (bigger[slot] >= 0) slot = (slot + 1) & (bigger.size() - 1);
+      bigger[slot] = static_cast<int>(id);
+    }
+    index_.swap(bigger);
+  }
+  std::size_t words_;
+  std::vector<std::uint64_t> pool_;
+  std::vector<int> index_;
+  std::size_t size_ = 0;
+};
 
 // Origin of a row of a candidate region's H-description.
 enum class RowKind : int { parameter = 0, dual = 1, primal = 2 };
@@ -241,14 +291,17 @@ public:
 
 private:
   void evaluate(const std::vector<int>& as, Candidate& cand);
-  void store(const std::vector<int>& as, const Candidate& cand);
+  void store(const std::vector<int>& as, const Candidate& cand, const std::vector<int>& keep);
   std::vector<int> initial_active_set(bool& feasible);
-  void minimal_rows(Candidate& cand, std::vector<int>& keep);
+  void minimal_rows(const Candidate& cand, std::vector<int>& keep, std::vector<int>& adjacent);
 
   const mpc::ParametricQp& qp_;
   const MpqpSettings& s_;
   Normalised N_;
   LeastDistance ldp_;
+  LeastDistance clarkson_ldp_;
+  Matrix clarkson_g_;
+  Vector clarkson_h_;
   ExplicitSolution sol_;
   std::vector<std::vector<RowKind>> facet_kind_;
   std::vector<std::vector<int>> facet_index_;
@@ -346,21 +399,31 @@ void Explorer::evaluate(const std::vector<int>& as, Candidate& cand) {
   }
 }
 
-// Keeps the rows of the candidate's description that are facets (non-redundant), deduplicated.
-void Explorer::minimal_rows(Candidate& cand, std::vector<int>& keep) {
+// Keeps the rows of the candidate's description that are facets (non-redundant), deduplicated, in
+// `keep`; `adjacent` receives the facets and the rows that coincide with one (duplicates): the rows
+// across which the exploration looks for neighbours.
+//
+// Facets are found by ray shooting from the Chebyshev centre; every other row i is decided by
+// Clarkson's scheme with least-distance problems instead of LPs: i is redundant when the known
+// facets S and the reversed row {g_i s >= slack_i + delta} have no common point; otherwise the
+// least-distance point s* either satisfies every row but i (a witness: i is a facet) or the ray from
+// the centre to s* leaves the region through a new facet, which joins S, and i is tried again. The
+// problems have |S| + 1 rows rather than all of them.
+void Explorer::minimal_rows(const Candidate& cand, std::vector<int>& keep, std::vector<int>& adjacent) {
   const Index rows = cand.g.rows(), p = N_.p;
   std::vector<char> alive(static_cast<std::size_t>(rows), 1);
+  std::vector<int> same_as(static_cast<std::size_t>(rows), -1);  // a removed duplicate: the row it coincides with
   // Exact duplicates first.
   for (Index i = 0; i < rows; ++i)
     for (Index j = 0; j < i && alive[static_cast<std::size_t>(i)]; ++j)
       if (alive[static_cast<std::size_t>(j)] && (cand.g.row(i) - cand.g.row(j)).norm() <= 1e-10) {
-        if (cand.h(i) >= cand.h(j)) {
-          alive[static_cast<std::size_t>(i)] = 0;
-        } else {
-          alive[static_cast<std::size_t>(j)] = 0;
-        }
+        const Index drop = cand.h(i) >= cand.h(j) ? i : j, stay = drop == i ? j : i;
+        alive[static_cast<std::size_t>(drop)] = 0;
+        if (std::abs(cand.h(i) - cand.h(j)) <= 1e-9 * std::max(1.0, std::abs(cand.h(stay))))
+          same_as[static_cast<std::size_t>(drop)] = static_cast<int>(stay);
       }
   keep.clear();
+  adjacent.clear();
   if (!s_.remove_redundant) {
     for (Index i = 0; i < rows; ++i)
       if (alive[static_cast<std::size_t>(i)]) keep.push_back(static_cast<int>(i));
@@ -370,11 +433,25 @@ void Explorer::minimal_rows(Candidate& cand, std::vector<int>& keep) {
   std::vector<signed char> state(static_cast<std::size_t>(rows), 0);
   for (Index i = 0; i < rows; ++i)
     if (!alive[static_cast<std::size_t>(i)]) state[static_cast<std::size_t>(i)] = -1;
-  // Facets by ray shooting from the Chebyshev centre: the row a ray leaves through first, by a clear
-  // margin, bounds the region there, so it is a facet.
-  const Vector& c = cand.center;
-  Vector slack = cand.h - cand.g * c;
+  // Work relative to the centre: s = t - c, rows g_i s <= slack_i.
+  const Vector slack = cand.h - cand.g * cand.center;
   Vector d(p), gd(rows);
+  // The row that the ray {lambda d, lambda > 0} leaves through first, when it does so by a clear margin.
+  auto first_exit = [&](const Vector& dir) -> Index {
+    gd.noalias() = cand.g * dir;
+    double best = std::numeric_limits<double>::infinity(), second = best;
+    Index hit = -1;
+    for (Index i = 0; i < rows; ++i) {
+      if (state[static_cast<std::size_t>(i)] < 0 || gd(i) <= 1e-12) continue;
+      const double tau = slack(i) / gd(i);
+      if (tau < best) {
+        second = best, best = tau, hit = i;
+      } else if (tau < second) {
+        second = tau;
+      }
+    }
+    return hit >= 0 && second - best > 1e-7 * std::max(1.0, best) ? hit : -1;
+  };
   std::uint64_t seed = 0x9E3779B97F4A7C15ULL;
   auto next_uniform = [&] {
     seed ^= seed << 13, seed ^= seed >> 7, seed ^= seed << 17;
@@ -388,75 +465,74 @@ void Explorer::minimal_rows(Candidate& cand, std::vector<int>& keep) {
     } else {
       for (Index j = 0; j < p; ++j) d(j) = next_uniform();
     }
-    gd.noalias() = cand.g * d;
-    double best = std::numeric_limits<double>::infinity(), second = best;
-    Index hit = -1;
-    for (Index i = 0; i < rows; ++i) {
-      if (state[static_cast<std::size_t>(i)] < 0 || gd(i) <= 1e-12) continue;
-      const double tau = slack(i) / gd(i);
-      if (tau < best) {
-        second = best, best = tau, hit = i;
-      } else if (tau < second) {
-        second = tau;
-      }
-    }
-    if (hit >= 0 && second - best > 1e-7 * std::max(1.0, best)) state[static_cast<std::size_t>(hit)] = 1;
+    if (const Index hit = first_exit(d); hit >= 0) state[static_cast<std::size_t>(hit)] = 1;
   }
-  // Redundant rows by the bounding box of the region (2p LPs): a row that holds on the whole box
-  // holds on the region.
-  Index undecided = 0;
-  for (auto st : state) undecided += st == 0;
-  if (undecided > 2 * p) {
-    Matrix A = cand.g;
-    Vector lo(p), hi(p);
-    bool box_ok = true;
-    for (Index j = 0; j < p && box_ok; ++j) {
-      for (int sgn : {1, -1}) {
-        Vector cost = Vector::Zero(p);
-        cost(j) = -sgn;  // maximise sgn * t_j
-        const qp::LpResult lp = qp::solve_lp(cost, A, cand.h);
-        ++sol_.diagnostics.lps_solved;
-        if (lp.status != qp::LpStatus::optimal) {
-          box_ok = false;
-          break;
-        }
-        (sgn > 0 ? hi : lo)(j) = lp.x(j);
-      }
-    }
-    if (box_ok) {
-      const Vector mid = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
-      for (Index i = 0; i < rows; ++i) {
-        if (state[static_cast<std::size_t>(i)] != 0) continue;
-        const double reach = cand.g.row(i).dot(mid) + cand.g.row(i).cwiseAbs().dot(half);
-        if (reach <= cand.h(i) - 1e-9) state[static_cast<std::size_t>(i)] = -1;
-      }
-    }
-  }
-  // The rest by LP: maximise g_i t subject to the rows not (yet) found redundant, with row i relaxed.
-  Matrix A(rows, p);
-  Vector b(rows);
-  for (Index i = 0; i < rows; ++i) {
-    if (state[static_cast<std::size_t>(i)] != 0) continue;
+  // A row's own direction: a facet whenever it is the first exit.
+  for (Index i = 0; i < rows; ++i)
+    if (state[static_cast<std::size_t>(i)] == 0 && first_exit(cand.g.row(i).transpose()) == i)
+      state[static_cast<std::size_t>(i)] = 1;
+
+  constexpr double kMargin = 2e-9, kTol = 1e-9;  // the reversed row must be exceeded by > 1e-9
+  Matrix& Gs = clarkson_g_;
+  Vector& hs = clarkson_h_;
+  Gs.resize(rows + 1, p);
+  hs.resize(rows + 1);
+  // Least-distance test of row i against the rows with state >= `level` (1: the facets found so far,
+  // 0: every row not known redundant): true when a point of theirs exceeds row i.
+  auto exceeds = [&](Index i, int level) {
     Index q = 0;
     for (Index j = 0; j < rows; ++j) {
-      if (state[static_cast<std::size_t>(j)] < 0) continue;
-      A.row(q) = cand.g.row(j);
-      b(q) = cand.h(j) + (j == i ? 1.0 : 0.0);
+      if (j == i || state[static_cast<std::size_t>(j)] < level) continue;
+      Gs.row(q) = cand.g.row(j);
+      hs(q) = slack(j);
       ++q;
     }
-    const qp::LpResult lp = qp::solve_lp(-cand.g.row(i).transpose(), A.topRows(q), b.head(q));
-    ++sol_.diagnostics.lps_solved;
-    const bool facet = lp.status != qp::LpStatus::optimal || -lp.objective > cand.h(i) + 1e-9;
-    state[static_cast<std::size_t>(i)] = facet ? 1 : -1;
+    Gs.row(q) = -cand.g.row(i);
+    hs(q) = -slack(i) - kMargin;
+    ++q;
+    ++sol_.diagnostics.ldps_solved;
+    return clarkson_ldp_.feasible(Gs.topRows(q), hs.head(q), kTol);
+  };
+  for (Index i = 0; i < rows; ++i) {
+    if (state[static_cast<std::size_t>(i)] != 0) continue;
+    for (int round = 0;; ++round) {
+      if (!exceeds(i, 1)) {
+        state[static_cast<std::size_t>(i)] = -1;  // redundant already against the facets
+        break;
+      }
+      const Vector& w = clarkson_ldp_.t();
+      gd.noalias() = cand.g * w;
+      bool witness = true;
+      for (Index j = 0; j < rows && witness; ++j)
+        witness = j == i || state[static_cast<std::size_t>(j)] < 0 || gd(j) <= slack(j) + kTol;
+      if (witness) {
+        state[static_cast<std::size_t>(i)] = 1;
+        break;
+      }
+      const Index hit = first_exit(w);
+      if (hit == i) {
+        state[static_cast<std::size_t>(i)] = 1;
+        break;
+      }
+      if (hit < 0 || state[static_cast<std::size_t>(hit)] != 0 || round > rows) {
+        // A tie or a numerical corner: decide against every row.
+        state[static_cast<std::size_t>(i)] = exceeds(i, 0) ? 1 : -1;
+        break;
+      }
+      state[static_cast<std::size_t>(hit)] = 1;
+    }
   }
   for (Index i = 0; i < rows; ++i)
     if (state[static_cast<std::size_t>(i)] > 0) keep.push_back(static_cast<int>(i));
+  for (Index i = 0; i < rows; ++i) {
+    int root = static_cast<int>(i);
+    for (int hops = 0; hops < rows && same_as[static_cast<std::size_t>(root)] >= 0; ++hops)
+      root = same_as[static_cast<std::size_t>(root)];
+    if (state[static_cast<std::size_t>(root)] > 0) adjacent.push_back(static_cast<int>(i));
+  }
 }
 
-void Explorer::store(const std::vector<int>& as, const Candidate& cand_in) {
-  Candidate cand = cand_in;
-  std::vector<int> keep;
-  minimal_rows(cand, keep);
+void Explorer::store(const std::vector<int>& as, const Candidate& cand, const std::vector<int>& keep) {
   const Index p = N_.p, n = N_.n, k = static_cast<Index>(as.size());
   CriticalRegion reg;
   reg.active_set = as;
@@ -557,13 +633,24 @@ ExplicitSolution Explorer::run() {
   }
 
   const Index m = N_.m;
-  std::unordered_set<Mask, MaskHash> seen;
-  std::vector<std::vector<int>> stack;
-  seen.insert(to_mask(as0, m));
-  stack.push_back(as0);
+  const bool by_facets = s_.adjacency == Adjacency::facets && s_.remove_redundant;
+  ActiveSetPool seen(m);
+  const std::size_t words = seen.words();
+  std::vector<int> stack;  // ids in `seen` of the sets still to examine
+  std::vector<std::uint64_t> key(words);
+  auto push = [&](const std::uint64_t* k) {
+    if (const auto [id, added] = seen.insert(k); added) stack.push_back(id);
+  };
+  {
+    std::fill(key.begin(), key.end(), 0);
+    for (int i : as0) key[static_cast<std::size_t>(i) >> 6] |= std::uint64_t{1} << (i & 63);
+    push(key.data());
+  }
+  auto has = [&](int i) { return (key[static_cast<std::size_t>(i) >> 6] >> (i & 63)) & 1U; };
+  auto flip = [&](int i) { key[static_cast<std::size_t>(i) >> 6] ^= std::uint64_t{1} << (i & 63); };
   Candidate cand;
   double next_report = 1.0;
-  std::vector<int> next;
+  std::vector<int> as, keep, adjacent;
   while (!stack.empty()) {
     if ((sol_.diagnostics.active_sets_tried & 63) == 0) {
       const double t = elapsed();
@@ -576,8 +663,12 @@ ExplicitSolution Explorer::run() {
         next_report = t + 1.0;
       }
     }
-    std::vector<int> as = std::move(stack.back());
+    const int id = stack.back();
     stack.pop_back();
+    std::copy(seen.get(id), seen.get(id) + words, key.begin());
+    as.clear();
+    for (int i = 0; i < static_cast<int>(m); ++i)
+      if (has(i)) as.push_back(i);
     evaluate(as, cand);
     using V = Candidate::Verdict;
     if (cand.verdict == V::rejected) continue;
@@ -587,28 +678,43 @@ ExplicitSolution Explorer::run() {
         sol_.status = MpqpStatus::region_limit;
         break;
       }
-      store(as, cand);
+      minimal_rows(cand, keep, adjacent);
+      store(as, cand, keep);
+      if (by_facets) {
+        // The neighbours across the facets: a dual row of j leads to AS \ {j}, a primal row of i to
+        // AS + {i} (unless i is parallel to an active row).
+        for (int q : adjacent) {
+          const int i = cand.index[static_cast<std::size_t>(q)];
+          const RowKind kind = cand.kind[static_cast<std::size_t>(q)];
+          if (kind == RowKind::parameter) continue;
+          if (kind == RowKind::primal) {
+            bool conflict = false;
+            for (int j : N_.conflicts[static_cast<std::size_t>(i)]) conflict = conflict || has(j);
+            if (conflict) continue;
+          }
+          flip(i);
+          push(key.data());
+          flip(i);
+        }
+        continue;
+      }
     }
     // Subsets: drop one constraint.
-    for (std::size_t a = 0; a < as.size(); ++a) {
-      next = as;
-      next.erase(next.begin() + static_cast<std::ptrdiff_t>(a));
-      if (seen.insert(to_mask(next, m)).second) stack.push_back(next);
+    for (int i : as) {
+      flip(i);
+      push(key.data());
+      flip(i);
     }
     if (cand.verdict == V::licq) continue;
     // Supersets: add one constraint not parallel to an active one.
-    Mask in = to_mask(as, m);
     for (int i : N_.candidates) {
-      if (in.test(i)) continue;
+      if (has(i)) continue;
       bool conflict = false;
-      for (int j : N_.conflicts[static_cast<std::size_t>(i)]) conflict = conflict || in.test(j);
+      for (int j : N_.conflicts[static_cast<std::size_t>(i)]) conflict = conflict || has(j);
       if (conflict) continue;
-      Mask key = in;
-      key.set(i);
-      if (!seen.insert(key).second) continue;
-      next = as;
-      next.insert(std::upper_bound(next.begin(), next.end(), i), i);
-      stack.push_back(next);
+      flip(i);
+      push(key.data());
+      flip(i);
     }
   }
 

@@ -264,3 +264,47 @@ TEST(Mpqp, ScaleInvariantWithImplicitBounds) {
 
 }  // namespace
 }  // namespace empc::mpqp
+
+namespace empc::mpqp {
+namespace {
+
+// Exploring only across facets must find exactly the regions that exploring every active set that
+// differs by one constraint finds, degenerate problems included.
+TEST(Mpqp, FacetAdjacencyFindsTheExhaustivePartition) {
+  std::vector<mpc::ParametricQp> problems;
+  for (unsigned seed = 1; seed <= 12; ++seed) {
+    testing::RandomMpqpOptions o;
+    o.n = 2 + static_cast<int>(seed % 4);
+    o.m = 6 + static_cast<int>(seed % 5) * 3;
+    o.p = 1 + static_cast<int>(seed % 3);
+    o.margin = seed % 2 ? 0.05 : 0.5;
+    o.degenerate = seed % 3 == 0;
+    problems.push_back(testing::random_mpqp(seed, o));
+  }
+  for (unsigned seed = 100; seed < 110; ++seed)
+    problems.push_back(
+        testing::random_mpqp(seed, {.n = 3, .m = 14, .p = 2, .degenerate = true, .box = 1.5, .margin = 0.2}));
+  for (unsigned seed = 200; seed < 206; ++seed)
+    problems.push_back(testing::random_mpqp(seed, {.n = 5, .m = 20, .p = 4, .degenerate = true, .margin = 0.1}));
+  problems.push_back(mpc::condense(mpc::flexible_joint_benchmark(3)).qp);
+  long degenerate = 0, lower_dimensional = 0;
+  for (std::size_t k = 0; k < problems.size(); ++k) {
+    MpqpSettings facets, all;
+    all.adjacency = Adjacency::exhaustive;
+    const auto a = solve_mpqp(problems[k], facets);
+    const auto b = solve_mpqp(problems[k], all);
+    ASSERT_EQ(a.status, MpqpStatus::solved) << "problem " << k;
+    ASSERT_EQ(b.status, MpqpStatus::solved) << "problem " << k;
+    ASSERT_EQ(a.regions.size(), b.regions.size()) << "problem " << k;
+    for (std::size_t r = 0; r < a.regions.size(); ++r)
+      EXPECT_EQ(a.regions[r].active_set, b.regions[r].active_set) << "problem " << k << ", region " << r;
+    EXPECT_LE(a.diagnostics.active_sets_tried, b.diagnostics.active_sets_tried) << "problem " << k;
+    degenerate += b.diagnostics.licq_violations;
+    lower_dimensional += b.diagnostics.lower_dimensional;
+  }
+  EXPECT_GT(degenerate, 100);  // the set does exercise LICQ failures
+  EXPECT_GT(lower_dimensional, 10);
+}
+
+}  // namespace
+}  // namespace empc::mpqp

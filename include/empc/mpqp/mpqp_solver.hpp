@@ -32,11 +32,20 @@ std::string_view to_string(MpqpStatus status);
 /// Whether the status means the partition covers the whole feasible set.
 inline bool complete(MpqpStatus s) { return s == MpqpStatus::solved; }
 
+/// Which candidates an accepted full-dimensional region spawns.
+enum class Adjacency : int {
+  facets = 0,      ///< the active sets across its facets: add a primal facet's constraint, drop a dual facet's
+  exhaustive = 1,  ///< every active set that differs from it by one constraint
+};
+
 struct MpqpSettings {
-  double time_limit = 0.0;         ///< seconds, 0: none
-  long region_limit = 0;           ///< 0: none
-  bool compute_duals = false;      ///< store the multipliers' affine law of each region
-  bool remove_redundant = true;    ///< minimal H-representation of every region
+  double time_limit = 0.0;       ///< seconds, 0: none
+  long region_limit = 0;         ///< 0: none
+  bool compute_duals = false;    ///< store the multipliers' affine law of each region
+  bool remove_redundant = true;  ///< minimal H-representation of every region
+  /// Both give the same partition; `facets` tries far fewer candidates. Without remove_redundant the
+  /// facets are unknown and the exploration is exhaustive.
+  Adjacency adjacency = Adjacency::facets;
   double region_tolerance = 1e-7;  ///< Chebyshev radius (normalised units) above which a region is full-dimensional
   double feasibility_tolerance = 1e-9;  ///< radius below -this: the candidate region is empty
   double licq_tolerance = 1e-10;        ///< pivot (relative) below which an active set violates LICQ
