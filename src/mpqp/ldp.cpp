@@ -1,5 +1,6 @@
 #include "mpqp/ldp.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -21,82 +22,119 @@ bool cholesky_in_place(Matrix& a, Index k, double tol) {
   return true;
 }
 
-bool LeastDistance::feasible(const Eigen::Ref<const Matrix>& G, const Eigen::Ref<const Vector>& h, double tol) {
-  const Index m = G.rows(), p = G.cols();
-  t_.setZero(p);
-  if (lam_.size() < p + 1) {
-    lam_.resize(p + 1);
-    r_.resize(p + 1);
-    work_.resize(p + 1);
-    N_.resize(p, p + 1);
-    NtN_.resize(p + 1, p + 1);
+namespace {
+
+double dot(const double* a, const double* b, int n) {
+  double s = 0.0;
+  for (int i = 0; i < n; ++i) s += a[i] * b[i];
+  return s;
+}
+
+}  // namespace
+
+// Working rows N = [g_a1 .. g_ak] (p x k); L (row-major, p x p buffer) is the Cholesky factor of
+// N'N. Adding row q extends L by the row y = L^{-1} N' g_q and the diagonal |z|, z = g_q - N r the
+// part of g_q orthogonal to the working rows; dropping a row refactors (k <= p is small).
+bool LeastDistance::refactor(int k) {
+  for (int a = 0; a < k; ++a) {
+    const double* ga = &rows_[static_cast<std::size_t>(active_[static_cast<std::size_t>(a)]) * p_];
+    for (int b = 0; b <= a; ++b) {
+      const double* gb = &rows_[static_cast<std::size_t>(active_[static_cast<std::size_t>(b)]) * p_];
+      double v = dot(ga, gb, p_);
+      for (int s = 0; s < b; ++s) v -= L_[a * p_ + s] * L_[b * p_ + s];
+      if (a == b) {
+        if (!(v > 1e-14)) return false;
+        L_[a * p_ + a] = std::sqrt(v);
+      } else {
+        L_[a * p_ + b] = v / L_[b * p_ + b];
+      }
+    }
   }
-  z_.resize(p);
+  return true;
+}
+
+bool LeastDistance::feasible(const Eigen::Ref<const Matrix>& G, const Eigen::Ref<const Vector>& h, double tol) {
+  const Index m = G.rows();
+  p_ = static_cast<int>(G.cols());
+  const int p = p_;
+  const std::size_t pp = static_cast<std::size_t>(p);
+  // Rows contiguous (row-major copy), so that every product below is a plain loop.
+  rows_.resize(static_cast<std::size_t>(m) * pp);
+  for (int j = 0; j < p; ++j)
+    for (Index i = 0; i < m; ++i) rows_[static_cast<std::size_t>(i) * pp + static_cast<std::size_t>(j)] = G(i, j);
+  t_.setZero(p);
+  lam_.assign(pp + 1, 0.0);
+  r_.assign(pp + 1, 0.0);
+  y_.assign(pp + 1, 0.0);
+  z_.assign(pp, 0.0);
+  L_.assign(pp * pp, 0.0);
   active_.clear();
   iterations_ = 0;
+  undecided_ = false;
+  double* t = t_.data();
   const int max_iterations = static_cast<int>(10 * (m + p) + 50);
   for (;;) {
     // Most violated row.
     int q = -1;
     double worst = tol;
     for (Index i = 0; i < m; ++i) {
-      const double s = G.row(i).dot(t_) - h(i);
-      if (s > worst) worst = s, q = static_cast<int>(i);
+      const double v = dot(&rows_[static_cast<std::size_t>(i) * pp], t, p) - h(i);
+      if (v > worst) worst = v, q = static_cast<int>(i);
     }
     if (q < 0) return true;
+    const double* gq = &rows_[static_cast<std::size_t>(q) * pp];
     double lam_q = 0.0;
     for (;;) {
-      if (++iterations_ > max_iterations) return true;  // cannot decide: keep the candidate (safe side)
-      const Index k = static_cast<Index>(active_.size());
-      // r = (N'N)^{-1} N' g_q, z = g_q - N r (the part of g_q orthogonal to the working rows).
-      for (Index a = 0; a < k; ++a) {
-        N_.col(a) = G.row(active_[static_cast<std::size_t>(a)]).transpose();
+      if (++iterations_ > max_iterations) return give_up();
+      const int k = static_cast<int>(active_.size());
+      // y = L^{-1} N' g_q, r = L^{-T} y = (N'N)^{-1} N' g_q, z = g_q - N r.
+      for (int a = 0; a < k; ++a) {
+        double v = dot(&rows_[static_cast<std::size_t>(active_[static_cast<std::size_t>(a)]) * pp], gq, p);
+        for (int s = 0; s < a; ++s) v -= L_[a * p + s] * y_[s];
+        y_[a] = v / L_[a * p + a];
       }
-      for (Index a = 0; a < k; ++a)
-        for (Index b = 0; b <= a; ++b) NtN_(a, b) = N_.col(a).dot(N_.col(b));
-      if (!cholesky_in_place(NtN_, k, 1e-14)) return true;  // numerically dependent working set: undecided, keep
-      for (Index a = 0; a < k; ++a) work_(a) = N_.col(a).dot(G.row(q));
-      for (Index a = 0; a < k; ++a) {  // forward
-        double v = work_(a);
-        for (Index s = 0; s < a; ++s) v -= NtN_(a, s) * r_(s);
-        r_(a) = v / NtN_(a, a);
+      for (int a = k - 1; a >= 0; --a) {
+        double v = y_[a];
+        for (int s = a + 1; s < k; ++s) v -= L_[s * p + a] * r_[s];
+        r_[a] = v / L_[a * p + a];
       }
-      for (Index a = k - 1; a >= 0; --a) {  // backward
-        double v = r_(a);
-        for (Index s = a + 1; s < k; ++s) v -= NtN_(s, a) * r_(s);
-        r_(a) = v / NtN_(a, a);
+      for (int j = 0; j < p; ++j) z_[j] = gq[j];
+      for (int a = 0; a < k; ++a) {
+        const double* ga = &rows_[static_cast<std::size_t>(active_[static_cast<std::size_t>(a)]) * pp];
+        const double ra = r_[a];
+        for (int j = 0; j < p; ++j) z_[j] -= ra * ga[j];
       }
-      z_ = G.row(q).transpose();
-      for (Index a = 0; a < k; ++a) z_ -= r_(a) * N_.col(a);
-      const double zz = z_.squaredNorm();
+      const double zz = dot(z_.data(), z_.data(), p);
       // Dual step: the first working multiplier to reach zero.
       double tau1 = std::numeric_limits<double>::infinity();
-      Index drop = -1;
-      for (Index a = 0; a < k; ++a)
-        if (r_(a) > 1e-14) {
-          const double s = lam_(a) / r_(a);
+      int drop = -1;
+      for (int a = 0; a < k; ++a)
+        if (r_[a] > 1e-14) {
+          const double s = lam_[a] / r_[a];
           if (s < tau1) tau1 = s, drop = a;
         }
-      const double viol = G.row(q).dot(t_) - h(q);
-      const bool primal = zz > 1e-20;
+      const double viol = dot(gq, t, p) - h(q);
+      // |z| below 1e-7 (unit rows): g_q is numerically a combination of the working rows.
+      const bool primal = zz > 1e-14;
       if (!primal && drop < 0) return false;  // g_q in the cone of the working rows: empty
       const double tau2 = primal ? viol / zz : std::numeric_limits<double>::infinity();
       const double tau = std::min(tau1, tau2);
-      if (primal) t_ -= tau * z_;
-      for (Index a = 0; a < k; ++a) lam_(a) -= tau * r_(a);
+      if (primal)
+        for (int j = 0; j < p; ++j) t[j] -= tau * z_[j];
+      for (int a = 0; a < k; ++a) lam_[a] -= tau * r_[a];
       lam_q += tau;
-      if (tau2 <= tau1) {  // full step: q joins the working set
-        if (k >= p) {
-          // Cannot happen for exact arithmetic (z would be 0); treat as undecided.
-          return true;
-        }
-        lam_(k) = lam_q;
+      if (tau2 <= tau1) {              // full step: q joins the working set
+        if (k >= p) return give_up();  // cannot happen in exact arithmetic (z would be 0)
+        for (int s = 0; s < k; ++s) L_[k * p + s] = y_[s];
+        L_[k * p + k] = std::sqrt(zz);
+        lam_[k] = lam_q;
         active_.push_back(q);
         break;
       }
       // Partial step: drop the blocking row and try again.
-      for (Index a = drop; a + 1 < k; ++a) lam_(a) = lam_(a + 1);
+      for (int a = drop; a + 1 < k; ++a) lam_[a] = lam_[a + 1];
       active_.erase(active_.begin() + drop);
+      if (!refactor(k - 1)) return give_up();
     }
   }
 }

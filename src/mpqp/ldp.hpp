@@ -19,15 +19,24 @@ bool cholesky_in_place(Matrix& a, Index k, double tol);
 
 class LeastDistance {
 public:
-  /// True when {t : G t <= h + tol} is non-empty; t() is then the least-norm point found.
+  /// True when {t : G t <= h + tol} is non-empty; t() is then the least-norm point found. Also true
+  /// (the safe side for an emptiness test) when numerical trouble leaves the question open; then
+  /// undecided() is true and t() is not a solution.
   bool feasible(const Eigen::Ref<const Matrix>& G, const Eigen::Ref<const Vector>& h, double tol);
+  bool undecided() const { return undecided_; }
   const Vector& t() const { return t_; }
   int iterations() const { return iterations_; }
 
 private:
-  Vector t_, lam_, r_, z_, work_;
-  Matrix N_;    // p x k, working rows as columns
-  Matrix NtN_;  // k x k, Cholesky factor of N'N
+  bool refactor(int k);
+  bool give_up() {
+    undecided_ = true;
+    return true;
+  }
+  bool undecided_ = false;
+  int p_ = 0;
+  Vector t_;
+  std::vector<double> rows_, L_, lam_, r_, y_, z_;
   std::vector<int> active_;
   int iterations_ = 0;
 };

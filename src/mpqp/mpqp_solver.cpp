@@ -472,14 +472,18 @@ void Explorer::minimal_rows(const Candidate& cand, std::vector<int>& keep, std::
     if (state[static_cast<std::size_t>(i)] == 0 && first_exit(cand.g.row(i).transpose()) == i)
       state[static_cast<std::size_t>(i)] = 1;
 
-  constexpr double kMargin = 2e-9, kTol = 1e-9;  // the reversed row must be exceeded by > 1e-9
+  // A facet is a row that some point of the region without it exceeds by kMargin; such a witness is
+  // found (and checked) with every other row satisfied within kTol, so a row that the others bound
+  // exactly (it touches the region in a lower-dimensional face only) is redundant.
+  constexpr double kMargin = 2e-9, kTol = 1e-12;
   Matrix& Gs = clarkson_g_;
   Vector& hs = clarkson_h_;
   Gs.resize(rows + 1, p);
   hs.resize(rows + 1);
   // Least-distance test of row i against the rows with state >= `level` (1: the facets found so far,
-  // 0: every row not known redundant): true when a point of theirs exceeds row i.
-  auto exceeds = [&](Index i, int level) {
+  // 0: every row not known redundant): 1 when a point of theirs exceeds row i (clarkson_ldp_.t(),
+  // checked), -1 when none does, 0 when the solver could not tell.
+  auto exceeds = [&](Index i, int level) -> int {
     Index q = 0;
     for (Index j = 0; j < rows; ++j) {
       if (j == i || state[static_cast<std::size_t>(j)] < level) continue;
@@ -491,22 +495,45 @@ void Explorer::minimal_rows(const Candidate& cand, std::vector<int>& keep, std::
     hs(q) = -slack(i) - kMargin;
     ++q;
     ++sol_.diagnostics.ldps_solved;
-    return clarkson_ldp_.feasible(Gs.topRows(q), hs.head(q), kTol);
+    if (!clarkson_ldp_.feasible(Gs.topRows(q), hs.head(q), kTol)) return -1;
+    if (clarkson_ldp_.undecided()) return 0;
+    const double worst = (Gs.topRows(q) * clarkson_ldp_.t() - hs.head(q)).maxCoeff();
+    return worst <= 10 * kTol ? 1 : 0;  // (the solver stops within kTol)
+  };
+  // The reference when the least-distance test cannot tell: the LP  max g_i s  over the other rows.
+  Matrix& A = clarkson_g_;
+  Vector& b = clarkson_h_;
+  auto lp_exceeds = [&](Index i) {
+    Index q = 0;
+    for (Index j = 0; j < rows; ++j) {
+      if (state[static_cast<std::size_t>(j)] < 0 && j != i) continue;
+      A.row(q) = cand.g.row(j);
+      b(q) = slack(j) + (j == i ? 1.0 : 0.0);
+      ++q;
+    }
+    const qp::LpResult lp = qp::solve_lp(-cand.g.row(i).transpose(), A.topRows(q), b.head(q), Vector::Zero(p));
+    ++sol_.diagnostics.lps_solved;
+    return lp.status != qp::LpStatus::optimal || -lp.objective > slack(i) + kMargin;
   };
   for (Index i = 0; i < rows; ++i) {
     if (state[static_cast<std::size_t>(i)] != 0) continue;
     for (int round = 0;; ++round) {
-      if (!exceeds(i, 1)) {
-        state[static_cast<std::size_t>(i)] = -1;  // redundant already against the facets
+      const int verdict = exceeds(i, 1);
+      if (verdict < 0) {
+        state[static_cast<std::size_t>(i)] = -1;  // redundant already against the facets found
+        break;
+      }
+      if (verdict == 0 || round > rows) {
+        state[static_cast<std::size_t>(i)] = lp_exceeds(i) ? 1 : -1;
         break;
       }
       const Vector& w = clarkson_ldp_.t();
       gd.noalias() = cand.g * w;
       bool witness = true;
       for (Index j = 0; j < rows && witness; ++j)
-        witness = j == i || state[static_cast<std::size_t>(j)] < 0 || gd(j) <= slack(j) + kTol;
+        witness = j == i || state[static_cast<std::size_t>(j)] < 0 || gd(j) <= slack(j) + 10 * kTol;
       if (witness) {
-        state[static_cast<std::size_t>(i)] = 1;
+        state[static_cast<std::size_t>(i)] = 1;  // w lies in the region without row i and exceeds it
         break;
       }
       const Index hit = first_exit(w);
@@ -514,9 +541,10 @@ void Explorer::minimal_rows(const Candidate& cand, std::vector<int>& keep, std::
         state[static_cast<std::size_t>(i)] = 1;
         break;
       }
-      if (hit < 0 || state[static_cast<std::size_t>(hit)] != 0 || round > rows) {
+      if (hit < 0 || state[static_cast<std::size_t>(hit)] != 0) {
         // A tie or a numerical corner: decide against every row.
-        state[static_cast<std::size_t>(i)] = exceeds(i, 0) ? 1 : -1;
+        const int full = exceeds(i, 0);
+        state[static_cast<std::size_t>(i)] = full > 0 || (full == 0 && lp_exceeds(i)) ? 1 : -1;
         break;
       }
       state[static_cast<std::size_t>(hit)] = 1;

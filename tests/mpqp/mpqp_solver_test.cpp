@@ -6,6 +6,7 @@
 
 #include "empc/core/error.hpp"
 #include "empc/mpc/mpc_problem.hpp"
+#include "empc/qp/lp_solver.hpp"
 #include "empc/qp/qp_solver.hpp"
 #include "support/random_mpqp.hpp"
 
@@ -304,6 +305,43 @@ TEST(Mpqp, FacetAdjacencyFindsTheExhaustivePartition) {
   }
   EXPECT_GT(degenerate, 100);  // the set does exercise LICQ failures
   EXPECT_GT(lower_dimensional, 10);
+}
+
+}  // namespace
+}  // namespace empc::mpqp
+
+namespace empc::mpqp {
+namespace {
+
+// Every stored row is a facet: an LP over the region without that row exceeds it (the reference is
+// the dense simplex, independent of the rays and least-distance tests the solver uses).
+void expect_minimal(const ExplicitSolution& sol, const std::string& what) {
+  long rows = 0, redundant = 0;
+  for (const auto& reg : sol.regions) {
+    const Index q = reg.E.rows();
+    for (Index i = 0; i < q; ++i) {
+      Vector b = reg.e;
+      b(i) += 1.0;
+      const auto lp = qp::solve_lp(-reg.E.row(i).transpose(), reg.E, b);
+      ++rows;
+      if (lp.status == qp::LpStatus::optimal && -lp.objective <= reg.e(i) + 1e-9) ++redundant;
+    }
+  }
+  EXPECT_EQ(redundant, 0) << what << ": " << redundant << " of " << rows << " rows are redundant";
+  EXPECT_GT(rows, 0) << what;
+}
+
+TEST(Mpqp, RegionsAreMinimal) {
+  for (unsigned seed = 100; seed < 106; ++seed) {
+    const auto qp =
+        testing::random_mpqp(seed, {.n = 3, .m = 14, .p = 2, .degenerate = true, .box = 1.5, .margin = 0.2});
+    expect_minimal(solve_mpqp(qp), "degenerate seed " + std::to_string(seed));
+  }
+  for (unsigned seed = 200; seed < 203; ++seed) {
+    const auto qp = testing::random_mpqp(seed, {.n = 5, .m = 20, .p = 4, .degenerate = true, .margin = 0.1});
+    expect_minimal(solve_mpqp(qp), "seed " + std::to_string(seed));
+  }
+  expect_minimal(solve_mpqp(mpc::condense(mpc::flexible_joint_benchmark(4)).qp), "FJ-4");
 }
 
 }  // namespace
