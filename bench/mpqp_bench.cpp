@@ -1,13 +1,14 @@
 // Benchmarks of the explicit (multi-parametric) QP solver.
 //
-//   empc_mpqp_bench pop100 DIR [--time-limit S] [--json]
+//   empc_mpqp_bench pop100 DIR [--time-limit S] [--threads T] [--json]
 //       solves every *.json mpQP of DIR (the POP100 set: /work/shared/benchmarks/pop100) with a time
 //       limit of S seconds each (default 100) and prints a Markdown table (file, n, m, p, regions,
 //       seconds, status) and the total time.
-//   empc_mpqp_bench fj [NMAX] [--repeat K] [--json]
+//   empc_mpqp_bench fj [NMAX] [--repeat K] [--threads T] [--json]
 //       solves FJ-N = condense(flexible_joint_benchmark(N)) for N = 1..NMAX (default 8) and prints
 //       regions, solve time (median of K runs, default 1), regions per second, active sets tried and
 //       LPs solved.
+// --threads T: worker threads of the solver (default 0: one per hardware thread).
 // --json adds one JSON object per line (after the table) for scripts.
 #include <fmt/format.h>
 
@@ -27,8 +28,8 @@ namespace {
 
 int usage() {
   fmt::print(stderr,
-             "usage: empc_mpqp_bench pop100 DIR [--time-limit S] [--json]\n"
-             "       empc_mpqp_bench fj [NMAX] [--repeat K] [--json]\n");
+             "usage: empc_mpqp_bench pop100 DIR [--time-limit S] [--threads T] [--json]\n"
+             "       empc_mpqp_bench fj [NMAX] [--repeat K] [--threads T] [--json]\n");
   return 2;
 }
 
@@ -38,7 +39,7 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-int run_pop100(const std::string& dir, double time_limit, bool json) {
+int run_pop100(const std::string& dir, double time_limit, int threads, bool json) {
   std::vector<std::filesystem::path> files;
   for (const auto& e : std::filesystem::directory_iterator(dir))
     if (e.is_regular_file() && e.path().extension() == ".json") files.push_back(e.path());
@@ -49,6 +50,7 @@ int run_pop100(const std::string& dir, double time_limit, bool json) {
   }
   empc::mpqp::MpqpSettings settings;
   settings.time_limit = time_limit;
+  settings.threads = threads;
   fmt::print("| file | n | m | p | regions | seconds | status |\n|---|---:|---:|---:|---:|---:|---|\n");
   std::vector<std::string> lines;
   double total = 0.0;
@@ -75,7 +77,9 @@ int run_pop100(const std::string& dir, double time_limit, bool json) {
   return 0;
 }
 
-int run_fj(int nmax, int repeat, bool json) {
+int run_fj(int nmax, int repeat, int threads, bool json) {
+  empc::mpqp::MpqpSettings settings;
+  settings.threads = threads;
   fmt::print("| N | n | m | regions | seconds (median of {}) | regions/s | active sets tried | LPs | status |\n",
              repeat);
   fmt::print("|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
@@ -86,7 +90,7 @@ int run_fj(int nmax, int repeat, bool json) {
     empc::mpqp::ExplicitSolution sol;
     for (int r = 0; r < repeat; ++r) {
       const auto t0 = std::chrono::steady_clock::now();
-      sol = empc::mpqp::solve_mpqp(cm.qp);
+      sol = empc::mpqp::solve_mpqp(cm.qp, settings);
       times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     }
     const double sec = median(times);
@@ -112,12 +116,15 @@ int main(int argc, char** argv) {
   bool json = false;
   int repeat = 1;
   double time_limit = 100.0;
+  int threads = 0;
   std::vector<std::string> positional;
   for (int i = 2; i < argc; ++i) {
     if (std::strcmp(argv[i], "--json") == 0) {
       json = true;
     } else if (std::strcmp(argv[i], "--repeat") == 0 && i + 1 < argc) {
       repeat = std::max(1, std::atoi(argv[++i]));
+    } else if (std::strcmp(argv[i], "--threads") == 0 && i + 1 < argc) {
+      threads = std::max(0, std::atoi(argv[++i]));
     } else if (std::strcmp(argv[i], "--time-limit") == 0 && i + 1 < argc) {
       time_limit = std::atof(argv[++i]);
     } else if (argv[i][0] == '-') {
@@ -129,13 +136,13 @@ int main(int argc, char** argv) {
   try {
     if (mode == "pop100") {
       if (positional.size() != 1) return usage();
-      return run_pop100(positional[0], time_limit, json);
+      return run_pop100(positional[0], time_limit, threads, json);
     }
     if (mode == "fj") {
       if (positional.size() > 1) return usage();
       const int nmax = positional.empty() ? 8 : std::atoi(positional[0].c_str());
       if (nmax < 1) return usage();
-      return run_fj(nmax, repeat, json);
+      return run_fj(nmax, repeat, threads, json);
     }
   } catch (const std::exception& e) {
     fmt::print(stderr, "error: {}\n", e.what());

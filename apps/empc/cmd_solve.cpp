@@ -36,12 +36,14 @@ struct SolveOptions {
   bool json = false;
   double time_limit = -1;
   long region_limit = -1;
+  int threads = 0;
   std::vector<std::string> sets;
 };
 
 int run_solve(const SolveOptions& o) {
   explicit_::SolutionFile file;
   mpqp::MpqpSettings settings;
+  settings.threads = o.threads;
   bool progress_shown = false;
   settings.progress = [&](long r, long p, double s) {
     progress_shown = true;
@@ -110,6 +112,8 @@ const Command solve_command(30, [](CLI::App& app, CLI::App*& sub) -> Runner {
   sub->add_flag("--json", o->json, "Print one JSON object on stdout");
   sub->add_option("--time-limit", o->time_limit, "Seconds (0: none)")->check(CLI::NonNegativeNumber);
   sub->add_option("--region-limit", o->region_limit, "Regions (0: none)")->check(CLI::NonNegativeNumber);
+  sub->add_option("--threads", o->threads, "Worker threads (0: one per hardware thread); the result is the same")
+      ->check(CLI::Range(0, 64));
   sub->add_option("--set", o->sets, "Override a spec entry: KEY=VALUE");
   return [o] { return run_solve(*o); };
 });

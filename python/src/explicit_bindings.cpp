@@ -30,8 +30,9 @@ void bind_mpqp(py::module_& m) {
   py::class_<MpqpSettings>(m, "MpqpSettings", "Settings of solve_mpqp (time_limit in s, 0: none).")
       .def(py::init([](double time_limit, long region_limit, bool compute_duals, bool remove_redundant,
                        double region_tolerance, double feasibility_tolerance, double licq_tolerance,
-                       std::function<void(long, long, double)> progress) {
+                       std::function<void(long, long, double)> progress, int threads) {
              MpqpSettings s;
+             s.threads = threads;
              s.time_limit = time_limit;
              s.region_limit = region_limit;
              s.compute_duals = compute_duals;
@@ -45,7 +46,8 @@ void bind_mpqp(py::module_& m) {
            py::arg("time_limit") = 0.0, py::arg("region_limit") = 0L, py::arg("compute_duals") = false,
            py::arg("remove_redundant") = true, py::arg("region_tolerance") = 1e-7,
            py::arg("feasibility_tolerance") = 1e-9, py::arg("licq_tolerance") = 1e-10,
-           py::arg("progress") = std::function<void(long, long, double)>{})
+           py::arg("progress") = std::function<void(long, long, double)>{}, py::arg("threads") = 0)
+      .def_readwrite("threads", &MpqpSettings::threads, "worker threads, 0: one per hardware thread")
       .def_readwrite("time_limit", &MpqpSettings::time_limit)
       .def_readwrite("region_limit", &MpqpSettings::region_limit)
       .def_readwrite("compute_duals", &MpqpSettings::compute_duals)
@@ -192,7 +194,8 @@ void bind_explicit(py::module_& m) {
           [](const ExplicitController& c, const Vector& theta) -> py::tuple {
             check_size(theta, c.n_parameter(), "theta");
             Vector out(c.n_output());
-            if (c.evaluate(theta.data(), out.data()) == EvalStatus::outside) return py::make_tuple("outside", py::none());
+            if (c.evaluate(theta.data(), out.data()) == EvalStatus::outside)
+              return py::make_tuple("outside", py::none());
             return py::make_tuple("found", out);
           },
           py::arg("theta"), "(\"found\", u) or (\"outside\", None) when theta lies in no region.")
@@ -240,8 +243,9 @@ void bind_explicit(py::module_& m) {
           [](const ExplicitController& c, const std::string& method) {
             require(method == "sequential" || method == "tree" || method == "walk",
                     "cost: method must be sequential, tree or walk");
-            const EvaluationCost k =
-                method == "sequential" ? c.sequential_cost() : method == "tree" ? c.tree_cost() : c.walk_cost();
+            const EvaluationCost k = method == "sequential" ? c.sequential_cost()
+                                     : method == "tree"     ? c.tree_cost()
+                                                            : c.walk_cost();
             py::dict d;
             d["depth"] = k.depth;
             d["max_halfspace_tests"] = k.max_halfspace_tests;
@@ -296,8 +300,9 @@ void bind_explicit(py::module_& m) {
       .def_readwrite("u_min", &SolutionFile::u_min)
       .def_readwrite("u_max", &SolutionFile::u_max)
       .def_readwrite("dt", &SolutionFile::dt)
-      .def("controller", [](const SolutionFile& f) { return ExplicitController(f.solution, f.n_output); },
-           "The ExplicitController of this solution (output z[:n_output]).");
+      .def(
+          "controller", [](const SolutionFile& f) { return ExplicitController(f.solution, f.n_output); },
+          "The ExplicitController of this solution (output z[:n_output]).");
 
   m.def("save_solution", &save_solution, py::arg("path"), py::arg("file"), "Writes a solution file atomically.");
   m.def("load_solution", &load_solution, py::arg("path"), "Reads and verifies a solution file.");

@@ -3,9 +3,13 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <condition_variable>
 #include <cstdint>
 #include <limits>
+#include <mutex>
+#include <thread>
 #include <unordered_map>
 
 #include "empc/core/error.hpp"
@@ -283,33 +287,178 @@ struct Candidate {
   double radius = 0;
 };
 
+int thread_count(int requested) {
+  if (requested > 0) return std::min(requested, 64);
+  const unsigned hw = std::thread::hardware_concurrency();
+  return static_cast<int>(std::clamp(hw, 1U, 16U));
+}
+
+// A fixed set of threads that runs batches of independent items: run(count, fn) calls
+// fn(worker, item) for every item < count, the calling thread taking part as worker 0, and returns
+// when all are done. Small batches run on the calling thread alone.
+class WorkPool {
+public:
+  explicit WorkPool(int threads) {
+    for (int t = 1; t < threads; ++t) threads_.emplace_back([this, t] { loop(t); });
+  }
+  ~WorkPool() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      quit_ = true;
+    }
+    wake_.notify_all();
+    for (auto& th : threads_) th.join();
+  }
+  WorkPool(const WorkPool&) = delete;
+  WorkPool& operator=(const WorkPool&) = delete;
+
+  void run(std::size_t count, const std::function<void(int, std::size_t)>& fn) {
+    if (threads_.empty() || count < 8) {
+      for (std::size_t j = 0; j < count; ++j) fn(0, j);
+      return;
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      fn_ = &fn;
+      count_ = count;
+      next_.store(0);
+      busy_ = static_cast<int>(threads_.size());
+      ++generation_;
+    }
+    wake_.notify_all();
+    work(0);
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_.wait(lock, [&] { return busy_ == 0; });
+    fn_ = nullptr;
+  }
+
+private:
+  void work(int worker) {
+    for (std::size_t j; (j = next_.fetch_add(1)) < count_;) (*fn_)(worker, j);
+  }
+  void loop(int worker) {
+    std::uint64_t seen = 0;
+    for (;;) {
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        wake_.wait(lock, [&] { return quit_ || generation_ != seen; });
+        if (quit_) return;
+        seen = generation_;
+      }
+      work(worker);
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        --busy_;
+      }
+      done_.notify_one();
+    }
+  }
+  std::vector<std::thread> threads_;
+  std::mutex mutex_;
+  std::condition_variable wake_, done_;
+  const std::function<void(int, std::size_t)>* fn_ = nullptr;
+  std::size_t count_ = 0;
+  std::atomic<std::size_t> next_{0};
+  int busy_ = 0;
+  std::uint64_t generation_ = 0;
+  bool quit_ = false;
+};
+
+// The per-thread part of the exploration: workspaces and counters.
+struct Worker {
+  LeastDistance ldp, clarkson_ldp;
+  Matrix clarkson_g;
+  Vector clarkson_h;
+  Candidate cand;
+  std::vector<int> as, keep, adjacent;
+  MpqpDiagnostics diag;
+};
+
+// What examining one active set produced: its verdict, its region when it has one, and the
+// constraints whose flip gives the sets it spawns.
+struct Outcome {
+  Candidate::Verdict verdict = Candidate::Verdict::rejected;
+  bool has_region = false;
+  CriticalRegion region;
+  std::vector<RowKind> kinds;  // per row of region.E
+  std::vector<int> idx;
+  std::vector<int> flips;
+};
+
 class Explorer {
 public:
-  Explorer(const mpc::ParametricQp& qp, const MpqpSettings& s) : qp_(qp), s_(s), N_(normalise(qp)) {}
+  Explorer(const mpc::ParametricQp& qp, const MpqpSettings& s)
+      : qp_(qp),
+        s_(s),
+        N_(normalise(qp)),
+        llt_(qp.H),
+        by_facets_(s.adjacency == Adjacency::facets && s.remove_redundant) {}
 
   ExplicitSolution run();
 
 private:
-  void evaluate(const std::vector<int>& as, Candidate& cand);
-  void store(const std::vector<int>& as, const Candidate& cand, const std::vector<int>& keep);
+  void process(Worker& w, const std::uint64_t* key, Outcome& out) const;
+  void evaluate(Worker& w) const;
+  void make_region(Worker& w, Outcome& out) const;
   std::vector<int> initial_active_set(bool& feasible);
-  void minimal_rows(const Candidate& cand, std::vector<int>& keep, std::vector<int>& adjacent);
+  void minimal_rows(Worker& w) const;
 
   const mpc::ParametricQp& qp_;
   const MpqpSettings& s_;
   Normalised N_;
-  LeastDistance ldp_;
-  LeastDistance clarkson_ldp_;
-  Matrix clarkson_g_;
-  Vector clarkson_h_;
+  Eigen::LLT<Matrix> llt_;
+  bool by_facets_;
   ExplicitSolution sol_;
-  std::vector<std::vector<RowKind>> facet_kind_;
-  std::vector<std::vector<int>> facet_index_;
 };
 
-void Explorer::evaluate(const std::vector<int>& as, Candidate& cand) {
+// Examines the active set of mask `key`: verdict, region, and the sets it spawns (as flips).
+void Explorer::process(Worker& w, const std::uint64_t* key, Outcome& out) const {
+  const Index m = N_.m;
+  auto has = [&](int i) { return (key[static_cast<std::size_t>(i) >> 6] >> (i & 63)) & 1U; };
+  w.as.clear();
+  for (int i = 0; i < static_cast<int>(m); ++i)
+    if (has(i)) w.as.push_back(i);
+  out.has_region = false;
+  out.flips.clear();
+  evaluate(w);
+  using V = Candidate::Verdict;
+  const Candidate& cand = w.cand;
+  out.verdict = cand.verdict;
+  if (cand.verdict == V::rejected) return;
+  if (cand.verdict == V::licq) ++w.diag.licq_violations;
+  auto parallel_to_active = [&](int i) {
+    for (int j : N_.conflicts[static_cast<std::size_t>(i)])
+      if (has(j)) return true;
+    return false;
+  };
+  if (cand.verdict == V::region) {
+    minimal_rows(w);
+    make_region(w, out);
+    if (by_facets_) {
+      // The neighbours across the facets: a dual row of j leads to AS \ {j}, a primal row of i to
+      // AS + {i} (unless i is parallel to an active row).
+      for (int q : w.adjacent) {
+        const int i = cand.index[static_cast<std::size_t>(q)];
+        const RowKind kind = cand.kind[static_cast<std::size_t>(q)];
+        if (kind == RowKind::parameter || (kind == RowKind::primal && parallel_to_active(i))) continue;
+        out.flips.push_back(i);
+      }
+      return;
+    }
+  }
+  // Subsets: drop one constraint.
+  for (int i : w.as) out.flips.push_back(i);
+  if (cand.verdict == V::licq) return;
+  // Supersets: add one constraint not parallel to an active one.
+  for (int i : N_.candidates)
+    if (!has(i) && !parallel_to_active(i)) out.flips.push_back(i);
+}
+
+void Explorer::evaluate(Worker& w) const {
+  const std::vector<int>& as = w.as;
+  Candidate& cand = w.cand;
   const Index k = static_cast<Index>(as.size()), p = N_.p, m = N_.m;
-  ++sol_.diagnostics.active_sets_tried;
+  ++w.diag.active_sets_tried;
   cand.verdict = Candidate::Verdict::rejected;
   if (k > N_.n) {
     cand.verdict = Candidate::Verdict::licq;
@@ -380,20 +529,20 @@ void Explorer::evaluate(const std::vector<int>& as, Candidate& cand) {
   cand.h.conservativeResize(r);
 
   // Cheap emptiness test first (most candidates are empty), then the Chebyshev ball of the rest.
-  ++sol_.diagnostics.ldps_solved;
-  if (!ldp_.feasible(cand.g, cand.h, 1e-8)) return;
+  ++w.diag.ldps_solved;
+  if (!w.ldp.feasible(cand.g, cand.h, 1e-8)) return;
   const qp::ChebyshevBall ball = qp::chebyshev_ball(cand.g, cand.h, 1e3);
-  ++sol_.diagnostics.lps_solved;
+  ++w.diag.lps_solved;
   if (ball.status != qp::LpStatus::optimal || ball.radius < -s_.feasibility_tolerance) return;
-  ++sol_.diagnostics.active_sets_accepted;
+  ++w.diag.active_sets_accepted;
   cand.center = ball.center;
   cand.radius = ball.radius;
   if (ball.radius <= s_.region_tolerance) {
     cand.verdict = Candidate::Verdict::lower_dimensional;
-    ++sol_.diagnostics.lower_dimensional;
+    ++w.diag.lower_dimensional;
   } else if (weak) {
     cand.verdict = Candidate::Verdict::weakly_active;
-    ++sol_.diagnostics.weakly_active;
+    ++w.diag.weakly_active;
   } else {
     cand.verdict = Candidate::Verdict::region;
   }
@@ -409,7 +558,10 @@ void Explorer::evaluate(const std::vector<int>& as, Candidate& cand) {
 // least-distance point s* either satisfies every row but i (a witness: i is a facet) or the ray from
 // the centre to s* leaves the region through a new facet, which joins S, and i is tried again. The
 // problems have |S| + 1 rows rather than all of them.
-void Explorer::minimal_rows(const Candidate& cand, std::vector<int>& keep, std::vector<int>& adjacent) {
+void Explorer::minimal_rows(Worker& w) const {
+  const Candidate& cand = w.cand;
+  std::vector<int>& keep = w.keep;
+  std::vector<int>& adjacent = w.adjacent;
   const Index rows = cand.g.rows(), p = N_.p;
   std::vector<char> alive(static_cast<std::size_t>(rows), 1);
   std::vector<int> same_as(static_cast<std::size_t>(rows), -1);  // a removed duplicate: the row it coincides with
@@ -476,12 +628,12 @@ void Explorer::minimal_rows(const Candidate& cand, std::vector<int>& keep, std::
   // found (and checked) with every other row satisfied within kTol, so a row that the others bound
   // exactly (it touches the region in a lower-dimensional face only) is redundant.
   constexpr double kMargin = 2e-9, kTol = 1e-12;
-  Matrix& Gs = clarkson_g_;
-  Vector& hs = clarkson_h_;
+  Matrix& Gs = w.clarkson_g;
+  Vector& hs = w.clarkson_h;
   Gs.resize(rows + 1, p);
   hs.resize(rows + 1);
   // Least-distance test of row i against the rows with state >= `level` (1: the facets found so far,
-  // 0: every row not known redundant): 1 when a point of theirs exceeds row i (clarkson_ldp_.t(),
+  // 0: every row not known redundant): 1 when a point of theirs exceeds row i (w.clarkson_ldp.t(),
   // checked), -1 when none does, 0 when the solver could not tell.
   auto exceeds = [&](Index i, int level) -> int {
     Index q = 0;
@@ -494,15 +646,15 @@ void Explorer::minimal_rows(const Candidate& cand, std::vector<int>& keep, std::
     Gs.row(q) = -cand.g.row(i);
     hs(q) = -slack(i) - kMargin;
     ++q;
-    ++sol_.diagnostics.ldps_solved;
-    if (!clarkson_ldp_.feasible(Gs.topRows(q), hs.head(q), kTol)) return -1;
-    if (clarkson_ldp_.undecided()) return 0;
-    const double worst = (Gs.topRows(q) * clarkson_ldp_.t() - hs.head(q)).maxCoeff();
+    ++w.diag.ldps_solved;
+    if (!w.clarkson_ldp.feasible(Gs.topRows(q), hs.head(q), kTol)) return -1;
+    if (w.clarkson_ldp.undecided()) return 0;
+    const double worst = (Gs.topRows(q) * w.clarkson_ldp.t() - hs.head(q)).maxCoeff();
     return worst <= 10 * kTol ? 1 : 0;  // (the solver stops within kTol)
   };
   // The reference when the least-distance test cannot tell: the LP  max g_i s  over the other rows.
-  Matrix& A = clarkson_g_;
-  Vector& b = clarkson_h_;
+  Matrix& A = w.clarkson_g;
+  Vector& b = w.clarkson_h;
   auto lp_exceeds = [&](Index i) {
     Index q = 0;
     for (Index j = 0; j < rows; ++j) {
@@ -512,7 +664,7 @@ void Explorer::minimal_rows(const Candidate& cand, std::vector<int>& keep, std::
       ++q;
     }
     const qp::LpResult lp = qp::solve_lp(-cand.g.row(i).transpose(), A.topRows(q), b.head(q), Vector::Zero(p));
-    ++sol_.diagnostics.lps_solved;
+    ++w.diag.lps_solved;
     return lp.status != qp::LpStatus::optimal || -lp.objective > slack(i) + kMargin;
   };
   for (Index i = 0; i < rows; ++i) {
@@ -527,16 +679,16 @@ void Explorer::minimal_rows(const Candidate& cand, std::vector<int>& keep, std::
         state[static_cast<std::size_t>(i)] = lp_exceeds(i) ? 1 : -1;
         break;
       }
-      const Vector& w = clarkson_ldp_.t();
-      gd.noalias() = cand.g * w;
+      const Vector& wit = w.clarkson_ldp.t();
+      gd.noalias() = cand.g * wit;
       bool witness = true;
       for (Index j = 0; j < rows && witness; ++j)
         witness = j == i || state[static_cast<std::size_t>(j)] < 0 || gd(j) <= slack(j) + 10 * kTol;
       if (witness) {
-        state[static_cast<std::size_t>(i)] = 1;  // w lies in the region without row i and exceeds it
+        state[static_cast<std::size_t>(i)] = 1;  // wit lies in the region without row i and exceeds it
         break;
       }
-      const Index hit = first_exit(w);
+      const Index hit = first_exit(wit);
       if (hit == i) {
         state[static_cast<std::size_t>(i)] = 1;
         break;
@@ -560,15 +712,20 @@ void Explorer::minimal_rows(const Candidate& cand, std::vector<int>& keep, std::
   }
 }
 
-void Explorer::store(const std::vector<int>& as, const Candidate& cand, const std::vector<int>& keep) {
+void Explorer::make_region(Worker& w, Outcome& out) const {
+  const Candidate& cand = w.cand;
+  const std::vector<int>& as = w.as;
+  const std::vector<int>& keep = w.keep;
   const Index p = N_.p, n = N_.n, k = static_cast<Index>(as.size());
-  CriticalRegion reg;
+  CriticalRegion& reg = out.region;
+  out.has_region = true;
   reg.active_set = as;
+  reg.neighbours.clear();
   // Rows back in theta: g' t <= h with t = (theta - c) ./ r.
   reg.E.resize(static_cast<Index>(keep.size()), p);
   reg.e.resize(static_cast<Index>(keep.size()));
-  std::vector<RowKind> kinds;
-  std::vector<int> idx;
+  out.kinds.clear();
+  out.idx.clear();
   for (std::size_t q = 0; q < keep.size(); ++q) {
     const Index i = keep[q];
     Eigen::RowVectorXd g = cand.g.row(i).array() / N_.r.transpose().array();
@@ -576,8 +733,8 @@ void Explorer::store(const std::vector<int>& as, const Candidate& cand, const st
     const double s = g.norm();
     reg.E.row(static_cast<Index>(q)) = g / s;
     reg.e(static_cast<Index>(q)) = h / s;
-    kinds.push_back(cand.kind[static_cast<std::size_t>(i)]);
-    idx.push_back(cand.index[static_cast<std::size_t>(i)]);
+    out.kinds.push_back(cand.kind[static_cast<std::size_t>(i)]);
+    out.idx.push_back(cand.index[static_cast<std::size_t>(i)]);
   }
   // Laws in theta. lambda_QP,a = lambda_a / nu_a; lambda(t) = lam_t t + lam_c, t = Rinv (theta - c).
   Matrix Kl = cand.lam_t * N_.r.cwiseInverse().asDiagonal();
@@ -589,15 +746,17 @@ void Explorer::store(const std::vector<int>& as, const Candidate& cand, const st
     kl(a) /= N_.nu(i);
     Aa.row(a) = qp_.A.row(i);
   }
-  const Eigen::LLT<Matrix> llt(qp_.H);
-  reg.K = -llt.solve(qp_.F + Aa.transpose() * Kl);
-  reg.k = -llt.solve(qp_.f + Aa.transpose() * kl);
+  reg.K = -llt_.solve(qp_.F + Aa.transpose() * Kl);
+  reg.k = -llt_.solve(qp_.f + Aa.transpose() * kl);
   if (s_.compute_duals) {
     reg.K_dual = Kl;
     reg.k_dual = kl;
+  } else {
+    reg.K_dual.resize(0, 0);
+    reg.k_dual.resize(0);
   }
   const qp::ChebyshevBall ball = qp::chebyshev_ball(reg.E, reg.e, 1e12);
-  ++sol_.diagnostics.lps_solved;
+  ++w.diag.lps_solved;
   if (ball.status == qp::LpStatus::optimal && ball.radius > 0) {
     reg.center = ball.center;
     reg.radius = ball.radius;
@@ -605,9 +764,6 @@ void Explorer::store(const std::vector<int>& as, const Candidate& cand, const st
     reg.center = N_.c + N_.r.cwiseProduct(cand.center);
     reg.radius = 0;
   }
-  sol_.regions.push_back(std::move(reg));
-  facet_kind_.push_back(std::move(kinds));
-  facet_index_.push_back(std::move(idx));
 }
 
 std::vector<int> Explorer::initial_active_set(bool& feasible) {
@@ -661,89 +817,77 @@ ExplicitSolution Explorer::run() {
   }
 
   const Index m = N_.m;
-  const bool by_facets = s_.adjacency == Adjacency::facets && s_.remove_redundant;
   ActiveSetPool seen(m);
   const std::size_t words = seen.words();
-  std::vector<int> stack;  // ids in `seen` of the sets still to examine
-  std::vector<std::uint64_t> key(words);
-  auto push = [&](const std::uint64_t* k) {
-    if (const auto [id, added] = seen.insert(k); added) stack.push_back(id);
-  };
-  {
-    std::fill(key.begin(), key.end(), 0);
-    for (int i : as0) key[static_cast<std::size_t>(i) >> 6] |= std::uint64_t{1} << (i & 63);
-    push(key.data());
-  }
-  auto has = [&](int i) { return (key[static_cast<std::size_t>(i) >> 6] >> (i & 63)) & 1U; };
-  auto flip = [&](int i) { key[static_cast<std::size_t>(i) >> 6] ^= std::uint64_t{1} << (i & 63); };
-  Candidate cand;
+  std::vector<std::uint64_t> key(words, 0);
+  for (int i : as0) key[static_cast<std::size_t>(i) >> 6] |= std::uint64_t{1} << (i & 63);
+  // Level by level: every set of the frontier is examined (in parallel), then the outcomes are
+  // merged in frontier order, so the result does not depend on the number of threads.
+  std::vector<int> frontier{seen.insert(key.data()).first}, next;
+  std::vector<std::vector<RowKind>> facet_kinds;
+  std::vector<std::vector<int>> facet_idx;
+  const int threads = thread_count(s_.threads);
+  std::vector<Worker> workers(static_cast<std::size_t>(threads));
+  std::vector<Outcome> outcomes;
+  std::atomic<bool> out_of_time{false};
+  WorkPool pool(threads);
   double next_report = 1.0;
-  std::vector<int> as, keep, adjacent;
-  while (!stack.empty()) {
-    if ((sol_.diagnostics.active_sets_tried & 63) == 0) {
-      const double t = elapsed();
-      if (s_.time_limit > 0 && t > s_.time_limit) {
-        sol_.status = MpqpStatus::time_limit;
-        break;
-      }
-      if (s_.progress && t >= next_report) {
-        s_.progress(static_cast<long>(sol_.regions.size()), static_cast<long>(stack.size()), t);
-        next_report = t + 1.0;
-      }
+  bool stop = false;
+  while (!frontier.empty() && !stop) {
+    const double t = elapsed();
+    if (s_.time_limit > 0 && t > s_.time_limit) {
+      sol_.status = MpqpStatus::time_limit;
+      break;
     }
-    const int id = stack.back();
-    stack.pop_back();
-    std::copy(seen.get(id), seen.get(id) + words, key.begin());
-    as.clear();
-    for (int i = 0; i < static_cast<int>(m); ++i)
-      if (has(i)) as.push_back(i);
-    evaluate(as, cand);
-    using V = Candidate::Verdict;
-    if (cand.verdict == V::rejected) continue;
-    if (cand.verdict == V::licq) ++sol_.diagnostics.licq_violations;
-    if (cand.verdict == V::region) {
-      if (s_.region_limit > 0 && static_cast<long>(sol_.regions.size()) >= s_.region_limit) {
-        sol_.status = MpqpStatus::region_limit;
-        break;
+    if (s_.progress && t >= next_report) {
+      s_.progress(static_cast<long>(sol_.regions.size()), static_cast<long>(frontier.size()), t);
+      next_report = t + 1.0;
+    }
+    if (outcomes.size() < frontier.size()) outcomes.resize(frontier.size());
+    pool.run(frontier.size(), [&](int worker, std::size_t j) {
+      if (out_of_time.load(std::memory_order_relaxed)) return;
+      if (s_.time_limit > 0 && (j & 15) == 0 && elapsed() > s_.time_limit) {
+        out_of_time.store(true);
+        return;
       }
-      minimal_rows(cand, keep, adjacent);
-      store(as, cand, keep);
-      if (by_facets) {
-        // The neighbours across the facets: a dual row of j leads to AS \ {j}, a primal row of i to
-        // AS + {i} (unless i is parallel to an active row).
-        for (int q : adjacent) {
-          const int i = cand.index[static_cast<std::size_t>(q)];
-          const RowKind kind = cand.kind[static_cast<std::size_t>(q)];
-          if (kind == RowKind::parameter) continue;
-          if (kind == RowKind::primal) {
-            bool conflict = false;
-            for (int j : N_.conflicts[static_cast<std::size_t>(i)]) conflict = conflict || has(j);
-            if (conflict) continue;
-          }
-          flip(i);
-          push(key.data());
-          flip(i);
+      process(workers[static_cast<std::size_t>(worker)], seen.get(frontier[j]), outcomes[j]);
+    });
+    if (out_of_time.load()) {
+      sol_.status = MpqpStatus::time_limit;
+      break;
+    }
+    next.clear();
+    for (std::size_t j = 0; j < frontier.size(); ++j) {
+      Outcome& o = outcomes[j];
+      if (o.has_region) {
+        if (s_.region_limit > 0 && static_cast<long>(sol_.regions.size()) >= s_.region_limit) {
+          sol_.status = MpqpStatus::region_limit;
+          stop = true;
+          break;
         }
-        continue;
+        sol_.regions.push_back(std::move(o.region));
+        facet_kinds.push_back(std::move(o.kinds));
+        facet_idx.push_back(std::move(o.idx));
+        o.region = CriticalRegion{};
+      }
+      std::copy(seen.get(frontier[j]), seen.get(frontier[j]) + words, key.begin());
+      for (int i : o.flips) {
+        key[static_cast<std::size_t>(i) >> 6] ^= std::uint64_t{1} << (i & 63);
+        if (const auto [id, added] = seen.insert(key.data()); added) next.push_back(id);
+        key[static_cast<std::size_t>(i) >> 6] ^= std::uint64_t{1} << (i & 63);
       }
     }
-    // Subsets: drop one constraint.
-    for (int i : as) {
-      flip(i);
-      push(key.data());
-      flip(i);
-    }
-    if (cand.verdict == V::licq) continue;
-    // Supersets: add one constraint not parallel to an active one.
-    for (int i : N_.candidates) {
-      if (has(i)) continue;
-      bool conflict = false;
-      for (int j : N_.conflicts[static_cast<std::size_t>(i)]) conflict = conflict || has(j);
-      if (conflict) continue;
-      flip(i);
-      push(key.data());
-      flip(i);
-    }
+    frontier.swap(next);
+  }
+  for (const Worker& w : workers) {
+    auto& d = sol_.diagnostics;
+    d.active_sets_tried += w.diag.active_sets_tried;
+    d.active_sets_accepted += w.diag.active_sets_accepted;
+    d.lower_dimensional += w.diag.lower_dimensional;
+    d.licq_violations += w.diag.licq_violations;
+    d.weakly_active += w.diag.weakly_active;
+    d.lps_solved += w.diag.lps_solved;
+    d.ldps_solved += w.diag.ldps_solved;
   }
 
   // Deterministic order: by active set. Then neighbours across the facets that the exploration
@@ -757,8 +901,8 @@ ExplicitSolution Explorer::run() {
   std::vector<std::vector<int>> idx;
   for (std::size_t i : order) {
     regions.push_back(std::move(sol_.regions[i]));
-    kinds.push_back(std::move(facet_kind_[i]));
-    idx.push_back(std::move(facet_index_[i]));
+    kinds.push_back(std::move(facet_kinds[i]));
+    idx.push_back(std::move(facet_idx[i]));
   }
   sol_.regions = std::move(regions);
   std::unordered_map<Mask, int, MaskHash> where;

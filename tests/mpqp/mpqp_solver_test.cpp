@@ -346,3 +346,41 @@ TEST(Mpqp, RegionsAreMinimal) {
 
 }  // namespace
 }  // namespace empc::mpqp
+
+namespace empc::mpqp {
+namespace {
+
+// The exploration runs level by level with the outcomes merged in a fixed order: the same regions,
+// bit for bit, and the same diagnostics whatever the number of threads, region limit included.
+TEST(Mpqp, SameResultForEveryThreadCount) {
+  const auto qp = mpc::condense(mpc::flexible_joint_benchmark(3)).qp;
+  for (const long limit : {0L, 100L}) {
+    MpqpSettings one;
+    one.threads = 1;
+    one.region_limit = limit;
+    const auto a = solve_mpqp(qp, one);
+    for (const int threads : {2, 3, 8}) {
+      MpqpSettings many = one;
+      many.threads = threads;
+      const auto b = solve_mpqp(qp, many);
+      ASSERT_EQ(a.status, b.status);
+      ASSERT_EQ(a.regions.size(), b.regions.size()) << threads << " threads";
+      for (std::size_t r = 0; r < a.regions.size(); ++r) {
+        EXPECT_EQ(a.regions[r].active_set, b.regions[r].active_set);
+        EXPECT_EQ(a.regions[r].E, b.regions[r].E);
+        EXPECT_EQ(a.regions[r].e, b.regions[r].e);
+        EXPECT_EQ(a.regions[r].K, b.regions[r].K);
+        EXPECT_EQ(a.regions[r].neighbours, b.regions[r].neighbours);
+      }
+      EXPECT_EQ(a.diagnostics.active_sets_tried, b.diagnostics.active_sets_tried);
+      EXPECT_EQ(a.diagnostics.ldps_solved, b.diagnostics.ldps_solved);
+      EXPECT_EQ(a.diagnostics.lps_solved, b.diagnostics.lps_solved);
+    }
+    if (limit > 0) {
+      EXPECT_EQ(a.status, MpqpStatus::region_limit);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace empc::mpqp

@@ -40,6 +40,7 @@ enum class Adjacency : int {
 
 struct MpqpSettings {
   double time_limit = 0.0;       ///< seconds, 0: none
+  int threads = 0;               ///< worker threads, 0: one per hardware thread; the result does not depend on it
   long region_limit = 0;         ///< 0: none
   bool compute_duals = false;    ///< store the multipliers' affine law of each region
   bool remove_redundant = true;  ///< minimal H-representation of every region
