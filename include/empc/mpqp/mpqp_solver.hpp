@@ -6,10 +6,12 @@
 //
 // Algorithm: combinatorial adjacency exploration of the optimal active sets (Arnstrom and Axehill,
 // CDC 2024; Gupta et al., Automatica 2011; Ahmadi-Moshkenani, Johansen and Olaru, IEEE TAC 2018):
-// starting from the optimal active set at one feasible parameter, every accepted active set spawns
-// the sets that differ from it by one constraint; a set is accepted when its critical region is
-// non-empty, and stored when the region is full-dimensional. Sets that violate LICQ spawn only
-// their subsets. See docs/mpqp.md.
+// starting from the optimal active set at one feasible parameter, each full-dimensional region
+// spawns the active sets across its facets (one constraint added or removed); a set is accepted when
+// its critical region is non-empty (a least-distance test), and stored when the region is
+// full-dimensional (a Chebyshev ball), with its facets found by ray shooting and Clarkson's scheme.
+// Sets that violate LICQ spawn only their subsets. The frontier is examined level by level on worker
+// threads; the result does not depend on their number. See docs/mpqp.md.
 #include <chrono>
 #include <functional>
 #include <string>
