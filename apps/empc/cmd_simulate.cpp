@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "closed_loop_setup.hpp"
 #include "command.hpp"
 #include "empc/core/atomic_file.hpp"
 #include "empc/core/error.hpp"
@@ -22,20 +23,6 @@ namespace empc::cli {
 namespace {
 
 using json = nlohmann::ordered_json;
-
-json metrics_json(const sim::Metrics& m) {
-  auto num = [](double x) { return std::isfinite(x) ? json(x) : json(nullptr); };
-  return json{{"rise_time", num(m.rise_time)},
-              {"settling_time", num(m.settling_time)},
-              {"overshoot_percent", m.overshoot_percent},
-              {"peak_abs_alpha", m.peak_abs_alpha},
-              {"max_abs_u", m.max_abs_u},
-              {"max_abs_du", m.max_abs_du},
-              {"constraint_violations", m.constraint_violations},
-              {"max_violation", m.max_violation},
-              {"tracking_rms", m.tracking_rms},
-              {"controller_failures", m.controller_failures}};
-}
 
 struct SimulateOptions {
   std::string spec, controller = "lqr", reference, plant, sensor, output, solution;
@@ -53,27 +40,7 @@ int run_simulate(const SimulateOptions& o) {
   const std::string sensor_kind = o.sensor.empty() ? spec.simulation.sensor : o.sensor;
   auto plant = io::make_plant(spec, plant_kind);
   auto sensor = io::make_sensor(spec, sensor_kind);
-  std::unique_ptr<sim::Controller> controller;
-  if (o.controller == "lqr") {
-    controller = io::make_lqr(spec);
-  } else if (o.controller == "mpc") {
-    controller = io::make_online_mpc(spec);
-  } else {
-    explicit_::SolutionFile file;
-    if (!o.solution.empty()) {
-      file = explicit_::load_solution(o.solution);
-    } else {
-      const auto cm = mpc::condense(spec.mpc);
-      mpqp::MpqpSettings s;
-      s.time_limit = spec.explicit_solver.time_limit;
-      s.region_limit = spec.explicit_solver.region_limit;
-      file = io::solution_file_for(spec, cm, mpqp::solve_mpqp(cm.qp, s));
-      if (!mpqp::complete(file.solution.status))
-        std::fprintf(stderr, "empc: warning: the explicit solution is incomplete (%s)\n",
-                     std::string(mpqp::to_string(file.solution.status)).c_str());
-    }
-    controller = io::make_explicit_mpc(file);
-  }
+  const auto controller = make_controller(spec, o.controller, o.solution);
   const auto settings = io::simulation_settings(spec);
   const sim::Trace trace = sim::simulate(*plant, *sensor, *controller, ref, io::tracked_count(spec), settings);
   const sim::Metrics metrics = sim::compute_metrics(trace, io::metric_settings(spec));

@@ -25,7 +25,7 @@ void check_shape(const Matrix& m, Index rows, Index cols, const std::string& wha
     throw Error(fmt::format("{}: expected a {}x{} matrix, got {}x{}", what, rows, cols, m.rows(), m.cols()));
 }
 
-void check_size(const Vector& v, Index size, const std::string& what) {
+void check_size(const Vector& v, Index size, std::string_view what) {
   if (v.size() != size) throw Error(fmt::format("{}: expected {} entries, got {}", what, size, v.size()));
 }
 

@@ -189,7 +189,7 @@ double spring_stiffness_eq4(const SpringGeometry& g) {
 Eigen::Vector4d flexible_joint_rhs(const FlexibleJointParameters& p, const SpringGeometry& g, const Eigen::Vector4d& x,
                                    double u) {
   p.validate();
-  check_finite(x, "x");
+  if (!x.allFinite()) check_finite(Matrix(x), "x");  // converted only on failure: the RK4 path allocates nothing
   require_finite(u, "u");
   const TorqueModel tm = torque_model(p);
   const double dtheta = x(2);

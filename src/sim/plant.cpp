@@ -62,8 +62,8 @@ void NonlinearFlexibleJointPlant::reset(const Vector& x0) {
 
 void NonlinearFlexibleJointPlant::step(const Vector& u, double dt) {
   check_size(u, 1, "NonlinearFlexibleJointPlant::step: u");
-  require(std::isfinite(dt) && dt > 0.0,
-          fmt::format("NonlinearFlexibleJointPlant::step: dt must be positive and finite, got {}", dt));
+  if (!(std::isfinite(dt) && dt > 0.0))  // the message is only formatted on failure: step() allocates nothing
+    throw Error(fmt::format("NonlinearFlexibleJointPlant::step: dt must be positive and finite, got {}", dt));
   require(std::isfinite(u[0]), "NonlinearFlexibleJointPlant::step: u is not finite");
   // Equal substeps no longer than max_step; the 1e-9 keeps dt = k * max_step (up to rounding) at k.
   const double ratio = std::ceil(dt / max_step_ - 1e-9);

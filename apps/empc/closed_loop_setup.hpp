@@ -1,0 +1,27 @@
+#pragma once
+// Helpers shared by the commands that close the loop (`empc simulate`, `empc run`): the controller
+// named on the command line and the metrics as JSON.
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "empc/explicit/solution_file.hpp"
+#include "empc/io/spec.hpp"
+#include "empc/sim/closed_loop.hpp"
+#include "empc/sim/controller.hpp"
+
+namespace empc::cli {
+
+/// The closed-loop metrics (non-finite values as null).
+nlohmann::ordered_json metrics_json(const sim::Metrics& m);
+
+/// The explicit solution of the spec for `--controller explicit`: read from `solution_path`, or (empty
+/// path) solved now with the spec's time and region limits; an incomplete solve prints a warning on
+/// stderr.
+explicit_::SolutionFile explicit_solution(const io::Spec& spec, const std::string& solution_path);
+
+/// The controller `kind` (lqr, mpc or explicit) of the spec; explicit uses explicit_solution().
+std::unique_ptr<sim::Controller> make_controller(const io::Spec& spec, const std::string& kind,
+                                                 const std::string& solution_path);
+
+}  // namespace empc::cli
