@@ -98,6 +98,12 @@ int run_solve(const SolveOptions& o) {
                d.ldps_solved);
     if (!o.output.empty()) fmt::print("  written to {}\n", o.output);
   }
+  if (s.status == mpqp::MpqpStatus::no_feasible_parameter)
+    fmt::print(stderr, "empc: {}: no parameter of the region of interest admits a feasible solution (status {})\n",
+               o.input, mpqp::to_string(s.status));
+  else if (s.status == mpqp::MpqpStatus::time_limit || s.status == mpqp::MpqpStatus::region_limit)
+    fmt::print(stderr, "empc: {}: stopped at the {}: the partition is incomplete ({} regions)\n", o.input,
+               s.status == mpqp::MpqpStatus::time_limit ? "time limit" : "region limit", d.regions);
   return mpqp::complete(s.status) || s.status == mpqp::MpqpStatus::time_limit ||
                  s.status == mpqp::MpqpStatus::region_limit
              ? 0

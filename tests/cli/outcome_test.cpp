@@ -60,9 +60,10 @@ TEST(Outcome, RegionLimitIsAStatusWithExitZeroAndAUsableFile) {
 }
 
 TEST(Outcome, TimeLimitIsAStatusWithExitZero) {
-  // FJ-5 needs well over a second; a 20 ms limit stops it early.
+  // FJ-5 needs a few tenths of a second; a 20 ms limit stops it early.
   const CliResult r = run_cli({"solve", kFlexibleJoint, "--time-limit", "0.02", "--json"});
   ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("stopped at the time limit: the partition is incomplete"), std::string::npos) << r.err;
   const auto j = parse_json(r);
   EXPECT_EQ(j.value("status", ""), "time_limit");
   EXPECT_LT(j.value("regions", 1 << 30), 2995);
@@ -83,6 +84,8 @@ TEST(Outcome, NoFeasibleParameterIsStatusWithExitOne) {
   const auto j = parse_json(r);
   EXPECT_EQ(j.value("status", ""), "no_feasible_parameter");
   EXPECT_EQ(j.value("regions", -1), 0);
+  EXPECT_NE(r.err.find("no parameter of the region of interest admits a feasible solution"), std::string::npos)
+      << r.err;
   // The file records the outcome; evaluating it reports every parameter as infeasible.
   const CliResult e = run_cli({"eval", sol.string()}, "0 0\n1 -1\n");
   EXPECT_EQ(e.status, 0) << e.err;

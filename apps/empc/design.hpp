@@ -1,0 +1,101 @@
+#pragma once
+// empc design: the paper's design procedure (Section 3.2 and 4) on one spec, step by step, with every
+// number in DIR/summary.json, CSV traces, a report (DIR/report.md) and figures drawn by an embedded
+// Python script (DIR/figures.py). See docs/design.md. The steps live in design_steps.cpp (1-5),
+// design_explicit.cpp (6-8) and design_report.cpp (the report); cmd_design.cpp runs them.
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "empc/explicit/explicit_controller.hpp"
+#include "empc/explicit/solution_file.hpp"
+#include "empc/io/spec.hpp"
+#include "empc/sim/closed_loop.hpp"
+
+namespace empc::cli::design {
+
+using json = nlohmann::ordered_json;
+
+struct Options {
+  std::string spec, output;
+  std::vector<std::string> sets;
+  std::vector<int> horizons{4, 5};                 ///< explicit MPC horizons (step 6)
+  std::string constraint_reference = "step:0.85";  ///< step 5
+  long timing_samples = 4000;                      ///< random parameters per timing (step 6)
+  bool no_figures = false;
+};
+
+/// One explicit law of step 6, used again by steps 7 and 8.
+struct ExplicitLaw {
+  int horizon = 0;
+  io::Spec spec;                 ///< the spec at this horizon
+  explicit_::SolutionFile file;  ///< the mpQP solution
+  explicit_::ExplicitController law;
+};
+
+/// What the steps share: the spec, the output folder, the summary being built.
+struct Context {
+  Options options;
+  io::Spec spec;
+  std::filesystem::path dir;
+  json summary = json::object();
+  std::vector<ExplicitLaw> laws;
+  /// The first tuning of step 5 whose DLQR violates a limit (empty Q: none); step 7 uses it.
+  Matrix violating_Q;
+  std::string violating_label, violating_role;
+  std::vector<std::string> files;  ///< every file written, relative to dir
+
+  std::string path(const std::string& name) const { return (dir / name).string(); }
+  /// Writes `text` to DIR/name atomically and records it (once).
+  void write(const std::string& name, std::string_view text);
+  /// Writes a trace as CSV to DIR/name atomically and records it.
+  void write_trace(const std::string& name, const sim::Trace& trace);
+};
+
+/// A closed-loop run: its trace and metrics.
+struct Run {
+  sim::Trace trace;
+  sim::Metrics metrics;
+};
+
+/// Runs the loop of `spec` (its discrete model and dt) with the given plant/sensor kinds.
+/// `saturate`: clamp the input to the spec's [u_min, u_max]. Metrics count the violations of the
+/// limits of `limits` (the original spec).
+Run run_loop(const io::Spec& spec, const io::Spec& limits, sim::Controller& controller, const std::string& reference,
+             double duration, const std::string& plant, const std::string& sensor, bool saturate);
+
+json metrics_json(const sim::Metrics& m);
+/// Samples of `trace` beyond each limit of `limits` (per output name, "u" and "du").
+json violation_breakdown(const io::Spec& limits, const sim::Trace& trace);
+/// Median and maximum controller compute time of a trace [ns].
+json compute_times(const sim::Trace& trace);
+/// JSON number, or null when not finite.
+json number(double x);
+json complex_json(const Eigen::VectorXcd& v);
+/// Label of a weight matrix: "diag(10, 1, 1, 1)" when diagonal.
+std::string matrix_label(const Matrix& m);
+/// The spec with its model resampled at dt (needs the continuous model).
+io::Spec resampled(const io::Spec& spec, double dt);
+/// The spec's MPC without any constraint (unconstrained MPC), terminal weight `P` (empty: DARE).
+io::Spec unconstrained(const io::Spec& spec, int horizon, const Matrix& P);
+
+// The steps, in order. Each adds its section to ctx.summary.
+void step_model(Context& ctx);
+void step_dlqr(Context& ctx);
+void step_horizon(Context& ctx);
+void step_sampling(Context& ctx);
+void step_constraints(Context& ctx);
+void step_explicit(Context& ctx);
+void step_closed_loop(Context& ctx);
+void step_slice(Context& ctx);
+
+/// The report (Markdown) from the summary.
+std::string report_markdown(const Context& ctx);
+
+/// The figure script embedded at build time (apps/empc/design_figures.py).
+std::string_view figures_script();
+
+}  // namespace empc::cli::design

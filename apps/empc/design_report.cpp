@@ -1,0 +1,293 @@
+// empc design: report.md from the summary (tables of each step and the figures, linked relatively).
+#include <fmt/format.h>
+
+#include <string>
+#include <vector>
+
+#include "design.hpp"
+
+namespace empc::cli::design {
+namespace {
+
+// A number with `digits` significant digits, "-" for null.
+std::string num(const json& v, int digits = 3) {
+  if (v.is_null()) return "-";
+  if (v.is_number_integer()) return std::to_string(v.get<long>());
+  if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
+  if (v.is_string()) return v.get<std::string>();
+  return fmt::format("{:.{}g}", v.get<double>(), digits);
+}
+
+// Microseconds from nanoseconds.
+std::string us(const json& ns) { return ns.is_null() ? "-" : fmt::format("{:.1f}", ns.get<double>() * 1e-3); }
+
+std::string row(const std::vector<std::string>& cells) { return fmt::format("| {} |\n", fmt::join(cells, " | ")); }
+
+std::string header(const std::vector<std::string>& cells) {
+  const std::vector<std::string> rule(cells.size(), "---");
+  return fmt::format("{}{}", row(cells), row(rule));
+}
+
+std::string violations(const json& v) {
+  std::vector<std::string> parts;
+  for (const auto& [k, n] : v.items())
+    if (n.get<long>() > 0) parts.push_back(fmt::format("{} {}", k, n.get<long>()));
+  return parts.empty() ? "none" : fmt::format("{}", fmt::join(parts, ", "));
+}
+
+std::string matrix_text(const json& m) {
+  std::string s;
+  for (const auto& r : m) {
+    std::vector<std::string> cells;
+    for (const auto& x : r) cells.push_back(fmt::format("{:>12.6g}", x.get<double>()));
+    s += fmt::format("{}\n", fmt::join(cells, " "));
+  }
+  return s;
+}
+
+std::string eigen_text(const json& ev) {
+  std::vector<std::string> parts;
+  for (const auto& z : ev) {
+    const double re = z[0].get<double>(), im = z[1].get<double>();
+    parts.push_back(im == 0 ? fmt::format("{:.5g}", re)
+                            : fmt::format("{:.5g} {} {:.5g}j", re, im < 0 ? '-' : '+', std::abs(im)));
+  }
+  return fmt::format("{}", fmt::join(parts, ", "));
+}
+
+std::string figure(const std::string& file, const std::string& alt) { return fmt::format("\n![{}]({})\n", alt, file); }
+
+}  // namespace
+
+std::string report_markdown(const Context& ctx) {
+  const json& s = ctx.summary;
+  std::string r;
+  r += fmt::format("# Design report: {}\n\n",
+                   s.value("name", std::string()).empty() ? ctx.options.spec : s["name"].get<std::string>());
+  r += fmt::format("Spec `{}`", ctx.options.spec);
+  if (!ctx.options.sets.empty()) r += fmt::format(" with `--set {}`", fmt::join(ctx.options.sets, "`, `--set "));
+  r += fmt::format(
+      ", sampling time {} s, spec horizon N = {}. Written by `empc design` in {:.1f} s; every number "
+      "below is in `summary.json`. The procedure and the comparison with the paper are described in "
+      "`docs/design.md` of the empc sources.\n\n",
+      num(s["dt"], 6), num(s["horizon_spec"]), s["seconds"].get<double>());
+  const json& fig = s["figures"];
+  if (!fig.value("drawn", false))
+    r += fmt::format(
+        "**The figures were not drawn: {}.** Draw them with `python3 figures.py .` in this folder "
+        "(numpy and matplotlib needed); the links below point to them.\n\n",
+        fig.value("note", std::string("unknown reason")));
+  r += header({"step", "seconds"});
+  for (const auto& st : s["steps"]) r += row({st["step"].get<std::string>(), num(st["seconds"], 3)});
+
+  // 1
+  const json& m = s["model"];
+  r += "\n## 1. Model\n\n";
+  if (!m["continuous"].is_null()) {
+    r += fmt::format("Continuous model `dx/dt = A x + B u` (states {}):\n\n", fmt::join(m["states"], ", "));
+    r +=
+        fmt::format("```\nA =\n{}B =\n{}```\n\n", matrix_text(m["continuous"]["A"]), matrix_text(m["continuous"]["B"]));
+    r += fmt::format("Eigenvalues: {}.\n", eigen_text(m["continuous"]["eigenvalues"]));
+    for (const auto& mode : m["continuous"]["oscillatory_modes"])
+      r += fmt::format(
+          "Oscillatory mode: {:.4g} rad/s ({:.3g} Hz), damping ratio {:.3g}, {:.3g} samples per period "
+          "at dt.\n",
+          mode["natural_frequency_rad_s"].get<double>(), mode["frequency_hz"].get<double>(),
+          mode["damping"].get<double>(), mode["samples_per_period"].get<double>());
+  }
+  r += fmt::format("\nZero-order hold at dt = {} s:\n\n```\nAd =\n{}Bd =\n{}```\n\n", num(m["discrete"]["dt"], 6),
+                   matrix_text(m["discrete"]["A"]), matrix_text(m["discrete"]["B"]));
+  r += fmt::format("Eigenvalues: {} (spectral radius {}), controllability rank {} of {}.\n",
+                   eigen_text(m["discrete"]["eigenvalues"]), num(m["discrete"]["spectral_radius"], 6),
+                   num(m["discrete"]["controllability_rank"]), m["states"].size());
+  r += figure("model_poles.png", "poles");
+
+  // 2
+  const json& d = s["dlqr"];
+  r += fmt::format(
+      "\n## 2. DLQR tuning (paper Fig. 3 and 4)\n\nR = 1, {} for {} s at dt = {} s, linear plant, no "
+      "saturation.\n\n",
+      d["reference"].get<std::string>(), num(d["duration"]), num(d["dt"]));
+  r +=
+      header({"Q", "K", "rise [s]", "settling [s]", "overshoot [%]", "peak abs alpha", "max abs u", "limits exceeded"});
+  auto dlqr_row = [&](const json& c, const std::string& label) {
+    const json& mm = c["metrics"];
+    std::vector<std::string> k;
+    if (c.contains("K"))
+      for (const auto& x : c["K"][0]) k.push_back(fmt::format("{:.4g}", x.get<double>()));
+    r += row({label, k.empty() ? "-" : fmt::format("[{}]", fmt::join(k, ", ")), num(mm["rise_time"]),
+              num(mm["settling_time"]), num(mm["overshoot_percent"]), num(mm["peak_abs_alpha"]), num(mm["max_abs_u"]),
+              c.contains("violations") ? violations(c["violations"]) : "-"});
+  };
+  for (const auto& c : d["cases"]) dlqr_row(c, c["label"].get<std::string>());
+  if (!d["paper_dt"].is_null()) dlqr_row(d["paper_dt"], d["paper_dt"]["label"].get<std::string>());
+  r += "\nThe paper reports about 10 % overshoot and 1 s settling for Q = C'C at its 2 ms sampling time (Fig. 3) "
+       "and chooses Q = diag(10, 1, 1, 1) (Eq. 13).\n";
+  r += figure("dlqr_tuning.png", "DLQR tuning");
+
+  // 3
+  const json& h = s["horizon"];
+  r += fmt::format(
+      "\n## 3. Horizon choice (paper Fig. 5)\n\nUnconstrained MPC with the spec's Q and R against the "
+      "DLQR, {}, dt = {} s. With the DARE's terminal weight (Eq. 14) the unconstrained MPC **is** the "
+      "DLQR for every N (largest relative gain distance {}), so the horizon study uses P = Q:\n\n",
+      h["reference"].get<std::string>(), num(h["dt"]), num(h["dare_terminal_max_gain_distance"], 2));
+  r += header({"N", "N dt [s]", "gain distance", "max response distance [rad]", "rise [s]", "settling [s]",
+               "closed-loop spectral radius"});
+  for (const auto& c : h["cases"])
+    r += row({num(c["N"]), num(c["prediction_time"]), num(c["gain_distance"]), num(c["response_distance_max"]),
+              num(c["metrics"]["rise_time"]), num(c["metrics"]["settling_time"]),
+              num(c["closed_loop_spectral_radius"], 5)});
+  r += fmt::format("\nDLQR: rise {} s, settling {} s. Gain distance: |K_N - K_LQR| / |K_LQR| over the states.\n",
+                   num(h["dlqr"]["metrics"]["rise_time"]), num(h["dlqr"]["metrics"]["settling_time"]));
+  r += figure("horizon.png", "horizon");
+
+  // 4
+  const json& t = s["sampling_time"];
+  r += "\n## 4. Sampling time (paper Fig. 6)\n\n";
+  if (t.contains("skipped")) {
+    r += fmt::format("Skipped: {}.\n", t["skipped"].get<std::string>());
+  } else {
+    r += fmt::format(
+        "The same prediction time N dt at two sampling times, unconstrained MPC with P = Q, {}. t10 and "
+        "t50: first time at 10 % and 50 % of the step.\n\n",
+        t["reference"].get<std::string>());
+    r += header({"controller", "dt [s]", "N", "N dt [s]", "t10 [s]", "t50 [s]", "rise [s]", "settling [s]"});
+    for (const auto& c : t["cases"])
+      r += row({"MPC", num(c["dt"]), num(c["N"]), num(c["prediction_time"]), num(c["t10"]), num(c["t50"]),
+                num(c["metrics"]["rise_time"]), num(c["metrics"]["settling_time"])});
+    for (const auto& c : t["dlqr"])
+      r += row({"DLQR", num(c["dt"]), "-", "-", num(c["t10"]), num(c["t50"]), num(c["metrics"]["rise_time"]),
+                num(c["metrics"]["settling_time"])});
+  }
+  r += figure("sampling_time.png", "sampling time");
+
+  // 5
+  const json& c5 = s["constraints"];
+  r += fmt::format(
+      "\n## 5. Constraints (paper Fig. 7)\n\nConstrained MPC (online QP, the spec's limits and horizon, "
+      "P from the DARE) against the DLQR on {}, linear plant, input saturated at the actuator limits. "
+      "Samples beyond a limit:\n\n",
+      c5["reference"].get<std::string>());
+  r += header({"Q", "DLQR overshoot [%]", "DLQR limits exceeded", "MPC overshoot [%]", "MPC limits exceeded",
+               "MPC rise [s]", "DLQR rise [s]", "QP median / max [us]"});
+  for (const auto& c : c5["cases"])
+    r += row({c["label"].get<std::string>(), num(c["dlqr"]["metrics"]["overshoot_percent"]),
+              violations(c["dlqr"]["violations"]), num(c["mpc"]["metrics"]["overshoot_percent"]),
+              violations(c["mpc"]["violations"]), num(c["mpc"]["metrics"]["rise_time"]),
+              num(c["dlqr"]["metrics"]["rise_time"]),
+              fmt::format("{} / {}", us(c["mpc"]["compute"]["median_ns"]), us(c["mpc"]["compute"]["max_ns"]))});
+  if (c5["selected"].is_null()) {
+    r += "\nNo tuning makes the DLQR exceed a limit on this step: try a larger `--constraint-reference`.\n";
+  } else {
+    const json& c = c5["cases"][c5["selected"].get<std::size_t>()];
+    r += fmt::format("\nThe figure shows {}: the DLQR exceeds a limit ({}), the MPC none.\n",
+                     c["label"].get<std::string>(), violations(c["dlqr"]["violations"]));
+    r += "\nThe same MPC for N = 1..10:\n\n";
+    r += header({"N", "peak tracked output", "settling [s]", "limits exceeded", "infeasible steps"});
+    for (const auto& x : c5["horizon_sweep"])
+      r += row({num(x["N"]), num(x["peak_tracked_output"], 5), num(x["metrics"]["settling_time"]),
+                violations(x["violations"]), num(x["metrics"]["controller_failures"])});
+  }
+  r += figure("constraints.png", "constraints");
+
+  // 6
+  const json& e = s["explicit"];
+  r += "\n## 6. Explicit MPC\n\n";
+  r += header({"N", "status", "regions", "paper", "solve [s]", "merged", "merge [s]", "tables (double)", "rows"});
+  for (const auto& c : e["cases"])
+    r += row({num(c["N"]), c["status"].get<std::string>(), num(c["regions"]), num(c["paper_regions"]),
+              num(c["solve_seconds"]), num(c["merge"]["regions_after"]), num(c["merge"]["seconds"]),
+              fmt::format("{:.0f} KiB", c["footprint"]["regions"]["bytes_double"].get<double>() / 1024),
+              num(c["rows"])});
+  r += fmt::format(
+      "\nEvaluation by sequential search (the paper's method), {} random parameters of the region of "
+      "interest; the worst-case bound is the cost model (every row of every region tested) times the "
+      "time per half-space test measured on the longest path found (a parameter in the last "
+      "region):\n\n",
+      num(e["timing_samples"]));
+  r += header({"N", "max half-space tests", "max multiply-adds", "median [us]", "last region [us]",
+               "worst-case bound [us]", "dt [ms]", "dt / bound", "multiply-adds/s needed"});
+  for (const auto& c : e["cases"]) {
+    const json& rt = c["real_time"];
+    r += row({num(c["N"]), num(c["cost"]["sequential"]["max_halfspace_tests"]),
+              num(c["cost"]["sequential"]["max_multiply_adds"]), us(rt["sequential_median_ns"]),
+              us(rt["sequential_last_region_ns"]), us(rt["sequential_worst_case_ns"]),
+              fmt::format("{:g}", rt["dt"].get<double>() * 1e3), num(rt["dt_over_worst_case"]),
+              num(rt["multiply_adds_per_second_needed"])});
+  }
+  for (const auto& c : e["cases"])
+    if (!c["real_time"]["paper_multiply_adds_estimate"].is_null())
+      r += fmt::format(
+          "\nN = {}: the paper's {} regions, at this formulation's rows per region, would cost about "
+          "{:.3g} multiply-adds per evaluation in the worst case ({:.3g} per second at dt).",
+          c["N"].get<int>(), c["paper_regions"].get<long>(),
+          c["real_time"]["paper_multiply_adds_estimate"].get<double>(),
+          c["real_time"]["paper_multiply_adds_estimate"].get<double>() / c["real_time"]["dt"].get<double>());
+  r += "\n\nOn this machine the sequential search fits in the sampling time with a wide margin; the paper's "
+       "(Simulink embedded function, Real-Time Workshop) did not for N = 5.\n";
+  r += figure("explicit.png", "explicit MPC");
+
+  // 7
+  const json& cl = s["closed_loop"];
+  r += fmt::format(
+      "\n## 7. Closed loop (paper Fig. 9-11)\n\nThe explicit laws of step 6 on the {} plant with the {} "
+      "sensor, input saturated, against the DLQR with the same Q and R; \"QP difference\": the largest "
+      "|u_explicit - u_online QP| on the same loop.\n\n",
+      cl["plant"].get<std::string>(), cl["sensor"].get<std::string>());
+  auto loop_table = [&](const json& c) {
+    r += fmt::format("**{}** (`{}`, {} s)\n\n", c["name"].get<std::string>(), c["reference"].get<std::string>(),
+                     num(c["duration"]));
+    r += header({"controller", "rise [s]", "settling [s]", "overshoot [%]", "RMS error", "max error", "peak abs alpha",
+                 "max abs du", "limits exceeded", "failures", "QP difference"});
+    for (const auto& run : c["runs"]) {
+      const json& mm = run["metrics"];
+      r +=
+          row({run["label"].get<std::string>(), num(mm["rise_time"]), num(mm["settling_time"]),
+               num(mm["overshoot_percent"]), num(mm["tracking_rms"]), num(mm["max_tracking_error"]),
+               num(mm["peak_abs_alpha"]), num(mm["max_abs_du"]), violations(run["violations"]),
+               num(mm["controller_failures"]),
+               run.contains("online_mpc_max_input_difference") ? num(run["online_mpc_max_input_difference"], 2) : "-"});
+    }
+    r += "\n";
+  };
+  for (const auto& c : cl["cases"]) loop_table(c);
+  r += figure("closed_loop_step.png", "step");
+  r += figure("closed_loop_ramp.png", "ramp");
+  r += figure("closed_loop_sine.png", "sine");
+  if (!cl["constrained"].is_null()) {
+    const json& c = cl["constrained"];
+    r += fmt::format(
+        "\nWith the spec's weights the limits stay inactive on these references, so the explicit MPC "
+        "and the DLQR coincide. With {} (step 5) they matter: its explicit law for N = {} ({} regions, "
+        "{} s) on the same plant:\n\n",
+        c["weight"].get<std::string>(), num(c["N"]), num(c["regions"]), num(c["solve_seconds"]));
+    loop_table(c);
+    r += figure("closed_loop_constrained_step.png", "constrained step");
+  }
+
+  // 8
+  const json& sl = s["slice"];
+  r += "\n## 8. Partition slices\n\nEach region {E theta <= e} restricted to a plane (the other parameters fixed) "
+       "and clipped to the region of interest: exact polygons (CSV: region, active constraints, vertex, x, y). The "
+       "grid check locates 100 x 100 points by sequential search and tests that each found point lies in its "
+       "region's polygon and each infeasible one in none.\n\n";
+  r +=
+      header({"N", "plane", "fixed", "polygons", "regions", "feasible share", "grid found", "grid mismatches", "file"});
+  for (const auto& c : sl["cases"]) {
+    std::vector<std::string> fixed;
+    for (const auto& [k, v] : c["fixed"].items()) fixed.push_back(fmt::format("{} = {:g}", k, v.get<double>()));
+    r += row({num(c["N"]), fmt::format("{}-{}", c["x"].get<std::string>(), c["y"].get<std::string>()),
+              fmt::format("{}", fmt::join(fixed, ", ")), num(c["polygons"]), num(c["regions"]),
+              num(c["area_fraction"], 4), num(c["grid"]["found"]), num(c["grid"]["mismatches"]),
+              fmt::format("`{}`", c["file"].get<std::string>())});
+  }
+  r += figure("partition_slice.png", "partition slices");
+
+  r += "\n## Files\n\n";
+  for (const auto& f : ctx.files) r += fmt::format("`{}` ", f);
+  r += "`report.md`\n\nRedraw the figures with `python3 figures.py .` in this folder.\n";
+  return r;
+}
+
+}  // namespace empc::cli::design
