@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "closed_loop_setup.hpp"
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/solution_file.hpp"
 #include "empc/io/spec.hpp"
@@ -67,7 +68,7 @@ struct Run {
 Run run_loop(const io::Spec& spec, const io::Spec& limits, sim::Controller& controller, const std::string& reference,
              double duration, const std::string& plant, const std::string& sensor, bool saturate);
 
-json metrics_json(const sim::Metrics& m);
+using cli::metrics_json;  // closed_loop_setup.hpp
 /// Samples of `trace` beyond each limit of `limits` (per output name, "u" and "du").
 json violation_breakdown(const io::Spec& limits, const sim::Trace& trace);
 /// Median and maximum controller compute time of a trace [ns].

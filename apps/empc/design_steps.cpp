@@ -35,19 +35,6 @@ void Context::write_trace(const std::string& name, const sim::Trace& trace) {
 
 json number(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
 
-json metrics_json(const sim::Metrics& m) {
-  return json{{"rise_time", number(m.rise_time)},
-              {"settling_time", number(m.settling_time)},
-              {"overshoot_percent", m.overshoot_percent},
-              {"peak_abs_alpha", m.peak_abs_alpha},
-              {"max_abs_u", m.max_abs_u},
-              {"max_abs_du", m.max_abs_du},
-              {"constraint_violations", m.constraint_violations},
-              {"max_violation", m.max_violation},
-              {"tracking_rms", m.tracking_rms},
-              {"controller_failures", m.controller_failures}};
-}
-
 json complex_json(const Eigen::VectorXcd& v) {
   std::vector<std::complex<double>> e(v.data(), v.data() + v.size());
   std::sort(e.begin(), e.end(), [](const auto& a, const auto& b) {

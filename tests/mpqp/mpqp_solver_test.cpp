@@ -87,6 +87,17 @@ void check_impl(const mpc::ParametricQp& qp, const ExplicitSolution& sol, const 
   }
 }
 
+// Seeds 1..12 of the random set: sizes, margins and degeneracy vary with the seed.
+testing::RandomMpqpOptions mixed_options(unsigned seed) {
+  testing::RandomMpqpOptions o;
+  o.n = 2 + static_cast<int>(seed % 4);
+  o.m = 6 + static_cast<int>(seed % 5) * 3;
+  o.p = 1 + static_cast<int>(seed % 3);
+  o.margin = seed % 2 ? 0.05 : 0.5;
+  o.degenerate = seed % 3 == 0;
+  return o;
+}
+
 Check check_against_online_qp(const mpc::ParametricQp& qp, const ExplicitSolution& sol, const Vector& lo,
                               const Vector& hi, int samples, unsigned seed) {
   Check out;
@@ -149,13 +160,7 @@ TEST(Mpqp, RegionLimitIsAStatus) {
 TEST(Mpqp, RandomProblemsMatchOnlineQp) {
   long feasible = 0, infeasible = 0;
   for (unsigned seed = 1; seed <= 12; ++seed) {
-    testing::RandomMpqpOptions o;
-    o.n = 2 + static_cast<int>(seed % 4);
-    o.m = 6 + static_cast<int>(seed % 5) * 3;
-    o.p = 1 + static_cast<int>(seed % 3);
-    o.margin = seed % 2 ? 0.05 : 0.5;
-    o.degenerate = seed % 3 == 0;
-    const auto qp = testing::random_mpqp(seed, o);
+    const auto qp = testing::random_mpqp(seed, mixed_options(seed));
     const auto sol = solve_mpqp(qp);
     ASSERT_EQ(sol.status, MpqpStatus::solved) << "seed " << seed;
     const auto c = check_against_online_qp(qp, sol, qp.theta_lb, qp.theta_ub, 10000, seed);
@@ -274,13 +279,7 @@ namespace {
 TEST(Mpqp, FacetAdjacencyFindsTheExhaustivePartition) {
   std::vector<mpc::ParametricQp> problems;
   for (unsigned seed = 1; seed <= 12; ++seed) {
-    testing::RandomMpqpOptions o;
-    o.n = 2 + static_cast<int>(seed % 4);
-    o.m = 6 + static_cast<int>(seed % 5) * 3;
-    o.p = 1 + static_cast<int>(seed % 3);
-    o.margin = seed % 2 ? 0.05 : 0.5;
-    o.degenerate = seed % 3 == 0;
-    problems.push_back(testing::random_mpqp(seed, o));
+    problems.push_back(testing::random_mpqp(seed, mixed_options(seed)));
   }
   for (unsigned seed = 100; seed < 110; ++seed)
     problems.push_back(
