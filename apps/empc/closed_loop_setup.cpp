@@ -3,6 +3,9 @@
 #include <cmath>
 #include <cstdio>
 
+#include <fmt/format.h>
+
+#include "empc/core/error.hpp"
 #include "empc/io/setup.hpp"
 #include "empc/mpqp/mpqp_solver.hpp"
 
@@ -24,8 +27,25 @@ nlohmann::ordered_json metrics_json(const sim::Metrics& m) {
 }
 
 explicit_::SolutionFile explicit_solution(const io::Spec& spec, const std::string& solution_path) {
-  if (!solution_path.empty()) return explicit_::load_solution(solution_path);
   const auto cm = mpc::condense(spec.mpc);
+  if (!solution_path.empty()) {
+    // A law made for another plant or parameter layout would be evaluated on the wrong parameters.
+    explicit_::SolutionFile f = explicit_::load_solution(solution_path);
+    if (f.kind != "mpc") return f;  // make_explicit_mpc names the problem
+    const auto& a = f.layout;
+    const auto& b = cm.layout;
+    if (a.nx != b.nx || a.nu_prev != b.nu_prev || a.nr != b.nr || f.n_output != cm.nu)
+      throw InputError(solution_path, "layout",
+                       fmt::format("the solution was made for {} states, {} previous inputs, {} references and {} "
+                                   "inputs; the spec {} has {}, {}, {} and {}",
+                                   a.nx, a.nu_prev, a.nr, f.n_output, spec.path, b.nx, b.nu_prev, b.nr, cm.nu));
+    if (std::abs(f.dt - spec.discrete.dt) > 1e-9 * spec.discrete.dt)
+      throw InputError(solution_path, "dt",
+                       fmt::format("the solution was made at dt = {} s, the spec {} samples at {} s (solve the spec "
+                                   "at this sampling time, or pass --set model.dt={} / --period {})",
+                                   f.dt, spec.path, spec.discrete.dt, f.dt, f.dt));
+    return f;
+  }
   mpqp::MpqpSettings s;
   s.time_limit = spec.explicit_solver.time_limit;
   s.region_limit = spec.explicit_solver.region_limit;

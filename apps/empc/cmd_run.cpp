@@ -109,21 +109,6 @@ std::string scheduling_text(const sim::SchedulingReport& s, const RunOptions& o,
   return t;
 }
 
-/// Checks that a solution file fits the spec's loop: period, states, inputs, references.
-void check_solution(const explicit_::SolutionFile& f, const std::string& path, const io::Spec& spec, double period) {
-  if (f.kind == "mpc" && std::abs(f.dt - period) > 1e-12 * period)
-    throw InputError(path, "dt",
-                     fmt::format("the solution was made at dt = {} s, the run's period is {} s (solve the spec with "
-                                 "--set model.dt={} or run with --period {})",
-                                 f.dt, period, format_double(period), format_double(f.dt)));
-  const Index nx = spec.discrete.nx(), nu = spec.discrete.nu(), nr = io::tracked_count(spec);
-  if (f.kind == "mpc" &&
-      (f.layout.nx != nx || f.n_output != nu || f.layout.nu_prev > nu || (f.layout.r_offset >= 0 && f.layout.nr > nr)))
-    throw Error(
-        fmt::format("{}: the solution has {} states, {} inputs and {} references, the spec {} has {}, {} and {}", path,
-                    f.layout.nx, f.n_output, f.layout.nr, spec.path, nx, nu, nr));
-}
-
 void print_progress(const sim::RealtimeProgress& p) {
   const bool tty = ::isatty(2) != 0;
   std::fprintf(stderr, "%srun: %ld of %ld periods, %ld deadline misses, %.0f s%s", tty ? "\r" : "", p.release,
@@ -178,7 +163,6 @@ int run_run(const RunOptions& o) {
   long regions = -1;
   if (o.controller == "explicit") {
     const explicit_::SolutionFile file = explicit_solution(spec, o.solution);
-    if (!o.solution.empty()) check_solution(file, o.solution, spec, period);
     regions = static_cast<long>(file.solution.regions.size());
     controller = io::make_explicit_mpc(file);
   } else {

@@ -146,3 +146,23 @@ TEST(Run, SolutionAtAnotherSamplingTimeIsRefused) {
 
 }  // namespace
 }  // namespace empc::cli_test
+
+namespace empc::cli_test {
+namespace {
+
+// simulate (like run) refuses a law made for another plant: the double integrator's solution has 2
+// states and no previous input, the flexible joint's spec 4 states and u_prev.
+TEST(Simulate, SolutionForAnotherPlantIsRefused) {
+  const auto sol = scratch_dir() / "simulate_di.solution";
+  const std::string di = std::string(EMPC_SOURCE_DIR) + "/examples/double_integrator.toml";
+  ASSERT_EQ(run_cli({"solve", di, "--set", "mpc.horizon=2", "-o", sol.string()}).status, 0);
+  const CliResult r = run_cli(
+      {"simulate", kFlexibleJoint, "--controller", "explicit", "--solution", sol.string(), "--duration", "0.1"});
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_EQ(r.err.rfind("empc: error: " + sol.string() + ": layout: the solution was made for 2 states", 0), 0u)
+      << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+}
+
+}  // namespace
+}  // namespace empc::cli_test
