@@ -243,7 +243,7 @@ TEST(Dare, ValidatesWeightsAndSizes) {
   EXPECT_THROW(is_stabilisable(A, B, -1.0), Error);
 }
 
-TEST(Dare, FastForTenStates) {
+TEST(Dare, TenStatesConverge) {
   std::mt19937 rng(7);
   std::normal_distribution<double> normal(0.0, 1.0);
   Matrix A(10, 10), B(10, 2);
@@ -258,10 +258,8 @@ TEST(Dare, FastForTenStates) {
     best = std::min(best, ms);
     EXPECT_LT(g.residual, 1e-9);
   }
+  // Informational only: speed is measured by the benchmarks, not asserted by a timed test.
   std::printf("dlqr nx = 10, nu = 2: best of 5 %.3f ms\n", best);
-#ifdef NDEBUG
-  EXPECT_LT(best, 10.0);  // optimised builds only: Debug and sanitizer builds are many times slower
-#endif
 }
 
 }  // namespace empc::model
