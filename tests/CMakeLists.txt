@@ -28,8 +28,12 @@ if(cli_tests)
   gtest_discover_tests(empc_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli)
 endif()
 
-# The installed package works for a consumer project (find_package(empc), empc::empc).
-add_test(NAME install_consumer
-  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBUILD_DIR=${PROJECT_BINARY_DIR}
-          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run.cmake)
-set_tests_properties(install_consumer PROPERTIES LABELS install TIMEOUT 600)
+# The installed package works for a consumer project (find_package(empc), empc::empc). Not in the
+# sanitizer build: its instrumented library needs the sanitizer runtime, which a plain consumer does
+# not link; the packaging is the same in every build.
+if(NOT EMPC_SANITIZE)
+  add_test(NAME install_consumer
+    COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+            -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run.cmake)
+  set_tests_properties(install_consumer PROPERTIES LABELS install TIMEOUT 600)
+endif()
