@@ -4,14 +4,20 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <gtest/gtest.h>
+
 #include <cstdlib>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <nlohmann/json.hpp>
 #include <vector>
 
 namespace empc::cli_test {
+
+inline const std::string kFlexibleJoint = std::string(EMPC_SOURCE_DIR) + "/examples/flexible_joint.toml";
 
 struct CliResult {
   int status = -1;  ///< exit status, or 128 + signal when the process was killed by a signal
@@ -85,6 +91,16 @@ inline std::string bad_file(const std::string& name) {
   std::string path(EMPC_SOURCE_DIR);
   path.append("/tests/data/bad/").append(name);
   return path;
+}
+
+/// stdout parsed as JSON (a test failure, and null, when it is not).
+inline nlohmann::json parse_json(const CliResult& r) {
+  try {
+    return nlohmann::json::parse(r.out);
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "stdout is not JSON: " << r.out << "\nstderr: " << r.err;
+    return {};
+  }
 }
 
 }  // namespace empc::cli_test

@@ -25,8 +25,6 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-const std::string kFlexibleJoint = std::string(EMPC_SOURCE_DIR) + "/examples/flexible_joint.toml";
-
 json read_json(const fs::path& p) {
   try {
     return json::parse(slurp(p));

@@ -19,17 +19,6 @@
 namespace empc::cli_test {
 namespace {
 
-const std::string kFlexibleJoint = std::string(EMPC_SOURCE_DIR) + "/examples/flexible_joint.toml";
-
-nlohmann::json parse_json(const CliResult& r) {
-  try {
-    return nlohmann::json::parse(r.out);
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "stdout is not JSON: " << r.out << "\nstderr: " << r.err;
-    return {};
-  }
-}
-
 std::vector<std::vector<double>> parse_rows(const std::string& out, std::vector<bool>& infeasible) {
   std::vector<std::vector<double>> rows;
   std::istringstream in(out);

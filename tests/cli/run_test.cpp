@@ -14,17 +14,6 @@
 namespace empc::cli_test {
 namespace {
 
-const std::string kFlexibleJoint = std::string(EMPC_SOURCE_DIR) + "/examples/flexible_joint.toml";
-
-nlohmann::json parse_json(const CliResult& r) {
-  try {
-    return nlohmann::json::parse(r.out);
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "stdout is not JSON: " << r.out << "\nstderr: " << r.err;
-    return {};
-  }
-}
-
 void expect_stats(const nlohmann::json& s, const char* what) {
   ASSERT_TRUE(s.is_object()) << what;
   for (const char* k : {"samples", "min", "median", "p99", "max", "mean"}) EXPECT_TRUE(s.contains(k)) << what << k;
