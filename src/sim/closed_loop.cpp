@@ -10,6 +10,7 @@
 
 #include "empc/core/atomic_file.hpp"
 #include "empc/core/error.hpp"
+#include "sim/applied_input.hpp"
 
 namespace empc::sim {
 
@@ -66,7 +67,6 @@ Trace simulate(Plant& plant, Sensor& sensor, Controller& controller, const Refer
   const Vector x0 = settings.x0.size() > 0 ? settings.x0 : Vector::Zero(nx);
   Vector u_prev = settings.u0.size() > 0 ? settings.u0 : Vector::Zero(nu);
   const Matrix C = settings.C.size() > 0 ? settings.C : Matrix::Identity(nx, nx);
-  const bool has_min = settings.u_min.size() > 0, has_max = settings.u_max.size() > 0;
   const auto steps = static_cast<std::size_t>(std::llround(settings.duration / settings.dt));
 
   plant.reset(x0);
@@ -103,17 +103,7 @@ Trace simulate(Plant& plant, Sensor& sensor, Controller& controller, const Refer
     const auto start = std::chrono::steady_clock::now();
     ControlStatus status = controller.compute(x_hat, u_prev, r, u);
     const auto stop = std::chrono::steady_clock::now();
-    if (u.size() != nu)
-      throw Error(
-          fmt::format("simulate: controller '{}' returned {} inputs, expected {}", controller.name(), u.size(), nu));
-    if (!u.allFinite()) {  // a numerical failure: hold the previous input (clipped below)
-      status = ControlStatus::failed;
-      u = u_prev;
-    }
-    for (Index i = 0; i < nu; ++i) {
-      if (has_min) u[i] = std::max(u[i], settings.u_min[i]);
-      if (has_max) u[i] = std::min(u[i], settings.u_max[i]);
-    }
+    status = applied_input(status, controller, u_prev, settings, "simulate", u);
     tr.u.push_back(u);
     tr.status.push_back(static_cast<int>(status));
     tr.compute_ns.push_back(

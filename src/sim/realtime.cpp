@@ -15,6 +15,7 @@
 
 #include "empc/core/atomic_file.hpp"
 #include "empc/core/error.hpp"
+#include "sim/applied_input.hpp"
 #include "empc/explicit/timing.hpp"
 
 namespace empc::sim {
@@ -182,7 +183,6 @@ RealtimeReport run_realtime(Plant& plant, Sensor& sensor, Controller& controller
   const Vector x0 = settings.x0.size() > 0 ? settings.x0 : Vector::Zero(nx);
   Vector u_prev = settings.u0.size() > 0 ? settings.u0 : Vector::Zero(nu);
   const Matrix C = settings.C.size() > 0 ? settings.C : Matrix::Identity(nx, nx);
-  const bool has_min = settings.u_min.size() > 0, has_max = settings.u_max.size() > 0;
   Vector x_hat = Vector::Zero(nx);
   Vector r(nr);
   Vector u = Vector::Zero(nu);
@@ -233,17 +233,7 @@ RealtimeReport run_realtime(Plant& plant, Sensor& sensor, Controller& controller
       r.setConstant(rk);
       sensor.measure(x, x_hat);
       ControlStatus status = controller.compute(x_hat, u_prev, r, u);
-      if (u.size() != nu)
-        throw Error(fmt::format("run_realtime: controller '{}' returned {} inputs, expected {}", controller.name(),
-                                u.size(), nu));
-      if (!u.allFinite()) {  // a numerical failure: hold the previous input (clipped below)
-        status = ControlStatus::failed;
-        u = u_prev;
-      }
-      for (Index i = 0; i < nu; ++i) {
-        if (has_min) u[i] = std::max(u[i], settings.u_min[i]);
-        if (has_max) u[i] = std::min(u[i], settings.u_max[i]);
-      }
+      status = applied_input(status, controller, u_prev, settings, "run_realtime", u);
       const std::int64_t computed = now_ns();
 
       if (options.record_trace) {
