@@ -259,15 +259,68 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
               fmt::format("codegen: tree node {} has child {}, out of range ({} nodes, {} leaves)", i, c, n_nodes,
                           n_leaves));
   }
-  Index n_leaf_entries = 0, max_leaf = 0;
+  require(tree.leaf_law.empty() || static_cast<Index>(tree.leaf_law.size()) == n_leaves,
+          "codegen: tree: leaf_law must be empty or have one entry per leaf");
+  require(tree.leaf_checks.empty() || static_cast<Index>(tree.leaf_checks.size()) == n_leaves,
+          "codegen: tree: leaf_checks must be empty or have one entry per leaf");
+  bool has_law_leaves = false;
   for (Index l = 0; l < n_leaves; ++l) {
-    const auto& list = tree.leaf_regions[static_cast<std::size_t>(l)];
+    const auto lu = static_cast<std::size_t>(l);
+    const auto& list = tree.leaf_regions[lu];
     for (int r : list)
       require(r >= 0 && r < n_regions,
               fmt::format("codegen: tree leaf {} lists region {}, the controller has {}", l, r, n_regions));
+    if (!tree.is_law_leaf(l)) continue;
+    has_law_leaves = true;
+    require(
+        tree.leaf_law[lu] < n_regions && list.empty(),
+        fmt::format("codegen: tree leaf {}: a law leaf needs a law region below {} and no region list", l, n_regions));
+    if (lu < tree.leaf_checks.size())
+      for (int code : tree.leaf_checks[lu])
+        require(code >= 0 && code / 2 < n_tree_hp,
+                fmt::format("codegen: tree leaf {} checks hyperplane code {}, the tree has {} hyperplanes", l, code,
+                            n_tree_hp));
+  }
+  // The regions of the tables. Without law leaves: every region, in order. With law leaves: the
+  // regions that region leaves list, and one pseudo-region per law leaf (its boundary checks as rows,
+  // its law), so that the generated evaluation is the same for both kinds of leaf.
+  struct Emitted {
+    Index region = -1;  // >= 0: a region of the controller
+    Index leaf = -1;    // >= 0: the pseudo-region of a law leaf
+  };
+  std::vector<Emitted> emitted;
+  std::vector<Index> emitted_of(static_cast<std::size_t>(n_regions), -1);
+  std::vector<std::vector<std::int64_t>> leaf_lists(static_cast<std::size_t>(n_leaves));
+  if (!has_law_leaves) {
+    for (Index r = 0; r < n_regions; ++r) {
+      emitted_of[static_cast<std::size_t>(r)] = r;
+      emitted.push_back({r, -1});
+    }
+  }
+  for (Index l = 0; l < n_leaves; ++l) {
+    const auto lu = static_cast<std::size_t>(l);
+    if (tree.is_law_leaf(l)) {
+      leaf_lists[lu].push_back(static_cast<std::int64_t>(emitted.size()));
+      emitted.push_back({-1, l});
+      continue;
+    }
+    for (int r : tree.leaf_regions[lu]) {
+      auto& e = emitted_of[static_cast<std::size_t>(r)];
+      if (e < 0) {
+        e = static_cast<Index>(emitted.size());
+        emitted.push_back({r, -1});
+      }
+      leaf_lists[lu].push_back(e);
+    }
+  }
+  Index n_leaf_entries = 0, max_leaf = 0;
+  for (const auto& list : leaf_lists) {
     n_leaf_entries += static_cast<Index>(list.size());
     max_leaf = std::max(max_leaf, static_cast<Index>(list.size()));
   }
+  const auto n_tables_regions = static_cast<Index>(emitted.size());
+  Index n_law_leaves = 0;
+  for (Index l = 0; l < n_leaves; ++l) n_law_leaves += tree.is_law_leaf(l) ? 1 : 0;
   // Longest path from the root (Kahn's order over the internal nodes; a cycle leaves nodes unordered).
   Index depth = 0;
   if (n_nodes > 0) {
@@ -302,19 +355,36 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
   const auto& start = law.start_table();
   const auto& L = law.law_table();
   const auto pu = static_cast<std::size_t>(p), wu = static_cast<std::size_t>(q * (p + 1));
-  for (Index r = 0; r < n_regions; ++r) {
-    const auto ru = static_cast<std::size_t>(r);
-    for (Index i = start[ru]; i < start[ru + 1]; ++i) {
-      const auto iu = static_cast<std::size_t>(i);
-      std::vector<double> row(pu + 1);
-      const std::string what = fmt::format("region {} row {}", r, i - start[ru]);
-      for (std::size_t j = 0; j < pu; ++j) row[j] = lit.rounded(E[iu * pu + j], what);
-      row[pu] = lit.rounded(e[iu], what);
-      region_rows.push_back(hyperplanes.add(std::move(row)));
+  for (const Emitted& em : emitted) {
+    if (em.region >= 0) {
+      const auto ru = static_cast<std::size_t>(em.region);
+      for (Index i = start[ru]; i < start[ru + 1]; ++i) {
+        const auto iu = static_cast<std::size_t>(i);
+        std::vector<double> row(pu + 1);
+        const std::string what = fmt::format("region {} row {}", em.region, i - start[ru]);
+        for (std::size_t j = 0; j < pu; ++j) row[j] = lit.rounded(E[iu * pu + j], what);
+        row[pu] = lit.rounded(e[iu], what);
+        region_rows.push_back(hyperplanes.add(std::move(row)));
+      }
+    } else {
+      const auto lu = static_cast<std::size_t>(em.leaf);
+      if (lu < tree.leaf_checks.size())
+        for (int code : tree.leaf_checks[lu]) {
+          const Index hp = code / 2;
+          const double sg = (code & 1) ? -1.0 : 1.0;
+          std::vector<double> row(pu + 1);
+          const std::string what = fmt::format("tree hyperplane {}", hp);
+          for (Index j = 0; j < p; ++j)
+            row[static_cast<std::size_t>(j)] = lit.rounded(sg * tree.hyperplanes(hp, j), what);
+          row[pu] = lit.rounded(sg * tree.offsets(hp), what);
+          region_rows.push_back(hyperplanes.add(std::move(row)));
+        }
     }
     region_start.push_back(static_cast<std::int64_t>(region_rows.size()));
+    const auto ru =
+        static_cast<std::size_t>(em.region >= 0 ? em.region : tree.leaf_law[static_cast<std::size_t>(em.leaf)]);
     std::vector<double> coeffs(wu);
-    const std::string what = fmt::format("region {} law", r);
+    const std::string what = fmt::format("region {} law", ru);
     for (std::size_t k = 0; k < wu; ++k) coeffs[k] = lit.rounded(L[ru * wu + k], what);
     region_law.push_back(laws.add(std::move(coeffs)));
   }
@@ -339,8 +409,8 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
       dst->push_back(c >= 0 ? c : n_nodes + (-(static_cast<std::int64_t>(c) + 1)));
   }
   std::vector<std::int64_t> leaf_start{0}, leaf_regions;
-  for (const auto& list : tree.leaf_regions) {
-    for (int r : list) leaf_regions.push_back(r);
+  for (const auto& list : leaf_lists) {
+    for (std::int64_t r : list) leaf_regions.push_back(r);
     leaf_start.push_back(static_cast<std::int64_t>(leaf_regions.size()));
   }
   const auto n_hp = static_cast<Index>(hyperplanes.rows().size());
@@ -374,7 +444,7 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
   auto& st = out.stats;
   st.n_parameter = p;
   st.n_output = q;
-  st.n_regions = n_regions;
+  st.n_regions = n_tables_regions;
   st.n_region_rows = static_cast<Index>(region_rows.size());
   st.n_hyperplanes = n_hp;
   st.n_laws = n_laws;
@@ -390,6 +460,9 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
   const std::string real_t = prefix + "_real", index_t = prefix + "_index";
   const std::string banner = fmt::format("/* generated by empc {} from {}, {} regions; do not edit */\n", kEmpcVersion,
                                          comment_safe(options.source), n_regions);
+  const std::string region_note = has_law_leaves ? fmt::format(" /* {} of the {} regions, and one per law leaf */",
+                                                               n_tables_regions - n_law_leaves, n_regions)
+                                                 : std::string();
   auto param_name = [&](Index j) {
     return j < static_cast<Index>(options.parameter_names.size()) ? options.parameter_names[static_cast<std::size_t>(j)]
                                                                   : fmt::format("theta{}", j + 1);
@@ -413,7 +486,7 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
   h += "] */\n";
   h += fmt::format("#define {}_N_PARAMETER {}\n", P, p);
   h += fmt::format("#define {}_N_OUTPUT {}\n", P, q);
-  h += fmt::format("#define {}_N_REGIONS {}\n", P, n_regions);
+  h += fmt::format("#define {}_N_REGIONS {}{}\n", P, n_tables_regions, region_note);
   h += fmt::format("#define {}_N_LAWS {} /* distinct laws */\n", P, n_laws);
   h += fmt::format("#define {}_N_HYPERPLANES {} /* distinct hyperplanes (regions and tree) */\n", P, n_hp);
   h += fmt::format("#define {}_N_REGION_ROWS {} /* half-spaces of all regions */\n", P, region_rows.size());

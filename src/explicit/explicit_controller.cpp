@@ -9,7 +9,7 @@
 namespace empc::explicit_ {
 
 ExplicitController::ExplicitController(const mpqp::ExplicitSolution& solution, Index n_output)
-    : p_(solution.p), q_(n_output) {
+    : p_(solution.p), q_(n_output), complete_(mpqp::complete(solution.status)) {
   require(n_output >= 1 && n_output <= solution.n, "ExplicitController: n_output must be between 1 and n");
   start_.push_back(0);
   for (const auto& r : solution.regions) {
@@ -153,6 +153,19 @@ void ExplicitController::set_search_tree(SearchTree tree) {
   }
   for (const auto& leaf : tree.leaf_regions)
     for (int r : leaf) require(r >= 0 && r < n_regions(), "set_search_tree: leaf region out of range");
+  require(tree.leaf_law.empty() || static_cast<Index>(tree.leaf_law.size()) == leaves,
+          "set_search_tree: leaf_law must be empty or have one entry per leaf");
+  require(tree.leaf_checks.empty() || static_cast<Index>(tree.leaf_checks.size()) == leaves,
+          "set_search_tree: leaf_checks must be empty or have one entry per leaf");
+  for (Index l = 0; l < leaves; ++l) {
+    const auto lu = static_cast<std::size_t>(l);
+    if (!tree.is_law_leaf(l)) continue;
+    require(tree.leaf_law[lu] < n_regions(), "set_search_tree: leaf law region out of range");
+    require(tree.leaf_regions[lu].empty(), "set_search_tree: a law leaf lists no regions");
+    if (lu < tree.leaf_checks.size())
+      for (int code : tree.leaf_checks[lu])
+        require(code >= 0 && code / 2 < h, "set_search_tree: leaf check out of range");
+  }
 
   tree_planes_.clear();
   for (Index i = 0; i < h; ++i) {
@@ -171,6 +184,18 @@ void ExplicitController::set_search_tree(SearchTree tree) {
   for (const auto& leaf : tree.leaf_regions) {
     leaf_list_.insert(leaf_list_.end(), leaf.begin(), leaf.end());
     leaf_start_.push_back(static_cast<int>(leaf_list_.size()));
+  }
+  leaf_law_.assign(static_cast<std::size_t>(leaves), -1);
+  check_start_.assign(1, 0);
+  check_list_.clear();
+  for (Index l = 0; l < leaves; ++l) {
+    const auto lu = static_cast<std::size_t>(l);
+    if (tree.is_law_leaf(l)) {
+      leaf_law_[lu] = tree.leaf_law[lu];
+      if (lu < tree.leaf_checks.size())
+        check_list_.insert(check_list_.end(), tree.leaf_checks[lu].begin(), tree.leaf_checks[lu].end());
+    }
+    check_start_.push_back(static_cast<int>(check_list_.size()));
   }
   tree_ = std::move(tree);
   has_tree_ = true;
@@ -198,6 +223,18 @@ int ExplicitController::locate_tree(const double* theta) const {
     }
   }
   const auto lu = static_cast<std::size_t>(leaf);
+  if (leaf_law_[lu] >= 0) {
+    const std::size_t w = static_cast<std::size_t>(p_ + 1);
+    for (int i = check_start_[lu]; i < check_start_[lu + 1]; ++i) {
+      const int code = check_list_[static_cast<std::size_t>(i)];
+      const double* plane = tree_planes_.data() + static_cast<std::size_t>(code >> 1) * w;
+      double s = 0;
+      for (Index j = 0; j < p_; ++j) s += plane[j] * theta[j];
+      const bool holds = (code & 1) ? s >= plane[p_] - tol_ : s <= plane[p_] + tol_;
+      if (!holds) return -1;  // NaN: not inside
+    }
+    return leaf_law_[lu];
+  }
   for (int i = leaf_start_[lu]; i < leaf_start_[lu + 1]; ++i) {
     const int r = leaf_list_[static_cast<std::size_t>(i)];
     if (contains(r, theta)) return r;
@@ -296,6 +333,8 @@ EvaluationCost ExplicitController::tree_cost() const {
   EvaluationCost c;
   c.law_multiply_adds = static_cast<long>(q_ * p_);
   const auto leaf_rows = [&](int leaf) {
+    const auto lu = static_cast<std::size_t>(leaf);
+    if (leaf_law_[lu] >= 0) return static_cast<long>(check_start_[lu + 1] - check_start_[lu]);
     long rows = 0;
     for (int r : tree_.leaf_regions[static_cast<std::size_t>(leaf)]) rows += static_cast<long>(region_rows(r));
     return rows;
@@ -342,7 +381,8 @@ Footprint ExplicitController::tree_footprint() const {
   Footprint f;
   if (!has_tree_) return f;
   f.reals = static_cast<long>(tree_planes_.size());
-  f.indices = static_cast<long>(tree_nodes_.size() + leaf_start_.size() + leaf_list_.size());
+  f.indices = static_cast<long>(tree_nodes_.size() + leaf_start_.size() + leaf_list_.size() + leaf_law_.size() +
+                                check_start_.size() + check_list_.size());
   return f;
 }
 

@@ -1,16 +1,29 @@
-// Construction of the binary search tree (Tondel, Johansen and Bemporad 2003), see search_tree.hpp.
+// Construction of the binary search tree (Tondel, Johansen and Bemporad 2003) with law leaves, see
+// search_tree.hpp and build_search_tree.
 //
-// Every region is summarised offline by its bounding box and a few support points (the LP
-// maximisers along +-each axis, which are vertices of the region). A region's side of a hyperplane
-// a'theta <= b is then: exactly one side when its box is on one side; "both" for sure when two of its
-// points are strictly on opposite sides; otherwise unknown, settled by LP (min and max of a'theta over
-// the region) for the chosen hyperplane only. The hyperplane of a node is chosen among (a subset of)
-// its regions' facet hyperplanes to minimise the larger child, scored with the cheap tests.
+// A node is a cell C (the half-spaces on its path) and the parts R n C of the regions R that meet C
+// with an interior. Every part carries points inside it (witnesses): at the root the Chebyshev
+// centre and the LP maximisers along +-each axis, further down the parent's witnesses that lie on
+// the child's side plus the maximisers of the LPs that proved a part straddles. The side of a part
+// with respect to a hyperplane h is
+//   * known exactly when R has a row on h, or R's bounding box lies on one side of h;
+//   * "both" for sure when two witnesses lie strictly on opposite sides;
+//   * otherwise estimated from the witnesses while scoring, and settled by one or two LPs over R n C
+//     for the shortlisted hyperplanes (an LP that finds the part crossing h adds a witness).
+// The children receive exactly the parts that meet them with an interior (up to the tolerance).
+//
+// A leaf with one law needs, for a complete partition, only the rows of the feasible set's boundary
+// that cross its cell: if theta is in the cell and satisfies them, theta is in the feasible set (a
+// segment from a feasible point of the cell to an infeasible one would leave the feasible set
+// through a boundary facet inside the cell, whose row theta violates), hence in a region of that law.
+// A boundary row is a region row whose neighbour is unknown and beyond whose facet (just past an
+// interior point of it) no region lies; a leaf keeps the rows whose facet its parts reach.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <map>
-#include <unordered_map>
 #include <numeric>
+#include <set>
 
 #include "empc/core/error.hpp"
 #include "empc/explicit/explicit_controller.hpp"
@@ -20,35 +33,59 @@ namespace empc::explicit_ {
 namespace {
 
 enum Side : int { side_true = 1, side_false = 2, side_both = 3 };
-constexpr int kShortlist = 2;  // candidates settled exactly per node
 
-struct RegionSummary {
-  Matrix E;
-  Vector e;
-  Vector lo, hi;                    // bounding box (+-inf when unbounded)
-  std::vector<Vector> points;       // support points inside the region
-  std::vector<double> flat_points;  // the same, p each
-  Vector center, half;              // box centre and half-widths
-  std::vector<int> planes;          // ids of its facet hyperplanes
-  std::vector<int> plane_sign;      // +1: the row is a'x <= b of the plane, -1: a'x >= b
+struct Plane {
+  Vector a;  // unit norm, first non-zero entry positive
+  double b = 0;
+};
+
+struct RegionData {
+  std::vector<int> plane;         // per row: plane id
+  std::vector<signed char> sign;  // per row: +1 the row is a'x <= b, -1 it is a'x >= b
+  std::vector<char> boundary;     // per row: on the boundary of the union of the regions
+  std::vector<char> law_change;   // per row: the law may change across it (a split candidate)
+  int law = 0;
+  Vector lo, hi;               // bounding box
+  std::vector<double> points;  // witnesses inside the region (p each)
+};
+
+// A region's part in a node's cell.
+struct Part {
+  int region = 0;
+  std::vector<double> points;  // witnesses inside R n C (p each, within the tolerance)
+  Matrix A;                    // R's rows and the cell's rows (built on first use)
+  Vector b;
+};
+
+struct Classified {
+  int side = 0;
+  bool exact = false;
+  std::vector<double> extra_true, extra_false;  // new witnesses (p each) found by LP
 };
 
 class Builder {
 public:
-  Builder(const ExplicitController& law, const TreeSettings& s) : law_(law), s_(s), p_(law.n_parameter()) {}
+  Builder(const ExplicitController& law, const TreeSettings& s) : law_(law), s_(s), p_(law.n_parameter()) {
+    boundary_mode_ = s.leaf_check == LeafCheck::boundary || (s.leaf_check == LeafCheck::automatic && law.complete());
+  }
 
-  SearchTree run() {
-    summarise();
+  SearchTree run(TreeReport* report) {
+    const auto t0 = std::chrono::steady_clock::now();
+    prepare();
     tree_.p = p_;
-    tree_.hyperplanes.resize(static_cast<Index>(planes_.size()), p_);
-    tree_.offsets.resize(static_cast<Index>(planes_.size()));
-    std::vector<int> all(static_cast<std::size_t>(law_.n_regions()));
-    std::iota(all.begin(), all.end(), 0);
-    mark_.assign(planes_.size(), 0);
     used_.assign(planes_.size(), -1);
-    const int root = build(all, 0);
+    on_path_.assign(planes_.size(), 0);
+    law_stamp_true_.assign(static_cast<std::size_t>(n_laws_), 0);
+    law_stamp_false_.assign(static_cast<std::size_t>(n_laws_), 0);
+    weight_.assign(planes_.size(), 0);
+    std::vector<Part> parts;
+    for (int r = 0; r < law_.n_regions(); ++r) {
+      const auto& rd = regions_[static_cast<std::size_t>(r)];
+      if (rd.points.empty()) continue;  // no interior (cannot hold a parameter robustly)
+      parts.push_back({r, rd.points, Matrix(), Vector()});
+    }
+    const int root = build(parts, 0);
     if (root < 0) tree_.single_leaf = -(root + 1);
-    // Keep only the hyperplanes that nodes use, renumbered.
     Matrix H(static_cast<Index>(used_order_.size()), p_);
     Vector b(static_cast<Index>(used_order_.size()));
     for (std::size_t i = 0; i < used_order_.size(); ++i) {
@@ -58,147 +95,315 @@ public:
     }
     tree_.hyperplanes = std::move(H);
     tree_.offsets = std::move(b);
+    if (report) {
+      report->nodes = static_cast<long>(tree_.n_nodes());
+      report->leaves = static_cast<long>(tree_.n_leaves());
+      report->law_leaves = law_leaves_;
+      report->region_leaves = region_leaves_;
+      report->outside_leaves = outside_leaves_;
+      report->laws = n_laws_;
+      report->planes = n_planes_;
+      report->law_change_planes = n_change_planes_;
+      report->lps = lps_;
+      report->depth = max_depth_seen_;
+      report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    }
     return std::move(tree_);
   }
 
 private:
-  struct Plane {
-    Vector a;
-    double b;
-  };
-
-  void summarise() {
+  // ---- Preparation: planes, laws, boxes, witnesses, boundary rows.
+  void prepare() {
     const Index R = law_.n_regions();
     const auto& E = law_.E_table();
     const auto& e = law_.e_table();
     const auto& start = law_.start_table();
-    std::map<std::vector<long long>, int> index;
+    const auto pu = static_cast<std::size_t>(p_);
+    std::map<std::vector<long long>, int> plane_index;
+    std::map<std::vector<long long>, std::vector<int>> law_index;  // rounded law -> law ids
+    std::vector<int> law_rep;                                      // law id -> first region
     regions_.resize(static_cast<std::size_t>(R));
     for (Index r = 0; r < R; ++r) {
-      auto& rs = regions_[static_cast<std::size_t>(r)];
+      auto& rd = regions_[static_cast<std::size_t>(r)];
       const Index rows = law_.region_rows(static_cast<int>(r));
-      rs.E.resize(rows, p_);
-      rs.e.resize(rows);
+      const auto s0 = static_cast<std::size_t>(start[static_cast<std::size_t>(r)]);
       for (Index i = 0; i < rows; ++i) {
-        const auto gi = static_cast<std::size_t>(start[static_cast<std::size_t>(r)] + i);
-        for (Index j = 0; j < p_; ++j) rs.E(i, j) = E[gi * static_cast<std::size_t>(p_) + static_cast<std::size_t>(j)];
-        rs.e(i) = e[gi];
-        // Canonical hyperplane: unit norm, first non-zero entry positive.
-        Vector a = rs.E.row(i).transpose();
-        double bb = rs.e(i);
+        const std::size_t gi = s0 + static_cast<std::size_t>(i);
+        Vector a = Eigen::Map<const Vector>(E.data() + gi * pu, p_);
+        double bb = e[gi];
         const double nrm = a.norm();
-        if (!(nrm > 0)) continue;
-        a /= nrm;
-        bb /= nrm;
-        Index first = 0;
-        while (first < p_ && std::abs(a(first)) < 1e-12) ++first;
-        if (first < p_ && a(first) < 0) {
-          a = -a;
-          bb = -bb;
+        int id = -1;
+        signed char sg = 1;
+        if (nrm > 0) {
+          a /= nrm;
+          bb /= nrm;
+          Index first = 0;
+          while (first < p_ && std::abs(a(first)) < 1e-12) ++first;
+          if (first < p_ && a(first) < 0) {
+            a = -a;
+            bb = -bb;
+            sg = -1;
+          }
+          std::vector<long long> key(pu + 1);
+          for (Index j = 0; j < p_; ++j) key[static_cast<std::size_t>(j)] = std::llround(a(j) * 1e9);
+          key[pu] = std::llround(bb * 1e9);
+          auto [it, inserted] = plane_index.emplace(std::move(key), static_cast<int>(planes_.size()));
+          if (inserted) planes_.push_back({a, bb});
+          id = it->second;
         }
-        std::vector<long long> key(static_cast<std::size_t>(p_ + 1));
-        for (Index j = 0; j < p_; ++j) key[static_cast<std::size_t>(j)] = std::llround(a(j) * 1e9);
-        key[static_cast<std::size_t>(p_)] = std::llround(bb * 1e9);
-        auto [it, inserted] = index.emplace(std::move(key), static_cast<int>(planes_.size()));
-        if (inserted) planes_.push_back({a, bb});
-        if (std::find(rs.planes.begin(), rs.planes.end(), it->second) == rs.planes.end()) {
-          rs.planes.push_back(it->second);
-          rs.plane_sign.push_back(first < p_ && rs.E(i, first) < 0 ? -1 : 1);
-        }
+        rd.plane.push_back(id);
+        rd.sign.push_back(sg);
       }
-      rs.lo = Vector::Constant(p_, -INFINITY);
-      rs.hi = Vector::Constant(p_, INFINITY);
+      // Law id: regions with the same stored law (ExplicitController::same_law) share one.
+      std::vector<long long> key;
+      const auto w = static_cast<std::size_t>(law_.n_output() * (p_ + 1));
+      const double* L = law_.law_table().data() + static_cast<std::size_t>(r) * w;
+      for (std::size_t k = 0; k < w; ++k) key.push_back(std::llround(L[k] * 1e6));
+      auto& ids = law_index[key];
+      rd.law = -1;
+      for (int id : ids)
+        if (law_.same_law(law_rep[static_cast<std::size_t>(id)], static_cast<int>(r))) rd.law = id;
+      if (rd.law < 0) {
+        rd.law = static_cast<int>(law_rep.size());
+        law_rep.push_back(static_cast<int>(r));
+        ids.push_back(rd.law);
+      }
+      // Box and witnesses: the Chebyshev centre and the maximisers along +-each axis.
+      const PwaRegion reg = law_.region(static_cast<int>(r));
+      rd.lo = Vector::Constant(p_, -INFINITY);
+      rd.hi = Vector::Constant(p_, INFINITY);
+      const qp::ChebyshevBall ball = qp::chebyshev_ball(reg.E, reg.e);
+      if (ball.status != qp::LpStatus::optimal || !(ball.radius > s_.tolerance)) continue;
+      rd.points.insert(rd.points.end(), ball.center.data(), ball.center.data() + p_);
       for (Index j = 0; j < p_; ++j) {
         for (int sgn : {-1, 1}) {
           Vector c = Vector::Zero(p_);
-          c(j) = -sgn;  // minimise -sgn x_j: maximise sgn x_j
-          const qp::LpResult lp = qp::solve_lp(c, rs.E, rs.e);
+          c(j) = -sgn;
+          const qp::LpResult lp = qp::solve_lp(c, reg.E, reg.e, ball.center);
+          ++lps_;
           if (lp.status != qp::LpStatus::optimal) continue;
-          if (sgn > 0)
-            rs.hi(j) = lp.x(j);
-          else
-            rs.lo(j) = lp.x(j);
-          rs.points.push_back(lp.x);
-          rs.flat_points.insert(rs.flat_points.end(), lp.x.data(), lp.x.data() + p_);
+          (sgn > 0 ? rd.hi : rd.lo)(j) = lp.x(j);
+          rd.points.insert(rd.points.end(), lp.x.data(), lp.x.data() + p_);
         }
       }
-      rs.center = 0.5 * (rs.lo + rs.hi);
-      rs.half = 0.5 * (rs.hi - rs.lo);
+    }
+    n_laws_ = static_cast<long>(law_rep.size());
+    n_planes_ = static_cast<long>(planes_.size());
+    find_boundary_rows();
+    std::set<int> change_planes;
+    for (Index r = 0; r < R; ++r) {
+      auto& rd = regions_[static_cast<std::size_t>(r)];
+      rd.law_change.assign(rd.plane.size(), 0);
+      for (std::size_t i = 0; i < rd.plane.size(); ++i) {
+        if (rd.plane[i] < 0 || rd.boundary[i]) continue;
+        const int n = law_.neighbour(static_cast<int>(r), static_cast<Index>(i));
+        rd.law_change[i] = n < 0 || regions_[static_cast<std::size_t>(n)].law != rd.law;
+        if (rd.law_change[i]) change_planes.insert(rd.plane[i]);
+      }
+    }
+    n_change_planes_ = static_cast<long>(change_planes.size());
+  }
+
+  // Region holding x (within the controller's tolerance), by box filter and sequential check.
+  bool covered(const Vector& x) const {
+    for (int r = 0; r < law_.n_regions(); ++r) {
+      const auto& rd = regions_[static_cast<std::size_t>(r)];
+      bool in_box = true;
+      for (Index j = 0; j < p_ && in_box; ++j) in_box = x(j) >= rd.lo(j) - 1e-7 && x(j) <= rd.hi(j) + 1e-7;
+      if (in_box && law_.contains(r, x.data())) return true;
+    }
+    return false;
+  }
+
+  void find_boundary_rows() {
+    for (int r = 0; r < law_.n_regions(); ++r) {
+      auto& rd = regions_[static_cast<std::size_t>(r)];
+      rd.boundary.assign(rd.plane.size(), 0);
+      if (!boundary_mode_ || rd.points.empty()) continue;
+      const PwaRegion reg = law_.region(r);
+      const Index rows = reg.E.rows();
+      for (Index i = 0; i < rows; ++i) {
+        if (law_.neighbour(r, i) >= 0 || rd.plane[static_cast<std::size_t>(i)] < 0) continue;
+        // An interior point of facet i: maximise t with a_j'x + |a_j| t <= b_j (j != i), a_i'x = b_i.
+        Matrix A = Matrix::Zero(rows + 2, p_ + 1);
+        Vector b(rows + 2);
+        for (Index j = 0; j < rows; ++j) {
+          A.row(j).head(p_) = reg.E.row(j);
+          A(j, p_) = j == i ? 0.0 : reg.E.row(j).norm();
+          b(j) = reg.e(j);
+        }
+        A.row(rows).head(p_) = -reg.E.row(i);
+        b(rows) = -reg.e(i);
+        A(rows + 1, p_) = 1.0;
+        b(rows + 1) = 1e3;
+        Vector c = Vector::Zero(p_ + 1);
+        c(p_) = -1.0;
+        const qp::LpResult lp = qp::solve_lp(c, A, b);
+        ++lps_;
+        if (lp.status != qp::LpStatus::optimal) {
+          rd.boundary[static_cast<std::size_t>(i)] = 1;  // cannot tell: checking it is always safe
+          continue;
+        }
+        const double t = lp.x(p_);
+        if (!(t > 1e-12)) continue;  // not a facet: the region's other rows bound it there
+        const Vector x = lp.x.head(p_);
+        const Vector n = reg.E.row(i).transpose() / reg.E.row(i).norm();
+        const double delta = std::min(0.5 * t, 1e-6 * std::max(1.0, x.lpNorm<Eigen::Infinity>()));
+        rd.boundary[static_cast<std::size_t>(i)] = covered(x + delta * n) ? 0 : 1;
+      }
     }
   }
 
-  // Cheap side test: exact when it returns side_true or side_false from the box, side_both for sure
-  // when from the points; 0 when unknown. `sum` receives the points' summed signed distance.
-  int cheap_side(const RegionSummary& rs, const Plane& pl, double* sum = nullptr) const {
-    const double* a = pl.a.data();
-    const double* c = rs.center.data();
-    const double* h = rs.half.data();
-    double mid = -pl.b, rad = 0;
+  // ---- Classification of parts.
+  void ensure_matrix(Part& part) const {
+    if (part.A.rows() > 0) return;
+    const PwaRegion reg = law_.region(part.region);
+    const Index rows = reg.E.rows();
+    const auto cells = static_cast<Index>(path_.size());
+    part.A.resize(rows + cells, p_);
+    part.b.resize(rows + cells);
+    part.A.topRows(rows) = reg.E;
+    part.b.head(rows) = reg.e;
+    for (Index k = 0; k < cells; ++k) {
+      const auto [pl, sg] = path_[static_cast<std::size_t>(k)];
+      const Plane& plane = planes_[static_cast<std::size_t>(pl)];
+      part.A.row(rows + k) = sg * plane.a.transpose();
+      part.b(rows + k) = sg * plane.b;
+    }
+  }
+
+  // Side known without LP or witnesses: a row of the region on the plane, or the box. 0: unknown.
+  int known_side(const Part& part, int pl) const {
+    const auto& rd = regions_[static_cast<std::size_t>(part.region)];
+    for (std::size_t i = 0; i < rd.plane.size(); ++i)
+      if (rd.plane[i] == pl) return rd.sign[i] > 0 ? side_true : side_false;
+    const Plane& plane = planes_[static_cast<std::size_t>(pl)];
+    double lo = -plane.b, hi = -plane.b;
     for (Index j = 0; j < p_; ++j) {
-      mid += a[j] * c[j];
-      rad += std::abs(a[j]) * h[j];
+      const double a = plane.a(j);
+      if (a == 0) continue;
+      lo += a * (a > 0 ? rd.lo(j) : rd.hi(j));
+      hi += a * (a > 0 ? rd.hi(j) : rd.lo(j));
     }
-    if (std::isfinite(mid) && std::isfinite(rad)) {
-      if (mid + rad <= s_.tolerance) return side_true;
-      if (mid - rad >= -s_.tolerance) return side_false;
-    }
-    bool below = false, above = false;
-    double total = 0;
-    const double* x = rs.flat_points.data();
-    for (std::size_t k = 0; k < rs.points.size(); ++k, x += p_) {
-      double v = -pl.b;
-      for (Index j = 0; j < p_; ++j) v += a[j] * x[j];
-      below = below || v < -s_.tolerance;
-      above = above || v > s_.tolerance;
-      total += v;
-    }
-    if (sum) *sum = total;
-    if (below && above) return side_both;
+    if (hi <= s_.tolerance) return side_true;  // also false for NaN / unbounded boxes
+    if (lo >= -s_.tolerance) return side_false;
     return 0;
   }
 
-  // Estimated side (for scoring): unknown counts as the side of the points.
-  int estimated_side(const RegionSummary& rs, const Plane& pl) const {
-    double sum = 0;
-    const int c = cheap_side(rs, pl, &sum);
-    if (c) return c;
-    return sum <= 0 ? side_true : side_false;
-  }
-
-  int exact_side(const RegionSummary& rs, int plane_index, const Plane& pl) const {
-    // A facet of the region lies on the plane: the region is on the side of that row.
-    for (std::size_t k = 0; k < rs.planes.size(); ++k)
-      if (rs.planes[k] == plane_index) return rs.plane_sign[k] > 0 ? side_true : side_false;
-    const int c = cheap_side(rs, pl);
-    if (c) return c;
-    const long long key =
-        static_cast<long long>(&rs - regions_.data()) * static_cast<long long>(planes_.size()) + plane_index;
-    if (auto it = cache_.find(key); it != cache_.end()) return it->second;
-    const int side = lp_side(rs, pl);
-    cache_.emplace(key, side);
-    return side;
-  }
-
-  int lp_side(const RegionSummary& rs, const Plane& pl) const {
-    // The points are all on one side (or on the plane): one LP settles whether the region crosses.
-    double sum = 0;
-    bool any_below = false;
-    for (std::size_t k = 0; k < rs.points.size(); ++k) {
-      const double v = pl.a.dot(rs.points[k]) - pl.b;
-      any_below = any_below || v < -s_.tolerance;
-      sum += v;
+  // Signed distances of the witnesses: min and max of a'x - b.
+  void witness_range(const Part& part, const Plane& plane, double& lo, double& hi) const {
+    lo = INFINITY;
+    hi = -INFINITY;
+    const double* x = part.points.data();
+    for (std::size_t k = 0; k < part.points.size(); k += static_cast<std::size_t>(p_), x += p_) {
+      double v = -plane.b;
+      for (Index j = 0; j < p_; ++j) v += plane.a(j) * x[j];
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
     }
-    const bool test_above = any_below || sum <= 0;
-    ++lps_;
-    const qp::LpResult lp = qp::solve_lp(test_above ? Vector(-pl.a) : pl.a, rs.E, rs.e);
-    if (lp.status != qp::LpStatus::optimal) return side_both;
-    if (test_above) return -lp.objective > pl.b + s_.tolerance ? side_both : side_true;
-    return lp.objective < pl.b - s_.tolerance ? side_both : side_false;
   }
 
-  int make_leaf(const std::vector<int>& regions) {
-    tree_.leaf_regions.push_back(regions);
+  int estimated_side(const Part& part, int pl) const {
+    if (const int k = known_side(part, pl)) return k;
+    double lo = 0, hi = 0;
+    witness_range(part, planes_[static_cast<std::size_t>(pl)], lo, hi);
+    if (lo < -s_.tolerance && hi > s_.tolerance) return side_both;
+    return hi <= s_.tolerance ? side_true : side_false;
+  }
+
+  Classified exact_side(Part& part, int pl) {
+    Classified out;
+    out.exact = true;
+    if (const int k = known_side(part, pl)) {
+      out.side = k;
+      return out;
+    }
+    const Plane& plane = planes_[static_cast<std::size_t>(pl)];
+    double lo = 0, hi = 0;
+    witness_range(part, plane, lo, hi);
+    if (lo < -s_.tolerance && hi > s_.tolerance) {
+      out.side = side_both;
+      return out;
+    }
+    ensure_matrix(part);
+    const Vector start = Eigen::Map<const Vector>(part.points.data(), p_);
+    bool reaches_false = hi > s_.tolerance, reaches_true = lo < -s_.tolerance;
+    if (!reaches_false) {  // does the part cross into a'x > b?
+      const qp::LpResult lp = qp::solve_lp(-plane.a, part.A, part.b, start);
+      ++lps_;
+      if (lp.status != qp::LpStatus::optimal) {
+        reaches_false = true;  // cannot tell: both sides is always safe
+      } else if (-lp.objective > plane.b + s_.tolerance) {
+        reaches_false = true;
+        out.extra_false.assign(lp.x.data(), lp.x.data() + p_);
+      }
+    }
+    if (!reaches_true) {
+      const qp::LpResult lp = qp::solve_lp(plane.a, part.A, part.b, start);
+      ++lps_;
+      if (lp.status != qp::LpStatus::optimal) {
+        reaches_true = true;
+      } else if (lp.objective < plane.b - s_.tolerance) {
+        reaches_true = true;
+        out.extra_true.assign(lp.x.data(), lp.x.data() + p_);
+      }
+    }
+    // A part within the tolerance of the plane on both sides (a sliver along it) goes to both.
+    out.side = (reaches_true ? side_true : 0) | (reaches_false ? side_false : 0);
+    if (out.side == 0) out.side = side_both;
+    return out;
+  }
+
+  // ---- Leaves.
+  int push_leaf(std::vector<int> regions, int law_region, std::vector<int> checks) {
+    tree_.leaf_regions.push_back(std::move(regions));
+    tree_.leaf_law.push_back(law_region);
+    tree_.leaf_checks.push_back(std::move(checks));
     return -static_cast<int>(tree_.leaf_regions.size());
+  }
+
+  int region_leaf(const std::vector<Part>& parts) {
+    std::vector<int> regions;
+    for (const auto& part : parts) regions.push_back(part.region);
+    std::sort(regions.begin(), regions.end());
+    if (regions.empty())
+      ++outside_leaves_;
+    else
+      ++region_leaves_;
+    return push_leaf(std::move(regions), -1, {});
+  }
+
+  int law_leaf(std::vector<Part>& parts) {
+    int rep = parts.front().region;
+    for (const auto& part : parts) rep = std::min(rep, part.region);
+    // Boundary rows whose facet the leaf's parts reach.
+    std::vector<int> checks;
+    for (auto& part : parts) {
+      const auto& rd = regions_[static_cast<std::size_t>(part.region)];
+      for (std::size_t i = 0; i < rd.plane.size(); ++i) {
+        if (!rd.boundary[i]) continue;
+        const int code = 2 * plane_id(rd.plane[i]) + (rd.sign[i] > 0 ? 0 : 1);
+        if (std::find(checks.begin(), checks.end(), code) != checks.end()) continue;
+        const Plane& plane = planes_[static_cast<std::size_t>(rd.plane[i])];
+        // Row: sg a'x <= sg b. Reached when max over the part of sg a'x is within tol of sg b.
+        const double sg = rd.sign[i];
+        const double tol = 1e-9 * (1.0 + std::abs(plane.b));
+        double lo = 0, hi = 0;
+        witness_range(part, plane, lo, hi);
+        bool reached = sg > 0 ? hi >= -tol : lo <= tol;
+        if (!reached) {
+          ensure_matrix(part);
+          const Vector start = Eigen::Map<const Vector>(part.points.data(), p_);
+          const qp::LpResult lp = qp::solve_lp(Vector(-sg * plane.a), part.A, part.b, start);
+          ++lps_;
+          reached = lp.status != qp::LpStatus::optimal || -lp.objective >= sg * plane.b - tol;
+        }
+        if (reached) checks.push_back(code);
+      }
+    }
+    std::sort(checks.begin(), checks.end());
+    ++law_leaves_;
+    return push_leaf({}, rep, std::move(checks));
   }
 
   int plane_id(int pl) {
@@ -209,82 +414,166 @@ private:
     return used_[static_cast<std::size_t>(pl)];
   }
 
-  // Returns the node index (>= 0) or the leaf code -(leaf + 1).
-  int build(const std::vector<int>& regions, int depth) {
-    bool one_law = true;
-    for (std::size_t i = 1; i < regions.size() && one_law; ++i) one_law = law_.same_law(regions[0], regions[i]);
-    if (one_law || depth >= s_.max_depth) return make_leaf(regions);
+  // Distinct laws on either side of a split, the larger side's parts as tie-break. The cost is the
+  // number of laws the children hold together (each straddling law counted twice) plus `balance`
+  // times the larger child's: with balance 0 the least duplication, the larger the more balanced.
+  struct Score {
+    long worst_laws = 0, sum_laws = 0, worst_parts = 0;
+    double cost = 0;
+    bool stall = false;  // one side keeps every part and every law
+    bool operator<(const Score& o) const {
+      if (cost != o.cost) return cost < o.cost;
+      if (worst_laws != o.worst_laws) return worst_laws < o.worst_laws;
+      return worst_parts < o.worst_parts;
+    }
+  };
 
-    // Candidate hyperplanes: the facets of the node's regions.
+  template <class SideOf>
+  Score score(const std::vector<Part>& parts, SideOf&& side_of, long cutoff_laws) {
     ++stamp_;
-    std::vector<int> cands;
-    for (int r : regions)
-      for (int pl : regions_[static_cast<std::size_t>(r)].planes)
-        if (mark_[static_cast<std::size_t>(pl)] != stamp_) {
-          mark_[static_cast<std::size_t>(pl)] = stamp_;
-          cands.push_back(pl);
-        }
-    if (static_cast<int>(cands.size()) > s_.max_candidates) {
-      std::vector<int> sub;
-      const double stride = static_cast<double>(cands.size()) / s_.max_candidates;
-      for (int i = 0; i < s_.max_candidates; ++i) sub.push_back(cands[static_cast<std::size_t>(i * stride)]);
-      cands = std::move(sub);
-    }
-    const auto n = static_cast<long>(regions.size());
-    // Score every candidate with the cheap tests, then settle the few best exactly.
-    std::vector<std::pair<std::pair<long, long>, int>> scored;
-    long cutoff = n;  // scores above the k-th best so far cannot enter the shortlist
-    for (int pl : cands) {
-      long nt = 0, nf = 0;
-      const Plane& plane = planes_[static_cast<std::size_t>(pl)];
-      bool pruned = false;
-      for (int r : regions) {
-        const int side = estimated_side(regions_[static_cast<std::size_t>(r)], plane);
-        nt += (side & side_true) ? 1 : 0;
-        nf += (side & side_false) ? 1 : 0;
-        if (std::max(nt, nf) > cutoff) {
-          pruned = true;
-          break;
-        }
+    long lt = 0, lf = 0, nt = 0, nf = 0;
+    for (std::size_t k = 0; k < parts.size(); ++k) {
+      const int side = side_of(k);
+      const auto law = static_cast<std::size_t>(regions_[static_cast<std::size_t>(parts[k].region)].law);
+      if (side & side_true) {
+        ++nt;
+        if (law_stamp_true_[law] != stamp_) law_stamp_true_[law] = stamp_, ++lt;
       }
-      if (pruned || std::max(nt, nf) >= n) continue;
-      scored.push_back({{std::max(nt, nf), nt + nf}, pl});
-      if (static_cast<int>(scored.size()) >= kShortlist) {
-        std::nth_element(scored.begin(), scored.begin() + (kShortlist - 1), scored.end());
-        cutoff = scored[kShortlist - 1].first.first;
+      if (side & side_false) {
+        ++nf;
+        if (law_stamp_false_[law] != stamp_) law_stamp_false_[law] = stamp_, ++lf;
       }
+      if (std::max(lt, lf) > cutoff_laws) return {cutoff_laws + 1, 0, 0};
     }
-    std::sort(scored.begin(), scored.end());
-    if (static_cast<int>(scored.size()) > kShortlist) scored.resize(kShortlist);
-    std::vector<int> in_true, in_false;
-    long best_exact = n;
+    // No split, or no progress: one side keeps every part and every law (the same node again).
+    const auto n = static_cast<long>(parts.size());
+    const bool stall = std::max(nt, nf) >= n && std::max(lt, lf) >= n_laws_node_;
+    if (nt == 0 || nf == 0 || (stall && !allow_stall_)) return {cutoff_laws + 1, 0, 0};
+    return {std::max(lt, lf), lt + lf, std::max(nt, nf),
+            static_cast<double>(lt + lf) + s_.balance * static_cast<double>(std::max(lt, lf)), stall};
+  }
+
+  // Returns the node index (>= 0) or the leaf code -(leaf + 1).
+  int build(std::vector<Part>& parts, int depth) {
+    max_depth_seen_ = std::max(max_depth_seen_, depth);
+    if (parts.empty()) return region_leaf(parts);
+    ++stamp_;
+    long laws = 0;
+    for (const auto& part : parts) {
+      const auto law = static_cast<std::size_t>(regions_[static_cast<std::size_t>(part.region)].law);
+      if (law_stamp_true_[law] != stamp_) law_stamp_true_[law] = stamp_, ++laws;
+    }
+    n_laws_node_ = laws;
+    if (laws == 1) return boundary_mode_ ? law_leaf(parts) : region_leaf(parts);
+    if (depth >= s_.max_depth) return region_leaf(parts);
+
     int best = -1;
-    for (const auto& [score, pl] : scored) {
-      if (score.first >= best_exact) break;  // the exact split is never better than the estimate
-      const Plane& plane = planes_[static_cast<std::size_t>(pl)];
-      std::vector<int> t, f;
-      for (int r : regions) {
-        const int side = exact_side(regions_[static_cast<std::size_t>(r)], pl, plane);
-        if (side & side_true) t.push_back(r);
-        if (side & side_false) f.push_back(r);
+    bool best_stall = false;
+    std::vector<Classified> best_cls;
+    allow_stall_ = static_cast<long>(parts.size()) <= s_.max_leaf_regions;
+    for (int round = 0; round < 2 && best < 0; ++round) {
+      // Candidates: planes of rows across which the law changes (round 1: of every interior row),
+      // by the number of such rows in the node.
+      std::vector<int> cands;
+      for (const auto& part : parts) {
+        const auto& rd = regions_[static_cast<std::size_t>(part.region)];
+        for (std::size_t i = 0; i < rd.plane.size(); ++i) {
+          const int pl = rd.plane[i];
+          if (pl < 0 || on_path_[static_cast<std::size_t>(pl)] || rd.boundary[i]) continue;
+          if (round == 0 && !rd.law_change[i]) continue;
+          if (weight_[static_cast<std::size_t>(pl)]++ == 0) cands.push_back(pl);
+        }
       }
-      const long worst = static_cast<long>(std::max(t.size(), f.size()));
-      if (worst < best_exact) {
-        best_exact = worst;
-        best = pl;
-        in_true = std::move(t);
-        in_false = std::move(f);
+      std::sort(cands.begin(), cands.end(), [&](int a, int b) {
+        const int wa = weight_[static_cast<std::size_t>(a)], wb = weight_[static_cast<std::size_t>(b)];
+        return wa != wb ? wa > wb : a < b;
+      });
+      for (int pl : cands) weight_[static_cast<std::size_t>(pl)] = 0;
+
+      // Estimate (the first max_candidates that split the node, by weight), shortlist, settle exactly.
+      std::vector<std::pair<Score, int>> scored;
+      int splitting = 0;
+      for (int pl : cands) {
+        if (splitting >= s_.max_candidates) break;
+        const long cutoff = laws;
+        const Score sc = score(
+            parts, [&](std::size_t k) { return estimated_side(parts[k], pl); }, cutoff);
+        if (sc.worst_laws <= laws) ++splitting;
+        if (sc.worst_laws > cutoff || sc.worst_laws > laws) continue;
+        scored.push_back({sc, pl});
+        std::sort(scored.begin(), scored.end());
+        if (scored.size() > static_cast<std::size_t>(s_.shortlist)) scored.pop_back();
+      }
+      Score best_score;
+      for (const auto& [est, pl] : scored) {
+        std::vector<Classified> cls(parts.size());
+        for (std::size_t k = 0; k < parts.size(); ++k) cls[k] = exact_side(parts[k], pl);
+        const Score sc = score(
+            parts, [&](std::size_t k) { return cls[k].side; }, laws);
+        if (sc.worst_laws > laws) continue;
+        if (best < 0 || sc < best_score) {
+          best_score = sc;
+          best_stall = sc.stall;
+          best = pl;
+          best_cls = std::move(cls);
+        }
       }
     }
-    // Nothing splits the regions, or only by duplicating nearly all of them: a leaf.
-    if (best < 0 || best_exact > n - std::max<long>(1, n / 8)) return make_leaf(regions);
+    // A node small enough whose best split makes no progress ends as a region leaf.
+    if (best < 0 || (allow_stall_ && best_stall)) return region_leaf(parts);
+
+    // Children.
+    const Plane& plane = planes_[static_cast<std::size_t>(best)];
+    std::vector<Part> in_true, in_false;
+    for (std::size_t k = 0; k < parts.size(); ++k) {
+      const Classified& c = best_cls[k];
+      for (int side : {side_true, side_false}) {
+        if (!(c.side & side)) continue;
+        Part child;
+        child.region = parts[k].region;
+        const double* x = parts[k].points.data();
+        for (std::size_t i = 0; i < parts[k].points.size(); i += static_cast<std::size_t>(p_), x += p_) {
+          double v = -plane.b;
+          for (Index j = 0; j < p_; ++j) v += plane.a(j) * x[j];
+          if (side == side_true ? v <= s_.tolerance : v >= -s_.tolerance)
+            child.points.insert(child.points.end(), x, x + p_);
+        }
+        const auto& extra = side == side_true ? c.extra_true : c.extra_false;
+        child.points.insert(child.points.end(), extra.begin(), extra.end());
+        if (child.points.empty()) {
+          // No witness on this side yet (the part was put there conservatively): find one.
+          ensure_matrix(parts[k]);
+          const Vector start = Eigen::Map<const Vector>(parts[k].points.data(), p_);
+          const qp::LpResult lp =
+              qp::solve_lp(side == side_true ? plane.a : Vector(-plane.a), parts[k].A, parts[k].b, start);
+          ++lps_;
+          if (lp.status == qp::LpStatus::optimal)
+            child.points.assign(lp.x.data(), lp.x.data() + p_);
+          else
+            child.points = parts[k].points;
+        }
+        (side == side_true ? in_true : in_false).push_back(std::move(child));
+      }
+    }
+    // Free the parent's matrices before descending (they are rebuilt with the longer path).
+    for (auto& part : parts) {
+      part.A.resize(0, 0);
+      part.b.resize(0);
+    }
     const int node = static_cast<int>(tree_.node_hyperplane.size());
     tree_.node_hyperplane.push_back(plane_id(best));
     tree_.node_true.push_back(0);
     tree_.node_false.push_back(0);
+    on_path_[static_cast<std::size_t>(best)] = 1;
+    path_.push_back({best, 1});
     const int t = build(in_true, depth + 1);
-    tree_.node_true[static_cast<std::size_t>(node)] = t;
+    in_true.clear();
+    in_true.shrink_to_fit();
+    path_.back().second = -1;
     const int f = build(in_false, depth + 1);
+    path_.pop_back();
+    on_path_[static_cast<std::size_t>(best)] = 0;
+    tree_.node_true[static_cast<std::size_t>(node)] = t;
     tree_.node_false[static_cast<std::size_t>(node)] = f;
     return node;
   }
@@ -292,23 +581,34 @@ private:
   const ExplicitController& law_;
   TreeSettings s_;
   Index p_;
-  std::vector<RegionSummary> regions_;
+  bool boundary_mode_ = false;
+  std::vector<RegionData> regions_;
   std::vector<Plane> planes_;
-  std::vector<int> mark_, used_, used_order_;
-  int stamp_ = 0;
-  mutable long lps_ = 0;
-  mutable std::unordered_map<long long, int> cache_;
+  long n_laws_ = 0;
+  std::vector<int> used_, used_order_, weight_;
+  std::vector<char> on_path_;
+  std::vector<std::pair<int, int>> path_;  // (plane, +1: a'x <= b holds, -1: a'x >= b)
+  std::vector<long> law_stamp_true_, law_stamp_false_;
+  long n_planes_ = 0, n_change_planes_ = 0;
+  long stamp_ = 0, n_laws_node_ = 0;
+  bool allow_stall_ = false;
+  long lps_ = 0, law_leaves_ = 0, region_leaves_ = 0, outside_leaves_ = 0;
+  int max_depth_seen_ = 0;
   SearchTree tree_;
 };
 
 }  // namespace
 
-SearchTree build_search_tree(const ExplicitController& law, const TreeSettings& settings) {
+SearchTree build_search_tree(const ExplicitController& law, const TreeSettings& settings, TreeReport* report) {
   require(settings.max_depth >= 0, "build_search_tree: max_depth must be >= 0");
   require(settings.max_candidates >= 1, "build_search_tree: max_candidates must be >= 1");
+  require(settings.shortlist >= 1, "build_search_tree: shortlist must be >= 1");
   require(settings.tolerance >= 0, "build_search_tree: tolerance must be >= 0");
+  require(settings.balance >= 0 && std::isfinite(settings.balance), "build_search_tree: balance must be >= 0");
   require(law.n_parameter() >= 1, "build_search_tree: the controller is empty");
-  return Builder(law, settings).run();
+  if (settings.leaf_check == LeafCheck::boundary)
+    require(law.complete(), "build_search_tree: boundary leaf checks need a complete controller");
+  return Builder(law, settings).run(report);
 }
 
 }  // namespace empc::explicit_

@@ -482,31 +482,44 @@ explicit_::ExplicitController merged_clipped(const Problem& pr) {
   return explicit_::merge_regions(law, ms);
 }
 
-// Disabled: build_search_tree on FJ-4 takes minutes today (run with --gtest_also_run_disabled_tests).
-TEST_F(Compiled, DISABLED_Fj4DoubleBuiltTree) {
-  const Problem& pr = fj(4);
+// The tree of FJ-3 (law leaves with boundary checks, emitted as one pseudo-region per leaf). FJ-4's
+// takes about 30 s to build: benchmarks and docs/benchmarks.md.
+TEST_F(Compiled, Fj3DoubleBuiltTree) {
+  const Problem& pr = fj(3);
   const explicit_::ExplicitController law(pr.solution, pr.n_output);
-  const auto tree = explicit_::build_search_tree(law);
-  const auto c = compare(law, tree, samples(pr.solution, kSamples, 24), RealType::float64, "fj4_bst_d", 1e-9, false, 0);
+  ASSERT_TRUE(law.complete());
+  explicit_::TreeReport rep;
+  const auto tree = explicit_::build_search_tree(law, {}, &rep);
+  EXPECT_GT(rep.law_leaves, rep.region_leaves);
+  const auto c = compare(law, tree, samples(pr.solution, kSamples, 24), RealType::float64, "fj3_bst_d", 1e-9, false, 0);
   EXPECT_GT(c.found, 10000);
   EXPECT_GT(c.outside, 10000);
   EXPECT_LE(c.max_du, 1e-9);
   EXPECT_GT(c.stats.tree_depth, 5);
   EXPECT_LT(c.stats.max_leaf_regions, 100);
+  // The same tree with region leaves only (what an incomplete controller gets) agrees too.
+  explicit_::TreeSettings ts;
+  ts.leaf_check = explicit_::LeafCheck::regions;
+  const auto tree_r = explicit_::build_search_tree(law, ts);
+  for (Index l = 0; l < tree_r.n_leaves(); ++l) ASSERT_FALSE(tree_r.is_law_leaf(l));
+  const auto r =
+      compare(law, tree_r, samples(pr.solution, kSamples / 4, 27), RealType::float64, "fj3_bst_r", 1e-9, false, 0);
+  EXPECT_LE(r.max_du, 1e-9);
+  EXPECT_GT(r.outside, 1000);
 }
 
-// Disabled for the same reason (merge + tree on FJ-4).
-TEST_F(Compiled, DISABLED_Fj4MergedClampedDoubleAndFloat) {
-  const Problem& pr = fj(4);
+// Merging with clipping, then the tree of FJ-3, in double and float.
+TEST_F(Compiled, Fj3MergedClampedDoubleAndFloat) {
+  const Problem& pr = fj(3);
   explicit_::ExplicitController law = merged_clipped(pr);
   ASSERT_TRUE(law.clamps_output());
   ASSERT_LT(law.n_regions(), static_cast<Index>(pr.solution.regions.size()));
   const auto tree = explicit_::build_search_tree(law);
   const auto d =
-      compare(law, tree, samples(pr.solution, kSamples / 2, 25), RealType::float64, "fj4_merged_d", 1e-9, false, 0);
+      compare(law, tree, samples(pr.solution, kSamples / 2, 25), RealType::float64, "fj3_merged_d", 1e-9, false, 0);
   EXPECT_GT(d.found, 5000);
   const auto f =
-      compare(law, tree, samples(pr.solution, kSamples / 2, 26), RealType::float32, "fj4_merged_f", 1e-4, true, 1e-4);
+      compare(law, tree, samples(pr.solution, kSamples / 2, 26), RealType::float32, "fj3_merged_f", 1e-4, true, 1e-4);
   EXPECT_LT(f.near_boundary, static_cast<long>(kSamples / 100));
 }
 
@@ -559,16 +572,21 @@ TEST(CortexM4, FlexibleJointFloatControllersFitInFlash) {
     const Problem* problem;
     bool merge;
   };
-  // Sequential search (one leaf): build_search_tree on FJ-5 takes minutes today. A tree adds its
-  // nodes (3 indices + 1 hyperplane each) and repeats straddling regions in several leaves.
-  const bool with_tree = std::getenv("EMPC_CODEGEN_ARM_TREE") != nullptr;
-  std::vector<Case> cases = {{"fj4", &fj(4), false}, {"fj5", &fj(5), false}};
-  if (with_tree) cases.push_back({"fj5_merged", &fj(5), true});
+  // Sequential search (one leaf) for FJ-4 and FJ-5, and the FJ-3 tree; the FJ-4 and FJ-5 trees (slow
+  // to build) on request.
+  struct Located : Case {
+    bool tree;
+  };
+  std::vector<Located> cases = {
+      {{"fj4", &fj(4), false}, false}, {{"fj5", &fj(5), false}, false}, {{"fj3_tree", &fj(3), false}, true}};
+  if (std::getenv("EMPC_CODEGEN_ARM_TREE") != nullptr) {
+    cases.push_back({{"fj4_tree", &fj(4), false}, true});
+    cases.push_back({{"fj5_tree", &fj(5), false}, true});
+  }
   for (const auto& k : cases) {
     const explicit_::ExplicitController law =
         k.merge ? merged_clipped(*k.problem) : explicit_::ExplicitController(k.problem->solution, 1);
-    const auto tree =
-        with_tree ? explicit_::build_search_tree(law) : sequential_tree(law.n_regions(), law.n_parameter());
+    const auto tree = k.tree ? explicit_::build_search_tree(law) : sequential_tree(law.n_regions(), law.n_parameter());
     CodegenOptions o;
     o.prefix = "m4_" + k.name;
     o.real = RealType::float32;
@@ -587,11 +605,11 @@ TEST(CortexM4, FlexibleJointFloatControllersFitInFlash) {
               << " .rodata " << s.rodata << " .data " << s.data << " .bss " << s.bss << ", flash " << s.flash()
               << " B (" << s.flash() / 1024.0 << " KiB), estimate " << code.stats.table_bytes << " B\n";
     RecordProperty(k.name + "_flash", static_cast<int>(s.flash()));
-    if (k.name == "fj5") {
+    if (k.name.rfind("fj5", 0) == 0) {
       const long limit = 128 * 1024;
-      std::cout << "[ Cortex-M4F ] fj5 float " << (s.flash() <= limit ? "fits in" : "exceeds") << " 128 KiB by "
-                << std::abs(limit - s.flash()) << " B\n";
-      // FJ-5 does NOT fit today (about 653 KiB, see docs/codegen.md); asserted only on request.
+      std::cout << "[ Cortex-M4F ] " << k.name << " float " << (s.flash() <= limit ? "fits in" : "exceeds")
+                << " 128 KiB by " << std::abs(limit - s.flash()) << " B\n";
+      // FJ-5 does NOT fit today (see docs/benchmarks.md); asserted only on request.
       if (std::getenv("EMPC_CODEGEN_REQUIRE_128K")) {
         EXPECT_LE(s.flash(), limit) << "FJ-5 float does not fit in 128 KiB, by " << s.flash() - limit << " B";
       }

@@ -105,8 +105,9 @@ void check_against_qp(const Case& c, int samples, unsigned seed, int& found, int
     }
     ++found;
     for (Index i = 0; i < q; ++i) {
-      ASSERT_LE(std::abs(u_tree(i) - u_seq(i)), 1e-12) << "sample " << s;
-      ASSERT_LE(std::abs(u_walk(i) - u_seq(i)), 1e-12) << "sample " << s;
+      // Law leaves apply a region with the same law (equal within ExplicitController::same_law).
+      ASSERT_LE(std::abs(u_tree(i) - u_seq(i)), 1e-9 * (1.0 + std::abs(u_seq(i)))) << "sample " << s;
+      ASSERT_LE(std::abs(u_walk(i) - u_seq(i)), 1e-9 * (1.0 + std::abs(u_seq(i)))) << "sample " << s;
       ASSERT_NEAR(u_seq(i), res.z(i), 1e-6 * (1.0 + std::abs(res.z(i)))) << "sample " << s;
     }
   }
@@ -153,12 +154,14 @@ TEST(ExplicitController, WalkAlongTrajectoryAgreesAndIsShort) {
     int steps = 0;
     const int r = c.law.locate_walk(theta.data(), region, &steps);
     ASSERT_GE(r, 0);
-    ASSERT_TRUE(c.law.contains(r, theta.data()));
+    if (steps >= 0) {
+      ASSERT_TRUE(c.law.contains(r, theta.data()));  // else the tree's region of the same law
+    }
     const int ref = c.law.locate_sequential(theta.data());
     Vector u1(1), u2(1);
     c.law.apply_law(r, theta.data(), u1.data());
     c.law.apply_law(ref, theta.data(), u2.data());
-    ASSERT_LE(std::abs(u1(0) - u2(0)), 1e-12);
+    ASSERT_LE(std::abs(u1(0) - u2(0)), 1e-9);
     ++calls;
     if (steps < 0)
       ++fell_back;
@@ -189,6 +192,14 @@ int reference_tree_locate(const ExplicitController& law, const SearchTree& t, co
       node = child;
     }
   }
+  if (t.is_law_leaf(leaf)) {
+    for (int code : t.leaf_checks[static_cast<std::size_t>(leaf)]) {
+      ++tests;
+      const double v = t.hyperplanes.row(code / 2).dot(theta), b = t.offsets(code / 2);
+      if ((code % 2 == 0) ? v > b + law.tolerance() : v < b - law.tolerance()) return -1;
+    }
+    return t.leaf_law[static_cast<std::size_t>(leaf)];
+  }
   for (int r : t.leaf_regions[static_cast<std::size_t>(leaf)]) {
     const PwaRegion reg = law.region(r);
     for (Index i = 0; i < reg.E.rows(); ++i) {
@@ -209,7 +220,7 @@ TEST(ExplicitController, CostBoundsTheWork) {
   EXPECT_EQ(tree.law_multiply_adds, 6);
   EXPECT_EQ(tree.max_multiply_adds, tree.max_halfspace_tests * 6 + 6);
   EXPECT_GT(tree.depth, 5);
-  EXPECT_LE(tree.depth, 30);
+  EXPECT_LE(tree.depth, TreeSettings{}.max_depth);
   EXPECT_LT(tree.max_halfspace_tests, seq.max_halfspace_tests);  // below the sequential worst case
   // Independent depth / worst-case count by an explicit stack over the layout.
   long depth = 0, worst = 0;
@@ -222,9 +233,9 @@ TEST(ExplicitController, CostBoundsTheWork) {
         stack.emplace_back(child, d + 1);
         continue;
       }
-      long rows = 0;
-      for (int r : t.leaf_regions[static_cast<std::size_t>(-(child + 1))])
-        rows += static_cast<long>(c.law.region_rows(r));
+      const int leaf = -(child + 1);
+      long rows = t.is_law_leaf(leaf) ? static_cast<long>(t.leaf_checks[static_cast<std::size_t>(leaf)].size()) : 0;
+      for (int r : t.leaf_regions[static_cast<std::size_t>(leaf)]) rows += static_cast<long>(c.law.region_rows(r));
       depth = std::max(depth, d);
       worst = std::max(worst, d + rows);
     }

@@ -85,7 +85,9 @@ public:
   void build_tree();
   bool has_search_tree() const { return has_tree_; }
   const SearchTree& search_tree() const { return tree_; }
-  /// Region holding theta via the tree and its leaf check, or -1. Without a tree: sequential. Allocates nothing.
+  /// Region holding theta via the tree and its leaf check, or -1. At a law leaf the region returned
+  /// has the law of the region holding theta (and may not hold theta itself). Without a tree:
+  /// sequential. Allocates nothing.
   int locate_tree(const double* theta) const;
   EvalStatus evaluate_tree(const double* theta, double* out) const;
 
@@ -93,7 +95,8 @@ public:
   /// Walks from region `start` across the most violated facet towards theta, at most `max_walk_steps()`
   /// steps; falls back to the tree (or the sequential search) when stuck (unknown neighbour, cycle,
   /// step limit) or when start < 0. Returns the region or -1. `steps` (optional) receives the walk's
-  /// steps (-1 when it fell back). Allocates nothing.
+  /// steps (-1 when it fell back; a fallback to a tree's law leaf returns a region with theta's law,
+  /// which need not hold theta). Allocates nothing.
   int locate_walk(const double* theta, int start, int* steps = nullptr) const;
   /// locate_walk from `region` (in: the previous region or -1; out: the region found or -1) + apply_law.
   EvalStatus evaluate_walk(const double* theta, double* out, int& region) const;
@@ -122,6 +125,11 @@ public:
   Footprint tree_footprint() const;
 
   double tolerance() const { return tol_; }
+  /// Whether the regions partition the whole feasible set, a convex set (an mpQP solution with
+  /// status solved, or a merge of one): what law leaves with boundary checks need.
+  bool complete() const { return complete_; }
+  void set_complete(bool complete) { complete_ = complete; }
+
   /// Raw tables (row-major): rows of region r are start()[r] .. start()[r+1] of E (p each) and e.
   const std::vector<double>& E_table() const { return E_; }
   const std::vector<double>& e_table() const { return e_; }
@@ -142,6 +150,7 @@ private:
   std::vector<double> law_;   // per region: q_ x (p_ + 1), row-major [K k]
   std::vector<int> neigh_;    // per row: region across it, -1 unknown
   int max_walk_steps_ = 32;
+  bool complete_ = false;
 
   bool clamp_ = false;
   Vector out_min_, out_max_;
@@ -151,19 +160,53 @@ private:
   std::vector<double> tree_planes_;  // per hyperplane: p_ coefficients then the offset
   std::vector<int> tree_nodes_;      // per node: hyperplane, true child, false child
   std::vector<int> leaf_start_, leaf_list_;
+  std::vector<int> leaf_law_;                  // per leaf: law region, -1 region leaf (empty: none)
+  std::vector<int> check_start_, check_list_;  // per leaf: codes 2 h + s of its checks
+};
+
+/// What a leaf of the tree checks.
+enum class LeafCheck : int {
+  automatic = 0,  ///< `boundary` for a complete controller, else `regions`
+  regions = 1,    ///< every leaf lists its candidate regions (valid for any set of regions)
+  boundary = 2,   ///< law leaves check the feasible set's boundary rows (complete partitions only)
 };
 
 struct TreeSettings {
-  int max_depth = 30;        ///< a node at this depth becomes a leaf
-  int max_candidates = 200;  ///< hyperplanes scored per node (a deterministic subset when there are more)
-  double tolerance = 1e-9;   ///< a region counts as on one side when it crosses the hyperplane by less
+  int max_depth = 100;      ///< a node at this depth becomes a region leaf
+  int max_candidates = 40;  ///< splitting hyperplanes estimated per node (those bounding the most law changes)
+  int shortlist = 8;        ///< best estimated hyperplanes settled exactly (by LP) per node
+  /// Split cost: laws in both children together + balance x laws in the larger child (0: least
+  /// duplication, the smallest trees; larger: shallower trees).
+  double balance = 0.0;
+  /// A node with at most this many region parts may end as a region leaf when no hyperplane makes
+  /// progress (one child would keep all its parts and laws); larger nodes always split.
+  int max_leaf_regions = 8;
+  double tolerance = 1e-9;  ///< a region counts as on one side when it crosses the hyperplane by less
+  LeafCheck leaf_check = LeafCheck::automatic;
 };
 
-/// Builds the binary search tree of `law` (Tondel, Johansen and Bemporad 2003): at each node, among the
-/// candidate regions' facet hyperplanes, the one that minimises the larger child's number of candidate
-/// regions (estimated from support points of the regions, exact by LP for the chosen one); regions that
-/// straddle go to both children. A node becomes a leaf when its regions share one law, at the depth
-/// limit, or when no hyperplane splits them.
-SearchTree build_search_tree(const ExplicitController& law, const TreeSettings& settings = {});
+struct TreeReport {
+  long nodes = 0, leaves = 0;
+  long law_leaves = 0;         ///< leaves with one law (boundary checks)
+  long region_leaves = 0;      ///< leaves that list regions
+  long outside_leaves = 0;     ///< leaves whose cell meets no region
+  long laws = 0;               ///< distinct laws of the controller
+  long planes = 0;             ///< distinct hyperplanes of the regions' rows
+  long law_change_planes = 0;  ///< of which those with a facet across which the law changes
+  long lps = 0;                ///< LPs solved
+  int depth = 0;
+  double seconds = 0.0;
+};
+
+/// Builds the binary search tree of `law` (Tondel, Johansen and Bemporad 2003; leaves hold one law
+/// rather than one region). The candidate hyperplanes of a node are the facets of its regions across
+/// which the law changes, ranked by how many such facets lie on them; each is scored by the distinct
+/// laws on either side (TreeSettings::balance), estimated from points inside every region's part of
+/// the node's cell, and the best few are settled exactly by LP over those parts.
+/// Regions that straddle go to both children. A node becomes a leaf when its regions share one law
+/// (a law leaf, see search_tree.hpp; with LeafCheck::regions it lists them), or, listing its regions,
+/// at the depth limit or when no hyperplane splits them.
+SearchTree build_search_tree(const ExplicitController& law, const TreeSettings& settings = {},
+                             TreeReport* report = nullptr);
 
 }  // namespace empc::explicit_
