@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "command.hpp"
 #include "empc/core/error.hpp"
 #include "empc/explicit/explicit_controller.hpp"
@@ -44,7 +46,14 @@ int run_bench(const BenchOptions& o) {
   const explicit_::SolutionFile file = explicit_::load_solution(o.path);
   explicit_::ExplicitController law(file.solution, file.n_output);
   const auto t0 = std::chrono::steady_clock::now();
-  law.build_tree();
+  bool tree_progress = false;
+  explicit_::TreeSettings tree_settings;
+  tree_settings.progress = [&](long n, long l, long pending, double t) {
+    tree_progress = true;
+    tree_progress_line(n, l, pending, t);
+  };
+  law.build_tree(tree_settings);
+  if (tree_progress && ::isatty(2)) std::fputc('\n', stderr);
   const double tree_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const Index p = law.n_parameter();
 

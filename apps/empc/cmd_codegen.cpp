@@ -5,6 +5,8 @@
 #include <memory>
 #include <string>
 
+#include <unistd.h>
+
 #include "command.hpp"
 #include "empc/codegen/codegen.hpp"
 #include "empc/core/error.hpp"
@@ -45,7 +47,14 @@ int run_codegen(const CodegenCliOptions& o) {
     }
     law = explicit_::merge_regions(law, ms);
   }
-  if (o.tree == "bst") law.build_tree();
+  bool tree_progress = false;
+  explicit_::TreeSettings tree_settings;
+  tree_settings.progress = [&](long n, long l, long pending, double t) {
+    tree_progress = true;
+    tree_progress_line(n, l, pending, t);
+  };
+  if (o.tree == "bst") law.build_tree(tree_settings);
+  if (tree_progress && ::isatty(2)) std::fputc('\n', stderr);
   const codegen::GeneratedCode code = codegen::generate_c(law, opt);
   codegen::write_generated(o.output, code);
   const auto& s = code.stats;

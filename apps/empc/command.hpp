@@ -29,5 +29,7 @@ std::vector<Registered>& registry();
 
 /// Writes a progress line for long mpQP solves on stderr (rewritten in place on a terminal).
 void progress_line(long regions, long pending, double seconds);
+/// The same for long search-tree builds.
+void tree_progress_line(long nodes, long leaves, long pending, double seconds);
 
 }  // namespace empc::cli

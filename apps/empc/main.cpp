@@ -25,6 +25,13 @@ void progress_line(long regions, long pending, double seconds) {
   std::fflush(stderr);
 }
 
+void tree_progress_line(long nodes, long leaves, long pending, double seconds) {
+  const bool tty = ::isatty(2) != 0;
+  std::fprintf(stderr, "%stree: %ld nodes, %ld leaves, %ld subtrees left, %.1f s%s", tty ? "\r" : "", nodes, leaves,
+               pending, seconds, tty ? "" : "\n");
+  std::fflush(stderr);
+}
+
 }  // namespace empc::cli
 
 int main(int argc, char** argv) {

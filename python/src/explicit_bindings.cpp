@@ -226,7 +226,11 @@ void bind_explicit(py::module_& m) {
           py::arg("thetas"), py::arg("method") = "sequential",
           "For an (N, p) array: (regions (N,), outputs (N, n_output)); region -1 and NaN outputs outside. "
           "method: \"sequential\" or \"tree\" (the search tree; sequential when none is built).")
-      .def("build_tree", &ExplicitController::build_tree, "Builds and installs the binary search tree.")
+      .def(
+          "build_tree", [](ExplicitController& c) { c.build_tree(); },
+          "Builds and installs the binary search tree (law leaves with boundary checks for a complete solution).")
+      .def_property_readonly("complete", &ExplicitController::complete,
+                             "Whether the regions cover the whole feasible set (a solved mpQP).")
       .def_property_readonly("has_search_tree", &ExplicitController::has_search_tree)
       .def(
           "locate_tree",
@@ -234,7 +238,8 @@ void bind_explicit(py::module_& m) {
             check_size(theta, c.n_parameter(), "theta");
             return c.locate_tree(theta.data());
           },
-          py::arg("theta"), "Region via the search tree and its leaf check, or -1.")
+          py::arg("theta"),
+          "Region via the search tree and its leaf check (at a law leaf: a region with theta's law), or -1.")
       .def("set_output_bounds", &ExplicitController::set_output_bounds, py::arg("out_min"), py::arg("out_max"))
       .def_property_readonly("clamps_output", &ExplicitController::clamps_output)
       .def_property_readonly("n_rows", &ExplicitController::n_rows)

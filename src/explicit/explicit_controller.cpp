@@ -203,6 +203,10 @@ void ExplicitController::set_search_tree(SearchTree tree) {
 
 void ExplicitController::build_tree() { set_search_tree(build_search_tree(*this)); }
 
+void ExplicitController::build_tree(const TreeSettings& settings) {
+  set_search_tree(build_search_tree(*this, settings));
+}
+
 int ExplicitController::locate_tree(const double* theta) const {
   if (!has_tree_) return locate_sequential(theta);
   int leaf = tree_.single_leaf;

@@ -71,6 +71,7 @@ public:
 
   SearchTree run(TreeReport* report) {
     const auto t0 = std::chrono::steady_clock::now();
+    start_ = t0;
     prepare();
     tree_.p = p_;
     used_.assign(planes_.size(), -1);
@@ -453,9 +454,18 @@ private:
             static_cast<double>(lt + lf) + s_.balance * static_cast<double>(std::max(lt, lf)), stall};
   }
 
+  void report_progress() {
+    if (!s_.progress || (tree_.node_hyperplane.size() + tree_.leaf_regions.size()) % 64 != 0) return;
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    if (t < next_report_) return;
+    next_report_ = t + 1.0;
+    s_.progress(static_cast<long>(tree_.n_nodes()), static_cast<long>(tree_.n_leaves()), pending_, t);
+  }
+
   // Returns the node index (>= 0) or the leaf code -(leaf + 1).
   int build(std::vector<Part>& parts, int depth) {
     max_depth_seen_ = std::max(max_depth_seen_, depth);
+    report_progress();
     if (parts.empty()) return region_leaf(parts);
     ++stamp_;
     long laws = 0;
@@ -566,7 +576,9 @@ private:
     tree_.node_false.push_back(0);
     on_path_[static_cast<std::size_t>(best)] = 1;
     path_.push_back({best, 1});
+    ++pending_;  // the false child waits
     const int t = build(in_true, depth + 1);
+    --pending_;
     in_true.clear();
     in_true.shrink_to_fit();
     path_.back().second = -1;
@@ -592,6 +604,9 @@ private:
   long n_planes_ = 0, n_change_planes_ = 0;
   long stamp_ = 0, n_laws_node_ = 0;
   bool allow_stall_ = false;
+  std::chrono::steady_clock::time_point start_;
+  double next_report_ = 1.0;
+  long pending_ = 0;
   long lps_ = 0, law_leaves_ = 0, region_leaves_ = 0, outside_leaves_ = 0;
   int max_depth_seen_ = 0;
   SearchTree tree_;

@@ -11,6 +11,7 @@
 // Optionally the law's output is clamped to [out_min, out_max] online (set_output_bounds). That is
 // exact for an MPC law whenever each region's stored law equals the original one after clamping,
 // which the merging with clipping (merge.hpp) guarantees.
+#include <functional>
 #include <vector>
 
 #include "empc/explicit/search_tree.hpp"
@@ -48,6 +49,8 @@ struct PwaRegion {
   std::vector<int> neighbours;  ///< per row of E: region across that facet, -1 unknown (may be empty: all -1)
 };
 
+struct TreeSettings;
+
 class ExplicitController {
 public:
   ExplicitController() = default;
@@ -81,7 +84,8 @@ public:
   // ---- Search tree
   /// Installs a tree (from build_search_tree on this controller); throws empc::Error if it does not fit.
   void set_search_tree(SearchTree tree);
-  /// Builds a tree with default settings and installs it.
+  /// Builds a tree (build_search_tree) and installs it.
+  void build_tree(const TreeSettings& settings);
   void build_tree();
   bool has_search_tree() const { return has_tree_; }
   const SearchTree& search_tree() const { return tree_; }
@@ -181,6 +185,9 @@ struct TreeSettings {
   /// A node with at most this many region parts may end as a region leaf when no hyperplane makes
   /// progress (one child would keep all its parts and laws); larger nodes always split.
   int max_leaf_regions = 8;
+  /// Called about once a second during long builds with the nodes and leaves so far, the nodes
+  /// waiting to be split, and the seconds since the start.
+  std::function<void(long nodes, long leaves, long pending, double seconds)> progress;
   double tolerance = 1e-9;  ///< a region counts as on one side when it crosses the hyperplane by less
   LeafCheck leaf_check = LeafCheck::automatic;
 };
