@@ -95,6 +95,11 @@ json run_problem(int N, long samples, int trajectories, bool merge, std::vector<
   const empc::mpqp::ExplicitSolution sol = empc::mpqp::solve_mpqp(cm.qp);
   const auto t1 = std::chrono::steady_clock::now();
   ExplicitController law(sol, cm.nu);
+  // The first move's own constraints as exact clamps (what `empc codegen` and `empc bench` install).
+  law.set_output_bounds(problem.u_min, problem.u_max);
+  Vector e_uprev = Vector::Zero(cm.layout.size());
+  e_uprev(cm.layout.u_prev_offset) = 1.0;
+  law.set_output_limits({{0, e_uprev, problem.du_max(0), true}, {0, e_uprev, problem.du_min(0), false}});
   law.build_tree();
   const auto t2 = std::chrono::steady_clock::now();
   const std::string name = fmt::format("FJ-{}", N);

@@ -45,6 +45,7 @@ int run_bench(const BenchOptions& o) {
   if (o.samples < 1) throw Error(fmt::format("--samples: expected a positive count, got {}", o.samples));
   const explicit_::SolutionFile file = explicit_::load_solution(o.path);
   explicit_::ExplicitController law(file.solution, file.n_output);
+  explicit_::install_mpc_limits(file, law);  // exact clamps: smaller trees
   const auto t0 = std::chrono::steady_clock::now();
   bool tree_progress = false;
   explicit_::TreeSettings tree_settings;

@@ -36,6 +36,7 @@ int run_codegen(const CodegenCliOptions& o) {
   opt.parameter_names = file.solution.parameter_names;
   opt.output_names = file.output_names;
   explicit_::ExplicitController law(file.solution, file.n_output);
+  explicit_::install_mpc_limits(file, law);  // exact clamps: smaller trees
   const Index regions_before = law.n_regions();
   if (o.merge) {
     explicit_::MergeSettings ms;

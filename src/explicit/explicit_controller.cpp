@@ -114,6 +114,12 @@ void ExplicitController::apply_law(int r, const double* theta, double* out) cons
     if (clamp_) s = std::clamp(s, out_min_(i), out_max_(i));
     out[i] = s;
   }
+  for (const OutputLimit& lim : limits_) {
+    double v = lim.b;
+    for (Index j = 0; j < p_; ++j) v += lim.a(j) * theta[j];
+    double& s = out[lim.output];
+    if (lim.upper ? s > v : s < v) s = v;
+  }
 }
 
 EvalStatus ExplicitController::evaluate(const double* theta, double* out) const {
@@ -322,11 +328,20 @@ void ExplicitController::set_output_bounds(const Vector& out_min, const Vector& 
   clamp_ = true;
 }
 
+void ExplicitController::set_output_limits(std::vector<OutputLimit> limits) {
+  for (const OutputLimit& lim : limits) {
+    require(lim.output >= 0 && lim.output < q_, "output limits: output index out of range");
+    check_size(lim.a, p_, "output limits: a");
+    require(lim.a.allFinite() && std::isfinite(lim.b), "output limits: non-finite coefficients");
+  }
+  limits_ = std::move(limits);
+}
+
 // ---- Cost and size
 
 EvaluationCost ExplicitController::sequential_cost() const {
   EvaluationCost c;
-  c.law_multiply_adds = static_cast<long>(q_ * p_);
+  c.law_multiply_adds = static_cast<long>((q_ + static_cast<Index>(limits_.size())) * p_);
   c.max_halfspace_tests = static_cast<long>(n_rows());
   c.max_multiply_adds = c.max_halfspace_tests * static_cast<long>(p_) + c.law_multiply_adds;
   return c;
@@ -335,7 +350,7 @@ EvaluationCost ExplicitController::sequential_cost() const {
 EvaluationCost ExplicitController::tree_cost() const {
   if (!has_tree_) return sequential_cost();
   EvaluationCost c;
-  c.law_multiply_adds = static_cast<long>(q_ * p_);
+  c.law_multiply_adds = static_cast<long>((q_ + static_cast<Index>(limits_.size())) * p_);
   const auto leaf_rows = [&](int leaf) {
     const auto lu = static_cast<std::size_t>(leaf);
     if (leaf_law_[lu] >= 0) return static_cast<long>(check_start_[lu + 1] - check_start_[lu]);

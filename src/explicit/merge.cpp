@@ -256,6 +256,7 @@ ExplicitController merge_regions(const ExplicitController& law, const MergeSetti
   m.run();
   ExplicitController out(m.result(), law.n_parameter(), law.n_output());
   out.set_complete(law.complete());  // the union of the regions is unchanged
+  out.set_output_limits(law.output_limits());
   if (s.clip)
     out.set_output_bounds(s.out_min, s.out_max);
   else if (law.clamps_output())

@@ -43,8 +43,10 @@ struct RegionData {
   std::vector<int> plane;         // per row: plane id
   std::vector<signed char> sign;  // per row: +1 the row is a'x <= b, -1 it is a'x >= b
   std::vector<char> boundary;     // per row: on the boundary of the union of the regions
-  std::vector<char> law_change;   // per row: the law may change across it (a split candidate)
+  std::vector<char> law_change;   // per row: 0 same law across, 1 a change next to a saturated region,
+                                  // 2 a change between unsaturated laws (or an unknown neighbour)
   int law = 0;
+  int limit = -1;              // the output limit its law equals (a saturated region), or -1
   Vector lo, hi;               // bounding box
   std::vector<double> points;  // witnesses inside the region (p each)
 };
@@ -52,6 +54,7 @@ struct RegionData {
 // A region's part in a node's cell.
 struct Part {
   int region = 0;
+  bool hard = false;           // a saturated part that the node's law does not reproduce
   std::vector<double> points;  // witnesses inside R n C (p each, within the tolerance)
   Matrix A;                    // R's rows and the cell's rows (built on first use)
   Vector b;
@@ -83,7 +86,7 @@ public:
     for (int r = 0; r < law_.n_regions(); ++r) {
       const auto& rd = regions_[static_cast<std::size_t>(r)];
       if (rd.points.empty()) continue;  // no interior (cannot hold a parameter robustly)
-      parts.push_back({r, rd.points, Matrix(), Vector()});
+      parts.push_back({r, false, rd.points, Matrix(), Vector()});
     }
     const int root = build(parts, 0);
     if (root < 0) tree_.single_leaf = -(root + 1);
@@ -189,6 +192,7 @@ private:
       }
     }
     n_laws_ = static_cast<long>(law_rep.size());
+    find_saturated();
     n_planes_ = static_cast<long>(planes_.size());
     find_boundary_rows();
     std::set<int> change_planes;
@@ -198,16 +202,107 @@ private:
       for (std::size_t i = 0; i < rd.plane.size(); ++i) {
         if (rd.plane[i] < 0 || rd.boundary[i]) continue;
         const int n = law_.neighbour(static_cast<int>(r), static_cast<Index>(i));
-        rd.law_change[i] = n < 0 || regions_[static_cast<std::size_t>(n)].law != rd.law;
-        if (rd.law_change[i]) change_planes.insert(rd.plane[i]);
+        if (n >= 0 && regions_[static_cast<std::size_t>(n)].law == rd.law) continue;
+        const bool saturated = rd.limit >= 0 || (n >= 0 && regions_[static_cast<std::size_t>(n)].limit >= 0);
+        rd.law_change[i] = saturated ? 1 : 2;
+        change_planes.insert(rd.plane[i]);
       }
     }
     n_change_planes_ = static_cast<long>(change_planes.size());
   }
 
-  // Region holding x (within the controller's tolerance), by box filter and sequential check.
-  bool covered(const Vector& x) const {
+  // Saturated regions: with one output, constant bounds or affine limits on it and law leaves, a
+  // region whose law is one of the limits needs no leaf of its own: any law L that lies beyond the
+  // limit on the region's part in a leaf's cell (L >= an upper limit, L <= a lower one) gives the same
+  // clamped output there. Such parts are "soft" until a node finds its law does not reproduce them.
+  void find_saturated() {
+    if (!boundary_mode_ || law_.n_output() != 1) return;
+    if (law_.clamps_output()) {
+      limits_.push_back({Vector::Zero(p_), law_.output_max()(0), true});
+      limits_.push_back({Vector::Zero(p_), law_.output_min()(0), false});
+    }
+    for (const OutputLimit& lim : law_.output_limits()) limits_.push_back({lim.a, lim.b, lim.upper});
+    const auto w = static_cast<std::size_t>(p_ + 1);
     for (int r = 0; r < law_.n_regions(); ++r) {
+      const double* L = law_.law_table().data() + static_cast<std::size_t>(r) * w;
+      for (std::size_t k = 0; k < limits_.size(); ++k) {
+        const Limit& lim = limits_[k];
+        if (!std::isfinite(lim.b)) continue;
+        bool equal = std::abs(L[p_] - lim.b) <= 1e-9 * (1.0 + std::abs(lim.b));
+        for (Index j = 0; j < p_ && equal; ++j) equal = std::abs(L[j] - lim.a(j)) <= 1e-9 * (1.0 + std::abs(lim.a(j)));
+        if (equal) {
+          regions_[static_cast<std::size_t>(r)].limit = static_cast<int>(k);
+          break;
+        }
+      }
+    }
+  }
+
+  bool soft(const Part& part) const { return !part.hard && regions_[static_cast<std::size_t>(part.region)].limit >= 0; }
+
+  // Whether the law of region `lr` gives part's clamped output on all of the part: beyond its limit.
+  bool dominates(int lr, Part& part) {
+    const auto& rd = regions_[static_cast<std::size_t>(part.region)];
+    const Limit& lim = limits_[static_cast<std::size_t>(rd.limit)];
+    const auto w = static_cast<std::size_t>(p_ + 1);
+    const double* L = law_.law_table().data() + static_cast<std::size_t>(lr) * w;
+    // d = sign (L - limit) must be >= -tol on the part; sign = +1 for an upper limit.
+    const double sg = lim.upper ? 1.0 : -1.0;
+    Vector d(p_);
+    for (Index j = 0; j < p_; ++j) d(j) = sg * (L[j] - lim.a(j));
+    const double d0 = sg * (L[p_] - lim.b);
+    const double tol = 1e-9 * (1.0 + std::abs(lim.b));
+    const double* x = part.points.data();
+    for (std::size_t k = 0; k < part.points.size(); k += static_cast<std::size_t>(p_), x += p_) {
+      double v = d0;
+      for (Index j = 0; j < p_; ++j) v += d(j) * x[j];
+      if (v < -tol) return false;
+    }
+    ensure_matrix(part);
+    const Vector start = Eigen::Map<const Vector>(part.points.data(), p_);
+    const qp::LpResult lp = qp::solve_lp(d, part.A, part.b, start);
+    ++lps_;
+    return lp.status == qp::LpStatus::optimal && lp.objective + d0 >= -tol;
+  }
+
+  // The law region of a law leaf for `parts` when one exists (every part has its law, or is a soft
+  // part that it dominates), else -1 after marking the soft parts it fails on as hard.
+  int leaf_law_for(std::vector<Part>& parts) {
+    std::vector<int> cands;  // regions whose law to try
+    for (const auto& part : parts)
+      if (!soft(part)) {
+        cands.push_back(part.region);
+        break;
+      }
+    if (cands.empty()) {
+      ++stamp_;
+      for (const auto& part : parts) {
+        const auto law = static_cast<std::size_t>(regions_[static_cast<std::size_t>(part.region)].law);
+        if (law_stamp_true_[law] != stamp_) law_stamp_true_[law] = stamp_, cands.push_back(part.region);
+      }
+    }
+    for (int c : cands) {
+      const int law = regions_[static_cast<std::size_t>(c)].law;
+      bool ok = true;
+      for (auto& part : parts) {
+        if (regions_[static_cast<std::size_t>(part.region)].law == law) continue;
+        if (!soft(part) || !dominates(c, part)) {
+          ok = false;
+          if (cands.size() == 1 && soft(part)) part.hard = true;
+        }
+      }
+      if (ok) return c;
+    }
+    if (cands.size() > 1)
+      for (auto& part : parts) part.hard = true;
+    return -1;
+  }
+
+  // Whether a region other than `except` holds x (within the controller's tolerance), by box filter
+  // and sequential check.
+  bool covered(const Vector& x, int except) const {
+    for (int r = 0; r < law_.n_regions(); ++r) {
+      if (r == except) continue;
       const auto& rd = regions_[static_cast<std::size_t>(r)];
       bool in_box = true;
       for (Index j = 0; j < p_ && in_box; ++j) in_box = x(j) >= rd.lo(j) - 1e-7 && x(j) <= rd.hi(j) + 1e-7;
@@ -249,8 +344,18 @@ private:
         if (!(t > 1e-12)) continue;  // not a facet: the region's other rows bound it there
         const Vector x = lp.x.head(p_);
         const Vector n = reg.E.row(i).transpose() / reg.E.row(i).norm();
-        const double delta = std::min(0.5 * t, 1e-6 * std::max(1.0, x.lpNorm<Eigen::Infinity>()));
-        rd.boundary[static_cast<std::size_t>(i)] = covered(x + delta * n) ? 0 : 1;
+        // Just beyond the facet lies the neighbour, unless the facet is on the boundary; a neighbour
+        // may be a thin sliver, so several distances are tried, the shortest well above the tolerance.
+        const double scale = std::max(1.0, x.lpNorm<Eigen::Infinity>());
+        bool inside = false;
+        for (double d : {1e-8, 1e-6, 1e-4}) {
+          const double delta = std::min(0.5 * t, d * scale);
+          if (covered(x + delta * n, r)) {
+            inside = true;
+            break;
+          }
+        }
+        rd.boundary[static_cast<std::size_t>(i)] = inside ? 0 : 1;
       }
     }
   }
@@ -374,9 +479,7 @@ private:
     return push_leaf(std::move(regions), -1, {});
   }
 
-  int law_leaf(std::vector<Part>& parts) {
-    int rep = parts.front().region;
-    for (const auto& part : parts) rep = std::min(rep, part.region);
+  int law_leaf(std::vector<Part>& parts, int rep) {
     // Boundary rows whose facet the leaf's parts reach.
     std::vector<int> checks;
     for (auto& part : parts) {
@@ -436,13 +539,14 @@ private:
     for (std::size_t k = 0; k < parts.size(); ++k) {
       const int side = side_of(k);
       const auto law = static_cast<std::size_t>(regions_[static_cast<std::size_t>(parts[k].region)].law);
+      const bool counted = !soft(parts[k]);
       if (side & side_true) {
         ++nt;
-        if (law_stamp_true_[law] != stamp_) law_stamp_true_[law] = stamp_, ++lt;
+        if (counted && law_stamp_true_[law] != stamp_) law_stamp_true_[law] = stamp_, ++lt;
       }
       if (side & side_false) {
         ++nf;
-        if (law_stamp_false_[law] != stamp_) law_stamp_false_[law] = stamp_, ++lf;
+        if (counted && law_stamp_false_[law] != stamp_) law_stamp_false_[law] = stamp_, ++lf;
       }
       if (std::max(lt, lf) > cutoff_laws) return {cutoff_laws + 1, 0, 0};
     }
@@ -467,14 +571,24 @@ private:
     max_depth_seen_ = std::max(max_depth_seen_, depth);
     report_progress();
     if (parts.empty()) return region_leaf(parts);
-    ++stamp_;
-    long laws = 0;
-    for (const auto& part : parts) {
-      const auto law = static_cast<std::size_t>(regions_[static_cast<std::size_t>(part.region)].law);
-      if (law_stamp_true_[law] != stamp_) law_stamp_true_[law] = stamp_, ++laws;
+    const auto count_laws = [&] {
+      ++stamp_;
+      long n = 0;
+      for (const auto& part : parts) {
+        if (soft(part)) continue;
+        const auto law = static_cast<std::size_t>(regions_[static_cast<std::size_t>(part.region)].law);
+        if (law_stamp_true_[law] != stamp_) law_stamp_true_[law] = stamp_, ++n;
+      }
+      return n;
+    };
+    long laws = count_laws();
+    if (laws <= 1) {
+      if (!boundary_mode_) return region_leaf(parts);
+      const int rep = leaf_law_for(parts);
+      if (rep >= 0) return law_leaf(parts, rep);
+      laws = count_laws();  // with the parts found hard
     }
     n_laws_node_ = laws;
-    if (laws == 1) return boundary_mode_ ? law_leaf(parts) : region_leaf(parts);
     if (depth >= s_.max_depth) return region_leaf(parts);
 
     int best = -1;
@@ -490,7 +604,7 @@ private:
         for (std::size_t i = 0; i < rd.plane.size(); ++i) {
           const int pl = rd.plane[i];
           if (pl < 0 || on_path_[static_cast<std::size_t>(pl)] || rd.boundary[i]) continue;
-          if (round == 0 && !rd.law_change[i]) continue;
+          if (round == 0 && !(rd.law_change[i] == 2 || (rd.law_change[i] == 1 && part.hard))) continue;
           if (weight_[static_cast<std::size_t>(pl)]++ == 0) cands.push_back(pl);
         }
       }
@@ -596,6 +710,12 @@ private:
   bool boundary_mode_ = false;
   std::vector<RegionData> regions_;
   std::vector<Plane> planes_;
+  struct Limit {
+    Vector a;
+    double b;
+    bool upper;
+  };
+  std::vector<Limit> limits_;
   long n_laws_ = 0;
   std::vector<int> used_, used_order_, weight_;
   std::vector<char> on_path_;

@@ -2,6 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+#include <tuple>
+
 #include <nlohmann/json.hpp>
 
 #include "core/json_util.hpp"
@@ -59,6 +62,8 @@ std::string serialize_solution(const SolutionFile& f) {
                  {"r_offset", f.layout.r_offset},           {"nr", f.layout.nr}};
   j["u_min"] = to_json(f.u_min);
   j["u_max"] = to_json(f.u_max);
+  if (f.du_min.size() > 0) j["du_min"] = to_json(f.du_min);
+  if (f.du_max.size() > 0) j["du_max"] = to_json(f.du_max);
   j["dt"] = f.dt;
   const auto& d = s.diagnostics;
   j["diagnostics"] = {{"regions", d.regions},
@@ -120,10 +125,10 @@ SolutionFile parse_solution(std::string_view text, const std::string& path) {
   } catch (const nlohmann::json::exception&) {
     throw InputError(path, "", "payload is not valid JSON");
   }
-  const JsonReader r(j, path, {"kind",     "source",   "name",     "status",       "n",
-                               "m",        "p",        "n_output", "output_names", "parameter_names",
-                               "theta_lb", "theta_ub", "theta_A",  "theta_b",      "layout",
-                               "u_min",    "u_max",    "dt",       "diagnostics",  "regions"});
+  const JsonReader r(j, path, {"kind",        "source",   "name",         "status",          "n",        "m",
+                               "p",           "n_output", "output_names", "parameter_names", "theta_lb", "theta_ub",
+                               "theta_A",     "theta_b",  "layout",       "u_min",           "u_max",    "dt",
+                               "diagnostics", "regions",  "du_min",       "du_max"});
   SolutionFile f;
   f.kind = r.string("kind", "");
   if (f.kind != "mpc" && f.kind != "mpqp") r.fail("kind", "must be \"mpc\" or \"mpqp\"");
@@ -168,6 +173,13 @@ SolutionFile parse_solution(std::string_view text, const std::string& path) {
     r.fail("u_min", fmt::format("expected {} entries (or none), got {}", f.n_output, f.u_min.size()));
   if (f.u_max.size() != 0 && f.u_max.size() != f.n_output)
     r.fail("u_max", fmt::format("expected {} entries (or none), got {}", f.n_output, f.u_max.size()));
+  for (auto [key, v, missing] :
+       {std::tuple{"du_min", &f.du_min, -INFINITY}, std::tuple{"du_max", &f.du_max, INFINITY}}) {
+    if (!r.has(key)) continue;
+    *v = r.vector(key, -1, true, missing);
+    if (v->size() != f.layout.nu_prev)
+      r.fail(key, fmt::format("expected {} entries (one per entry of u_prev), got {}", f.layout.nu_prev, v->size()));
+  }
   f.dt = r.number("dt");
   const JsonReader dg(r.at("diagnostics"), path,
                       {"regions", "active_sets_tried", "active_sets_accepted", "lower_dimensional", "licq_violations",
@@ -217,5 +229,22 @@ void save_solution(const std::string& path, const SolutionFile& file) {
 }
 
 SolutionFile load_solution(const std::string& path) { return parse_solution(read_file(path), path); }
+
+void install_mpc_limits(const SolutionFile& file, ExplicitController& law) {
+  if (file.kind != "mpc") return;
+  const Index q = law.n_output();
+  if (file.u_min.size() == q && file.u_max.size() == q) law.set_output_bounds(file.u_min, file.u_max);
+  std::vector<OutputLimit> limits;
+  const auto& L = file.layout;
+  if (L.nu_prev == q && L.u_prev_offset >= 0) {
+    for (Index i = 0; i < q; ++i) {
+      Vector a = Vector::Zero(law.n_parameter());
+      a(L.u_prev_offset + i) = 1.0;
+      if (file.du_max.size() == q && std::isfinite(file.du_max(i))) limits.push_back({i, a, file.du_max(i), true});
+      if (file.du_min.size() == q && std::isfinite(file.du_min(i))) limits.push_back({i, a, file.du_min(i), false});
+    }
+  }
+  law.set_output_limits(std::move(limits));
+}
 
 }  // namespace empc::explicit_

@@ -64,6 +64,10 @@ explicit_::SolutionFile solution_file_for(const Spec& spec, const mpc::Condensed
   f.layout = cm.layout;
   f.u_min = spec.mpc.u_min;
   f.u_max = spec.mpc.u_max;
+  if (cm.layout.nu_prev > 0) {
+    f.du_min = spec.mpc.du_min;
+    f.du_max = spec.mpc.du_max;
+  }
   f.dt = spec.discrete.dt;
   return f;
 }

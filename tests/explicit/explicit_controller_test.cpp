@@ -3,6 +3,7 @@
 // the QP is infeasible, the stated worst-case costs bound the work actually done, and the online
 // paths allocate nothing.
 #include "empc/explicit/explicit_controller.hpp"
+#include "empc/explicit/solution_file.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,9 +11,11 @@
 #include <chrono>
 #include <cstdlib>
 #include <random>
+#include <set>
 
 #include "empc/core/error.hpp"
 #include "empc/mpc/mpc_problem.hpp"
+#include "empc/qp/lp_solver.hpp"
 #include "empc/qp/qp_solver.hpp"
 #include "support/random_mpqp.hpp"
 
@@ -132,6 +135,66 @@ TEST(ExplicitController, RandomMpqpsTreeWalkSequentialAndQpAgree) {
     EXPECT_GT(found, 100) << "seed " << seed;
     EXPECT_GT(outside, 10) << "seed " << seed;
   }
+}
+
+// FJ-3 with its first move's constraints as clamps (install_mpc_limits): the tree leaves saturated
+// regions to the clamp, is much smaller, and still gives the exact law (the sequential search of the
+// unclamped controller) and says outside exactly where it does.
+TEST(ExplicitController, Fj3TreeWithMpcLimitsIsExactAndSmaller) {
+  const Case& c = fj3();
+  const mpc::MpcProblem problem = mpc::flexible_joint_benchmark(3);
+  SolutionFile file;
+  file.kind = "mpc";
+  file.n_output = 1;
+  file.layout = mpc::condense(problem).layout;
+  file.u_min = problem.u_min;
+  file.u_max = problem.u_max;
+  file.du_min = problem.du_min;
+  file.du_max = problem.du_max;
+  ExplicitController law(c.solution, 1);
+  install_mpc_limits(file, law);
+  ASSERT_TRUE(law.clamps_output());
+  ASSERT_EQ(law.output_limits().size(), 2u);
+  TreeReport with, without;
+  law.set_search_tree(build_search_tree(law, {}, &with));
+  (void)build_search_tree(c.law, {}, &without);
+  EXPECT_LT(2 * with.nodes, without.nodes);
+  EXPECT_EQ(with.region_leaves, 0);
+  EXPECT_EQ(law.tree_cost().law_multiply_adds, 3 * 6);  // the law and the two rate limits
+  // Every check of a law leaf is a row of the feasible set: no region crosses it (independent LPs).
+  const SearchTree& t = law.search_tree();
+  std::set<int> codes;
+  for (Index l = 0; l < t.n_leaves(); ++l)
+    if (t.is_law_leaf(l))
+      codes.insert(t.leaf_checks[static_cast<std::size_t>(l)].begin(),
+                   t.leaf_checks[static_cast<std::size_t>(l)].end());
+  ASSERT_GT(codes.size(), 10u);
+  for (int code : codes) {
+    const double sg = code % 2 == 0 ? 1.0 : -1.0;
+    const Vector a = sg * t.hyperplanes.row(code / 2).transpose();
+    const double b = sg * t.offsets(code / 2);
+    for (Index r = 0; r < c.law.n_regions(); ++r) {
+      const PwaRegion reg = c.law.region(static_cast<int>(r));
+      const qp::LpResult lp = qp::solve_lp(-a, reg.E, reg.e);
+      ASSERT_EQ(lp.status, qp::LpStatus::optimal);
+      ASSERT_LE(-lp.objective, b + 1e-7) << "check " << code << " cuts region " << r;
+    }
+  }
+  std::mt19937_64 rng(21);
+  Vector u_ref(1), u_tree(1), u_walk(1);
+  int region = -1;
+  long found = 0;
+  for (int s = 0; s < 20000; ++s) {
+    const Vector theta = sample(rng, c.lo, c.hi);
+    const EvalStatus ref = c.law.evaluate(theta.data(), u_ref.data());
+    ASSERT_EQ(law.evaluate_tree(theta.data(), u_tree.data()), ref) << "sample " << s;
+    ASSERT_EQ(law.evaluate_walk(theta.data(), u_walk.data(), region), ref) << "sample " << s;
+    if (ref == EvalStatus::outside) continue;
+    ++found;
+    ASSERT_NEAR(u_tree(0), u_ref(0), 1e-9) << "sample " << s;
+    ASSERT_NEAR(u_walk(0), u_ref(0), 1e-9) << "sample " << s;
+  }
+  EXPECT_GT(found, 2000);
 }
 
 // The walk along a closed-loop-like trajectory (small steps): it mostly stays or moves a few regions,
@@ -342,6 +405,21 @@ TEST(ExplicitController, HandMadeLawKnownAnswers) {
   EXPECT_EQ(one.locate_tree(&x), 0);
   x = 1.5;
   EXPECT_EQ(one.locate_tree(&x), -1);
+}
+
+// Limits clamp the output after the law, in order; misuse throws.
+TEST(ExplicitController, OutputLimitsClamp) {
+  ExplicitController law(intervals({-1, 0, 1, 2}, {1, 2, 3}), 1, 1);
+  law.set_output_limits({{0, Vector::Constant(1, 1.0), 0.5, true}, {0, Vector::Zero(1), -0.25, false}});
+  double x = 1.5, u = 0;  // law 3 x = 4.5, capped at x + 0.5 = 2
+  ASSERT_EQ(law.evaluate(&x, &u), EvalStatus::found);
+  EXPECT_DOUBLE_EQ(u, 2.0);
+  x = -0.5;  // law x = -0.5 (below x + 0.5 = 0), raised to -0.25
+  ASSERT_EQ(law.evaluate(&x, &u), EvalStatus::found);
+  EXPECT_DOUBLE_EQ(u, -0.25);
+  EXPECT_THROW(law.set_output_limits({{1, Vector::Zero(1), 0.0, true}}), Error);
+  EXPECT_THROW(law.set_output_limits({{0, Vector::Zero(2), 0.0, true}}), Error);
+  EXPECT_THROW(law.set_output_limits({{0, Vector::Zero(1), NAN, true}}), Error);
 }
 
 TEST(ExplicitController, MisuseThrows) {

@@ -81,6 +81,8 @@ SolutionFile make_file(unsigned seed, int p = 3) {
   f.layout.nu_prev = 1;
   f.u_min = Vector::Constant(2, -1.5);
   f.u_max = Vector::Constant(2, std::numeric_limits<double>::infinity());
+  f.du_min = Vector::Constant(1, -0.25);
+  f.du_max = Vector::Constant(1, std::numeric_limits<double>::infinity());
   f.dt = 0.1;
   return f;
 }
@@ -129,6 +131,8 @@ TEST(SolutionFile, RoundTripIsExact) {
   EXPECT_EQ(g.layout.nr, f.layout.nr);
   expect_same_matrix(g.u_min, f.u_min, "u_min");
   expect_same_matrix(g.u_max, f.u_max, "u_max");  // +inf read back as +inf
+  expect_same_matrix(g.du_min, f.du_min, "du_min");
+  expect_same_matrix(g.du_max, f.du_max, "du_max");
   EXPECT_EQ(g.dt, f.dt);
   const auto &a = f.solution, &b = g.solution;
   EXPECT_EQ(b.status, a.status);

@@ -40,6 +40,14 @@ struct Footprint {
   long bytes_float() const { return 4 * reals + 4 * indices; }
 };
 
+/// An affine limit of one output: output <= a'theta + b (upper) or >= a'theta + b (lower).
+struct OutputLimit {
+  Index output = 0;
+  Vector a;  ///< p
+  double b = 0.0;
+  bool upper = true;
+};
+
 /// One region of a piecewise-affine law: {theta : E theta <= e}, output K theta + k.
 struct PwaRegion {
   Matrix E;  ///< rows x p
@@ -111,6 +119,12 @@ public:
 
   // ---- Output clamping (see the file comment)
   void set_output_bounds(const Vector& out_min, const Vector& out_max);
+  /// Affine limits on the output, applied after the constant bounds: an upper limit caps output i at
+  /// a'theta + b, a lower one raises it to that (e.g. the move-rate bounds u_prev + du_min <= u0 <=
+  /// u_prev + du_max of an MPC law, with a the unit vector of u_prev). Exact when the stored laws
+  /// satisfy them, as the first move of an MPC law satisfies its own constraints. Empty: none.
+  void set_output_limits(std::vector<OutputLimit> limits);
+  const std::vector<OutputLimit>& output_limits() const { return limits_; }
   bool clamps_output() const { return clamp_; }
   const Vector& output_min() const { return out_min_; }
   const Vector& output_max() const { return out_max_; }
@@ -158,6 +172,7 @@ private:
 
   bool clamp_ = false;
   Vector out_min_, out_max_;
+  std::vector<OutputLimit> limits_;
 
   bool has_tree_ = false;
   SearchTree tree_;
@@ -181,7 +196,7 @@ struct TreeSettings {
   int shortlist = 8;        ///< best estimated hyperplanes settled exactly (by LP) per node
   /// Split cost: laws in both children together + balance x laws in the larger child (0: least
   /// duplication, the smallest trees; larger: shallower trees).
-  double balance = 0.0;
+  double balance = 2.0;
   /// A node with at most this many region parts may end as a region leaf when no hyperplane makes
   /// progress (one child would keep all its parts and laws); larger nodes always split.
   int max_leaf_regions = 8;

@@ -9,6 +9,7 @@
 #include <string_view>
 #include <vector>
 
+#include "empc/explicit/explicit_controller.hpp"
 #include "empc/mpc/mpc_problem.hpp"
 #include "empc/mpqp/mpqp_solver.hpp"
 
@@ -25,6 +26,7 @@ struct SolutionFile {
   std::vector<std::string> output_names;
   mpc::ParameterLayout layout;  ///< for "mpc": where x, u_prev and r live in theta
   Vector u_min, u_max;          ///< for "mpc": input bounds (empty: none)
+  Vector du_min, du_max;        ///< for "mpc": move-rate bounds on u0 - u_prev (empty: none; optional in files)
   double dt = 0.0;              ///< for "mpc": sampling time
 };
 
@@ -32,6 +34,13 @@ std::string serialize_solution(const SolutionFile& file);
 SolutionFile parse_solution(std::string_view text, const std::string& path);
 void save_solution(const std::string& path, const SolutionFile& file);
 SolutionFile load_solution(const std::string& path);
+
+/// For an "mpc" solution: the first move's own constraints as clamps of `law` (the controller of
+/// this file's solution), exact because the law satisfies them: the input bounds as output bounds
+/// and, when u_prev is a parameter, the move-rate bounds as affine limits u_prev + du_min <= u0 <=
+/// u_prev + du_max. They let the search tree leave saturated regions to the clamp
+/// (build_search_tree). Does nothing for an "mpqp" solution or when the bounds are absent.
+void install_mpc_limits(const SolutionFile& file, ExplicitController& law);
 
 /// FNV-1a, 64 bit.
 std::uint64_t fnv1a64(std::string_view bytes);
