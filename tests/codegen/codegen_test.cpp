@@ -14,6 +14,7 @@
 #include "empc/core/error.hpp"
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/merge.hpp"
+#include "empc/explicit/solution_file.hpp"
 #include "empc/mpc/mpc_problem.hpp"
 #include "support/random_mpqp.hpp"
 
@@ -508,6 +509,40 @@ TEST_F(Compiled, Fj3DoubleBuiltTree) {
   EXPECT_GT(r.outside, 1000);
 }
 
+// FJ-N's first-move constraints as clamps (what empc codegen installs): input bounds and move-rate
+// limits on u_prev.
+explicit_::ExplicitController with_mpc_limits(const Problem& pr, int horizon) {
+  const mpc::MpcProblem problem = mpc::flexible_joint_benchmark(horizon);
+  explicit_::SolutionFile file;
+  file.kind = "mpc";
+  file.n_output = pr.n_output;
+  file.layout = mpc::condense(problem).layout;
+  file.u_min = problem.u_min;
+  file.u_max = problem.u_max;
+  file.du_min = problem.du_min;
+  file.du_max = problem.du_max;
+  explicit_::ExplicitController law(pr.solution, pr.n_output);
+  explicit_::install_mpc_limits(file, law);
+  return law;
+}
+
+// The FJ-3 tree with the MPC clamps (saturated regions left to the clamp): the generated code applies
+// the rate limits as the library does, in double and float.
+TEST_F(Compiled, Fj3TreeWithMpcLimitsDoubleAndFloat) {
+  const Problem& pr = fj(3);
+  const explicit_::ExplicitController law = with_mpc_limits(pr, 3);
+  ASSERT_EQ(law.output_limits().size(), 2u);
+  const auto tree = explicit_::build_search_tree(law);
+  const auto d =
+      compare(law, tree, samples(pr.solution, kSamples / 2, 28), RealType::float64, "fj3_lim_d", 1e-9, false, 0);
+  EXPECT_GT(d.found, 5000);
+  EXPECT_LE(d.max_du, 1e-9);
+  const auto f =
+      compare(law, tree, samples(pr.solution, kSamples / 2, 29), RealType::float32, "fj3_lim_f", 1e-4, true, 1e-4);
+  EXPECT_GT(f.found, 5000);
+  EXPECT_LT(f.near_boundary, static_cast<long>(kSamples / 100));
+}
+
 // Merging with clipping, then the tree of FJ-3, in double and float.
 TEST_F(Compiled, Fj3MergedClampedDoubleAndFloat) {
   const Problem& pr = fj(3);
@@ -584,8 +619,12 @@ TEST(CortexM4, FlexibleJointFloatControllersFitInFlash) {
     cases.push_back({{"fj5_tree", &fj(5), false}, true});
   }
   for (const auto& k : cases) {
+    // Trees with the MPC clamps installed, as empc codegen does.
+    const int horizon = k.name[2] - '0';
     const explicit_::ExplicitController law =
-        k.merge ? merged_clipped(*k.problem) : explicit_::ExplicitController(k.problem->solution, 1);
+        k.merge
+            ? merged_clipped(*k.problem)
+            : (k.tree ? with_mpc_limits(*k.problem, horizon) : explicit_::ExplicitController(k.problem->solution, 1));
     const auto tree = k.tree ? explicit_::build_search_tree(law) : sequential_tree(law.n_regions(), law.n_parameter());
     CodegenOptions o;
     o.prefix = "m4_" + k.name;
