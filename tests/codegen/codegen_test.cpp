@@ -631,7 +631,13 @@ TEST(CortexM4, FlexibleJointFloatControllersFitInFlash) {
     o.real = RealType::float32;
     o.index = IndexType::uint16;
     o.source = k.name;
-    const GeneratedCode code = generate_c(law, tree, o);
+    GeneratedCode code;
+    try {
+      code = generate_c(law, tree, o);
+    } catch (const Error&) {  // a table too long for 16-bit indices (the FJ-5 tree)
+      o.index = IndexType::uint32;
+      code = generate_c(law, tree, o);
+    }
     const ArmSize s = arm_compile(code, testing::temp_folder("arm_" + k.name));
     ASSERT_GT(s.text, 0) << k.name;
     EXPECT_EQ(s.data + s.bss, 0) << k.name;  // every table is const: no RAM
@@ -640,7 +646,8 @@ TEST(CortexM4, FlexibleJointFloatControllersFitInFlash) {
     EXPECT_LT(s.text, 1024) << k.name;
     std::cout << "[ Cortex-M4F ] " << k.name << " float: " << code.stats.n_regions << " regions, "
               << code.stats.n_hyperplanes << " hyperplanes, " << code.stats.n_laws << " laws, tree depth "
-              << code.stats.tree_depth << ", max leaf " << code.stats.max_leaf_regions << ": .text " << s.text
+              << code.stats.tree_depth << ", max leaf " << code.stats.max_leaf_regions << ", "
+              << to_string(o.index) << " indices: .text " << s.text
               << " .rodata " << s.rodata << " .data " << s.data << " .bss " << s.bss << ", flash " << s.flash()
               << " B (" << s.flash() / 1024.0 << " KiB), estimate " << code.stats.table_bytes << " B\n";
     RecordProperty(k.name + "_flash", static_cast<int>(s.flash()));
