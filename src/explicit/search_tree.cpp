@@ -522,7 +522,8 @@ private:
   // number of laws the children hold together (each straddling law counted twice) plus `balance`
   // times the larger child's: with balance 0 the least duplication, the larger the more balanced.
   struct Score {
-    long worst_laws = 0, sum_laws = 0, worst_parts = 0;
+    bool splits = false;  // both children get parts, and (unless allowed) not a stall
+    long worst_laws = 0, worst_parts = 0;
     double cost = 0;
     bool stall = false;  // one side keeps every part and every law
     bool operator<(const Score& o) const {
@@ -533,7 +534,7 @@ private:
   };
 
   template <class SideOf>
-  Score score(const std::vector<Part>& parts, SideOf&& side_of, long cutoff_laws) {
+  Score score(const std::vector<Part>& parts, SideOf&& side_of) {
     ++stamp_;
     long lt = 0, lf = 0, nt = 0, nf = 0;
     for (std::size_t k = 0; k < parts.size(); ++k) {
@@ -548,13 +549,12 @@ private:
         ++nf;
         if (counted && law_stamp_false_[law] != stamp_) law_stamp_false_[law] = stamp_, ++lf;
       }
-      if (std::max(lt, lf) > cutoff_laws) return {cutoff_laws + 1, 0, 0};
     }
     // No split, or no progress: one side keeps every part and every law (the same node again).
     const auto n = static_cast<long>(parts.size());
     const bool stall = std::max(nt, nf) >= n && std::max(lt, lf) >= n_laws_node_;
-    if (nt == 0 || nf == 0 || (stall && !allow_stall_)) return {cutoff_laws + 1, 0, 0};
-    return {std::max(lt, lf), lt + lf, std::max(nt, nf),
+    if (nt == 0 || nf == 0 || (stall && !allow_stall_)) return {};
+    return {true, std::max(lt, lf), std::max(nt, nf),
             static_cast<double>(lt + lf) + s_.balance * static_cast<double>(std::max(lt, lf)), stall};
   }
 
@@ -619,11 +619,9 @@ private:
       int splitting = 0;
       for (int pl : cands) {
         if (splitting >= s_.max_candidates) break;
-        const long cutoff = laws;
-        const Score sc = score(
-            parts, [&](std::size_t k) { return estimated_side(parts[k], pl); }, cutoff);
-        if (sc.worst_laws <= laws) ++splitting;
-        if (sc.worst_laws > cutoff || sc.worst_laws > laws) continue;
+        const Score sc = score(parts, [&](std::size_t k) { return estimated_side(parts[k], pl); });
+        if (!sc.splits) continue;
+        ++splitting;
         scored.push_back({sc, pl});
         std::sort(scored.begin(), scored.end());
         if (scored.size() > static_cast<std::size_t>(s_.shortlist)) scored.pop_back();
@@ -632,9 +630,8 @@ private:
       for (const auto& [est, pl] : scored) {
         std::vector<Classified> cls(parts.size());
         for (std::size_t k = 0; k < parts.size(); ++k) cls[k] = exact_side(parts[k], pl);
-        const Score sc = score(
-            parts, [&](std::size_t k) { return cls[k].side; }, laws);
-        if (sc.worst_laws > laws) continue;
+        const Score sc = score(parts, [&](std::size_t k) { return cls[k].side; });
+        if (!sc.splits) continue;
         if (best < 0 || sc < best_score) {
           best_score = sc;
           best_stall = sc.stall;
