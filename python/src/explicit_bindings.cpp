@@ -3,6 +3,8 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <tuple>
+#include <vector>
 
 #include "bindings.hpp"
 #include "empc/core/error.hpp"
@@ -241,6 +243,16 @@ void bind_explicit(py::module_& m) {
           py::arg("theta"),
           "Region via the search tree and its leaf check (at a law leaf: a region with theta's law), or -1.")
       .def("set_output_bounds", &ExplicitController::set_output_bounds, py::arg("out_min"), py::arg("out_max"))
+      .def(
+          "set_output_limits",
+          [](ExplicitController& c, const std::vector<std::tuple<Index, Vector, double, bool>>& limits) {
+            std::vector<OutputLimit> out;
+            for (const auto& [i, a, b, upper] : limits) out.push_back({i, a, b, upper});
+            c.set_output_limits(std::move(out));
+          },
+          py::arg("limits"),
+          "Affine output limits, a list of (output, a, b, upper): output <= a'theta + b when upper, else >=.")
+      .def_property_readonly("n_output_limits", [](const ExplicitController& c) { return c.output_limits().size(); })
       .def_property_readonly("clamps_output", &ExplicitController::clamps_output)
       .def_property_readonly("n_rows", &ExplicitController::n_rows)
       .def(
@@ -304,10 +316,19 @@ void bind_explicit(py::module_& m) {
       .def_readwrite("layout", &SolutionFile::layout)
       .def_readwrite("u_min", &SolutionFile::u_min)
       .def_readwrite("u_max", &SolutionFile::u_max)
+      .def_readwrite("du_min", &SolutionFile::du_min)
+      .def_readwrite("du_max", &SolutionFile::du_max)
       .def_readwrite("dt", &SolutionFile::dt)
       .def(
-          "controller", [](const SolutionFile& f) { return ExplicitController(f.solution, f.n_output); },
-          "The ExplicitController of this solution (output z[:n_output]).");
+          "controller",
+          [](const SolutionFile& f, bool clamps) {
+            ExplicitController law(f.solution, f.n_output);
+            if (clamps) install_mpc_limits(f, law);
+            return law;
+          },
+          py::arg("clamps") = false,
+          "The ExplicitController of this solution (output z[:n_output]); with clamps=True the MPC "
+          "first move's input and move-rate bounds are installed as exact clamps (smaller trees).");
 
   m.def("save_solution", &save_solution, py::arg("path"), py::arg("file"), "Writes a solution file atomically.");
   m.def("load_solution", &load_solution, py::arg("path"), "Reads and verifies a solution file.");

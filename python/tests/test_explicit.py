@@ -101,6 +101,15 @@ def test_solution_file_roundtrip(tmp_path, fj_spec_path):
     rb, ub = g.controller().evaluate_many(thetas)
     np.testing.assert_array_equal(ra, rb)
     np.testing.assert_array_equal(ua, ub)
+    # The move-rate bounds are stored, and the clamps they give change no output.
+    np.testing.assert_array_equal(g.du_min, [-1.2])
+    np.testing.assert_array_equal(g.du_max, [1.2])
+    clamped = g.controller(clamps=True)
+    assert clamped.clamps_output and clamped.n_output_limits == 2
+    clamped.build_tree()
+    rc, uc = clamped.evaluate_many(thetas, method="tree")
+    np.testing.assert_array_equal(rc >= 0, ra >= 0)
+    np.testing.assert_allclose(uc[ra >= 0], ua[ra >= 0], atol=1e-9)
     # A corrupted file is rejected, naming the file.
     data = bytearray(path.read_bytes())
     data[-10] = ord("7") if data[-10] != ord("7") else ord("8")
