@@ -1,10 +1,11 @@
 // Point location of the explicit law against the online QP, side by side on the same parameters.
 //
-//   empc_explicit_bench [--samples N] [--trajectories T] [--json FILE] [--merge]
+//   empc_explicit_bench [--samples N] [--trajectories T] [--json FILE] [--merge] [--horizon N]... [--no-clamps]
 //
-// For FJ-4 and FJ-5 (solved at startup): sequential search, the search tree, the neighbour walk and
-// the warm-started online QP (empc::qp::DualActiveSetSolver), per-call median / p99 / max in ns
-// (steady_clock around every call; the timer's own cost is printed and included). Two parameter sets:
+// For FJ-4 and FJ-5 (or the horizons given, solved at startup; the controller gets the first move's
+// input and move-rate bounds as exact clamps unless --no-clamps): sequential search, the search tree, the neighbour
+// walk and the warm-started online QP (empc::qp::DualActiveSetSolver), per-call median / p99 / max in ns (steady_clock
+// around every call; the timer's own cost is printed and included). Two parameter sets:
 //   iid   uniform samples of the region of interest (velocities over the regions' extent), inside and
 //         outside the feasible set (the QP is timed on the feasible ones, warm-started from the previous);
 //   loop  parameters met along closed-loop trajectories (empc::sim, explicit controller on the linear
@@ -88,18 +89,20 @@ struct Row {
   TimingStats stats;
 };
 
-json run_problem(int N, long samples, int trajectories, bool merge, std::vector<Row>& rows) {
+json run_problem(int N, long samples, int trajectories, bool merge, bool clamps, std::vector<Row>& rows) {
   const empc::mpc::MpcProblem problem = empc::mpc::flexible_joint_benchmark(N);
   const empc::mpc::CondensedMpc cm = empc::mpc::condense(problem);
   const auto t0 = std::chrono::steady_clock::now();
   const empc::mpqp::ExplicitSolution sol = empc::mpqp::solve_mpqp(cm.qp);
   const auto t1 = std::chrono::steady_clock::now();
   ExplicitController law(sol, cm.nu);
-  // The first move's own constraints as exact clamps (what `empc codegen` and `empc bench` install).
-  law.set_output_bounds(problem.u_min, problem.u_max);
-  Vector e_uprev = Vector::Zero(cm.layout.size());
-  e_uprev(cm.layout.u_prev_offset) = 1.0;
-  law.set_output_limits({{0, e_uprev, problem.du_max(0), true}, {0, e_uprev, problem.du_min(0), false}});
+  if (clamps) {
+    // The first move's own constraints as exact clamps (what `empc codegen` and `empc bench` install).
+    law.set_output_bounds(problem.u_min, problem.u_max);
+    Vector e_uprev = Vector::Zero(cm.layout.size());
+    e_uprev(cm.layout.u_prev_offset) = 1.0;
+    law.set_output_limits({{0, e_uprev, problem.du_max(0), true}, {0, e_uprev, problem.du_min(0), false}});
+  }
   law.build_tree();
   const auto t2 = std::chrono::steady_clock::now();
   const std::string name = fmt::format("FJ-{}", N);
@@ -216,7 +219,8 @@ json run_problem(int N, long samples, int trajectories, bool merge, std::vector<
 int main(int argc, char** argv) {
   long samples = 20000;
   int trajectories = 60;
-  bool merge = false;
+  bool merge = false, clamps = true;
+  std::vector<int> horizons;
   std::string json_path;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -228,15 +232,23 @@ int main(int argc, char** argv) {
       json_path = argv[++i];
     else if (a == "--merge")
       merge = true;
+    else if (a == "--no-clamps")
+      clamps = false;
+    else if (a == "--horizon" && i + 1 < argc && std::atoi(argv[i + 1]) >= 1)
+      horizons.push_back(std::atoi(argv[++i]));
     else {
-      std::fprintf(stderr, "usage: %s [--samples N] [--trajectories T] [--json FILE] [--merge]\n", argv[0]);
+      std::fprintf(stderr,
+                   "usage: %s [--samples N] [--trajectories T] [--json FILE] [--merge] [--horizon N]... "
+                   "[--no-clamps]\n",
+                   argv[0]);
       return 2;
     }
   }
   const double overhead = empc::explicit_::timer_overhead_ns();
   std::vector<Row> rows;
   json problems = json::array();
-  for (int N : {4, 5}) problems.push_back(run_problem(N, samples, trajectories, merge, rows));
+  if (horizons.empty()) horizons = {4, 5};
+  for (int N : horizons) problems.push_back(run_problem(N, samples, trajectories, merge, clamps, rows));
   std::printf("timer overhead (two steady_clock reads, median): %.0f ns, included below\n", overhead);
   for (const auto& p : problems) {
     std::printf(
