@@ -103,7 +103,8 @@ json run_problem(int N, long samples, int trajectories, bool merge, bool clamps,
     e_uprev(cm.layout.u_prev_offset) = 1.0;
     law.set_output_limits({{0, e_uprev, problem.du_max(0), true}, {0, e_uprev, problem.du_min(0), false}});
   }
-  law.build_tree();
+  empc::explicit_::TreeReport tree_report;
+  law.set_search_tree(empc::explicit_::build_search_tree(law, {}, &tree_report));
   const auto t2 = std::chrono::steady_clock::now();
   const std::string name = fmt::format("FJ-{}", N);
   json j;
@@ -112,6 +113,8 @@ json run_problem(int N, long samples, int trajectories, bool merge, bool clamps,
   j["mpqp_seconds"] = std::chrono::duration<double>(t1 - t0).count();
   j["tree_seconds"] = std::chrono::duration<double>(t2 - t1).count();
   j["tree"] = {{"nodes", law.search_tree().n_nodes()},
+               {"laws", tree_report.laws},
+               {"law_change_planes", tree_report.law_change_planes},
                {"leaves", law.search_tree().n_leaves()},
                {"hyperplanes", law.search_tree().hyperplanes.rows()}};
   j["cost"] = {{"sequential", cost_json(law.sequential_cost())},
@@ -252,12 +255,13 @@ int main(int argc, char** argv) {
   std::printf("timer overhead (two steady_clock reads, median): %.0f ns, included below\n", overhead);
   for (const auto& p : problems) {
     std::printf(
-        "%s: %d regions, tree %d nodes / %d leaves (built in %.2f s), depth %d; worst case: tree %ld half-space "
+        "%s: %d regions, %ld laws, tree %d nodes / %d leaves (built in %.2f s), depth %d; worst case: tree %ld "
+        "half-space "
         "tests / %ld MACs, sequential %ld / %ld; footprint %ld B (double) + tree %ld B\n",
-        p["problem"].get<std::string>().c_str(), p["regions"].get<int>(), p["tree"]["nodes"].get<int>(),
-        p["tree"]["leaves"].get<int>(), p["tree_seconds"].get<double>(), p["cost"]["tree"]["depth"].get<int>(),
-        p["cost"]["tree"]["max_halfspace_tests"].get<long>(), p["cost"]["tree"]["max_multiply_adds"].get<long>(),
-        p["cost"]["sequential"]["max_halfspace_tests"].get<long>(),
+        p["problem"].get<std::string>().c_str(), p["regions"].get<int>(), p["tree"]["laws"].get<long>(),
+        p["tree"]["nodes"].get<int>(), p["tree"]["leaves"].get<int>(), p["tree_seconds"].get<double>(),
+        p["cost"]["tree"]["depth"].get<int>(), p["cost"]["tree"]["max_halfspace_tests"].get<long>(),
+        p["cost"]["tree"]["max_multiply_adds"].get<long>(), p["cost"]["sequential"]["max_halfspace_tests"].get<long>(),
         p["cost"]["sequential"]["max_multiply_adds"].get<long>(), p["footprint_bytes"]["regions_double"].get<long>(),
         p["footprint_bytes"]["tree_double"].get<long>());
     if (p.contains("merge"))
