@@ -106,6 +106,7 @@ public:
       report->region_leaves = region_leaves_;
       report->outside_leaves = outside_leaves_;
       report->laws = n_laws_;
+      report->saturated_regions = saturated_;
       report->planes = n_planes_;
       report->law_change_planes = n_change_planes_;
       report->lps = lps_;
@@ -232,6 +233,7 @@ private:
         for (Index j = 0; j < p_ && equal; ++j) equal = std::abs(L[j] - lim.a(j)) <= 1e-9 * (1.0 + std::abs(lim.a(j)));
         if (equal) {
           regions_[static_cast<std::size_t>(r)].limit = static_cast<int>(k);
+          ++saturated_;
           break;
         }
       }
@@ -718,7 +720,7 @@ private:
   std::vector<char> on_path_;
   std::vector<std::pair<int, int>> path_;  // (plane, +1: a'x <= b holds, -1: a'x >= b)
   std::vector<long> law_stamp_true_, law_stamp_false_;
-  long n_planes_ = 0, n_change_planes_ = 0;
+  long n_planes_ = 0, n_change_planes_ = 0, saturated_ = 0;
   long stamp_ = 0, n_laws_node_ = 0;
   bool allow_stall_ = false;
   std::chrono::steady_clock::time_point start_;

@@ -213,6 +213,7 @@ struct TreeReport {
   long region_leaves = 0;      ///< leaves that list regions
   long outside_leaves = 0;     ///< leaves whose cell meets no region
   long laws = 0;               ///< distinct laws of the controller
+  long saturated_regions = 0;  ///< regions whose law is one of the clamps (left to the clamp)
   long planes = 0;             ///< distinct hyperplanes of the regions' rows
   long law_change_planes = 0;  ///< of which those with a facet across which the law changes
   long lps = 0;                ///< LPs solved
