@@ -62,7 +62,6 @@ struct Part {
 
 struct Classified {
   int side = 0;
-  bool exact = false;
   std::vector<double> extra_true, extra_false;  // new witnesses (p each) found by LP
 };
 
@@ -421,7 +420,6 @@ private:
 
   Classified exact_side(Part& part, int pl) {
     Classified out;
-    out.exact = true;
     if (const int k = known_side(part, pl)) {
       out.side = k;
       return out;
