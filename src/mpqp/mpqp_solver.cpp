@@ -122,6 +122,7 @@ struct Normalised {
   Matrix G;           // M M'
   Matrix theta_rows;  // parameter constraints in t: theta_rows t <= theta_rhs (unit rows)
   Vector theta_rhs;
+  Vector t_lo, t_hi;  // a box in t holding every region (infinite where unknown)
   std::vector<int> candidates;              // rows that may enter an active set
   std::vector<std::vector<int>> conflicts;  // rows that are parallel to each row (cannot be active together)
   bool empty_parameter_set = false;
@@ -188,6 +189,8 @@ Normalised normalise(const mpc::ParametricQp& qp) {
       if (hi.status == qp::LpStatus::optimal) implicit_hi(j) = hi.x(n + j);
     }
   }
+  N.t_lo = Vector::Constant(p, -std::numeric_limits<double>::infinity());
+  N.t_hi = Vector::Constant(p, std::numeric_limits<double>::infinity());
   for (Index j = 0; j < p; ++j) {
     const double lo = qp.theta_lb(j), hi = qp.theta_ub(j);
     const double ilo = std::max(lo, implicit_lo(j)), ihi = std::min(hi, implicit_hi(j));
@@ -202,12 +205,18 @@ Normalised normalise(const mpc::ParametricQp& qp) {
       e(j) = 1;
       add_row(e, 1.0);
       add_row(-e, 1.0);
+      N.t_lo(j) = -1.0;
+      N.t_hi(j) = 1.0;
     } else {
       // theta_j = c_j + r_j t_j
       Vector e = Vector::Zero(p);
       e(j) = N.r(j);
       if (std::isfinite(hi)) add_row(e, hi - N.c(j));
       if (std::isfinite(lo)) add_row(-e, N.c(j) - lo);
+      // The implicit extent comes from LPs: widen it a little so that it certainly holds every region.
+      const double pad = 1e-6 * (1.0 + std::abs(ilo) + std::abs(ihi));
+      if (std::isfinite(ilo)) N.t_lo(j) = (ilo - pad - N.c(j)) / N.r(j);
+      if (std::isfinite(ihi)) N.t_hi(j) = (ihi + pad - N.c(j)) / N.r(j);
     }
   }
   for (Index i = 0; i < qp.theta_A.rows(); ++i) {
@@ -371,6 +380,10 @@ struct Worker {
   Vector clarkson_h;
   Candidate cand;
   std::vector<int> as, keep, adjacent;
+  Matrix gaa, lam_t, gbuf;  // buffers of evaluate()
+  Vector lam_c, hbuf;
+  Eigen::RowVectorXd grow;
+  std::vector<char> in_set;
   MpqpDiagnostics diag;
 };
 
@@ -464,73 +477,91 @@ void Explorer::evaluate(Worker& w) const {
     cand.verdict = Candidate::Verdict::licq;
     return;
   }
-  Matrix Gaa(k, k);
+  // Working buffers of the worker (sized once): no allocation for the many rejected candidates.
+  Matrix& Gaa = w.gaa;
+  if (Gaa.rows() < N_.n) {
+    Gaa.resize(N_.n, N_.n);
+    w.lam_t.resize(N_.n, p);
+    w.lam_c.resize(N_.n);
+  }
   for (Index a = 0; a < k; ++a)
     for (Index b = 0; b < k; ++b) Gaa(a, b) = N_.G(as[static_cast<std::size_t>(a)], as[static_cast<std::size_t>(b)]);
   if (!cholesky_in_place(Gaa, k, s_.licq_tolerance)) {
     cand.verdict = Candidate::Verdict::licq;
     return;
   }
-  Matrix Da(k, p);
-  Vector dca(k);
-  for (Index a = 0; a < k; ++a) {
-    Da.row(a) = N_.D.row(as[static_cast<std::size_t>(a)]);
-    dca(a) = N_.dc(as[static_cast<std::size_t>(a)]);
-  }
   // lambda(t) = -Gaa^{-1} d_A(t), with Gaa = L L'.
-  const auto Lk = Gaa.triangularView<Eigen::Lower>();
-  const Matrix Y = Lk.solve(Da);
-  const Vector y = Lk.solve(dca);
-  cand.lam_t = -Gaa.transpose().triangularView<Eigen::Upper>().solve(Y);
-  cand.lam_c = -Gaa.transpose().triangularView<Eigen::Upper>().solve(y);
+  auto lam_t = w.lam_t.topRows(k);
+  auto lam_c = w.lam_c.head(k);
+  for (Index a = 0; a < k; ++a) {
+    lam_t.row(a) = -N_.D.row(as[static_cast<std::size_t>(a)]);
+    lam_c(a) = -N_.dc(as[static_cast<std::size_t>(a)]);
+  }
+  const auto Lk = Gaa.topLeftCorner(k, k).triangularView<Eigen::Lower>();
+  Lk.solveInPlace(lam_t);
+  Lk.transpose().solveInPlace(lam_t);
+  Lk.solveInPlace(lam_c);
+  Lk.transpose().solveInPlace(lam_c);
 
   const Index rows_max = N_.theta_rows.rows() + m;
-  cand.g.resize(rows_max, p);
-  cand.h.resize(rows_max);
+  Matrix& gb = w.gbuf;
+  Vector& hb = w.hbuf;
+  if (gb.rows() < rows_max) {
+    gb.resize(rows_max, p);
+    hb.resize(rows_max);
+  }
   cand.kind.clear();
   cand.index.clear();
   Index r = 0;
   bool weak = false;
-  auto push = [&](const Eigen::Ref<const Eigen::RowVectorXd>& g, double h, RowKind kind, int index) -> bool {
+  Eigen::RowVectorXd& gi = w.grow;
+  gi.resize(p);
+  auto push = [&](const Eigen::RowVectorXd& g, double h, RowKind kind, int index) -> bool {
     const double s = g.norm();
     if (s <= 1e-11) {
       if (h < -s_.feasibility_tolerance) return false;      // 0 <= h fails: empty
       if (kind == RowKind::dual && h <= 1e-9) weak = true;  // multiplier identically zero
       return true;
     }
-    cand.g.row(r) = g / s;
-    cand.h(r) = h / s;
+    gb.row(r) = g / s;
+    hb(r) = h / s;
     cand.kind.push_back(kind);
     cand.index.push_back(index);
     ++r;
     return true;
   };
-  for (Index i = 0; i < N_.theta_rows.rows(); ++i)
-    push(N_.theta_rows.row(i), N_.theta_rhs(i), RowKind::parameter, static_cast<int>(i));
+  for (Index i = 0; i < N_.theta_rows.rows(); ++i) {
+    gi = N_.theta_rows.row(i);
+    push(gi, N_.theta_rhs(i), RowKind::parameter, static_cast<int>(i));
+  }
   // lambda_a(t) >= 0  <=>  -lam_t_a t <= lam_c_a
-  for (Index a = 0; a < k; ++a)
-    if (!push(-cand.lam_t.row(a), cand.lam_c(a), RowKind::dual, as[static_cast<std::size_t>(a)])) return;
+  for (Index a = 0; a < k; ++a) {
+    gi = -lam_t.row(a);
+    if (!push(gi, lam_c(a), RowKind::dual, as[static_cast<std::size_t>(a)])) return;
+  }
   // mu_i(t) = d_i(t) + G_iA lambda(t) >= 0 for the inactive rows
-  Mask in(m);
-  for (int i : as) in.set(i);
-  Eigen::RowVectorXd gi(p);
+  std::vector<char>& in = w.in_set;
+  in.assign(static_cast<std::size_t>(m), 0);
+  for (int i : as) in[static_cast<std::size_t>(i)] = 1;
   for (int i : N_.candidates) {
-    if (in.test(i)) continue;
-    gi = N_.D.row(i);
+    if (in[static_cast<std::size_t>(i)]) continue;
+    gi = -N_.D.row(i);
     double hi = N_.dc(i);
     for (Index a = 0; a < k; ++a) {
       const double gia = N_.G(i, as[static_cast<std::size_t>(a)]);
-      gi += gia * cand.lam_t.row(a);
-      hi += gia * cand.lam_c(a);
+      gi -= gia * lam_t.row(a);
+      hi += gia * lam_c(a);
     }
-    if (!push(-gi, hi, RowKind::primal, i)) return;
+    if (!push(gi, hi, RowKind::primal, i)) return;
   }
-  cand.g.conservativeResize(r, p);
-  cand.h.conservativeResize(r);
 
   // Cheap emptiness test first (most candidates are empty), then the Chebyshev ball of the rest.
   ++w.diag.ldps_solved;
-  if (!w.ldp.feasible(cand.g, cand.h, 1e-8)) return;
+  if (!w.ldp.feasible(gb.topRows(r), hb.head(r), 1e-8)) return;
+  cand.g = gb.topRows(r);
+  cand.h = hb.head(r);
+  cand.lam_t = lam_t;
+  cand.lam_c = lam_c;
   const qp::ChebyshevBall ball = qp::chebyshev_ball(cand.g, cand.h, 1e3);
   ++w.diag.lps_solved;
   if (ball.status != qp::LpStatus::optimal || ball.radius < -s_.feasibility_tolerance) return;
@@ -585,6 +616,16 @@ void Explorer::minimal_rows(Worker& w) const {
   std::vector<signed char> state(static_cast<std::size_t>(rows), 0);
   for (Index i = 0; i < rows; ++i)
     if (!alive[static_cast<std::size_t>(i)]) state[static_cast<std::size_t>(i)] = -1;
+  // A row that holds with a clear margin on a box holding every region is redundant: no problem to solve.
+  for (Index i = 0; i < rows; ++i) {
+    if (state[static_cast<std::size_t>(i)] != 0) continue;
+    double sup = 0;
+    for (Index j = 0; j < p; ++j) {
+      const double gij = cand.g(i, j);
+      sup += gij > 0 ? gij * N_.t_hi(j) : gij < 0 ? gij * N_.t_lo(j) : 0.0;
+    }
+    if (sup <= cand.h(i) - 1e-9) state[static_cast<std::size_t>(i)] = -1;
+  }
   // Work relative to the centre: s = t - c, rows g_i s <= slack_i.
   const Vector slack = cand.h - cand.g * cand.center;
   Vector d(p), gd(rows);
@@ -813,7 +854,7 @@ ExplicitSolution Explorer::run() {
   if (!feasible) {
     sol_.status = MpqpStatus::no_feasible_parameter;
     sol_.diagnostics.seconds = elapsed();
-    return sol_;
+    return std::move(sol_);
   }
 
   const Index m = N_.m;
@@ -925,7 +966,7 @@ ExplicitSolution Explorer::run() {
   }
   sol_.diagnostics.regions = static_cast<long>(sol_.regions.size());
   sol_.diagnostics.seconds = elapsed();
-  return sol_;
+  return std::move(sol_);
 }
 
 }  // namespace
