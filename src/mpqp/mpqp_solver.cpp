@@ -4,13 +4,13 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <cstdint>
 #include <limits>
 #include <mutex>
 #include <thread>
-#include <unordered_map>
 
 #include "empc/core/error.hpp"
 #include "empc/qp/lp_solver.hpp"
@@ -34,16 +34,6 @@ namespace {
 
 constexpr double kZero = 1e-12;
 
-// An active set as a bit mask.
-struct Mask {
-  std::vector<std::uint64_t> w;
-  explicit Mask(Index m = 0) : w(static_cast<std::size_t>((m + 63) / 64), 0) {}
-  void set(int i) { w[static_cast<std::size_t>(i) >> 6] |= (std::uint64_t{1} << (i & 63)); }
-  void reset(int i) { w[static_cast<std::size_t>(i) >> 6] &= ~(std::uint64_t{1} << (i & 63)); }
-  bool test(int i) const { return (w[static_cast<std::size_t>(i) >> 6] >> (i & 63)) & 1U; }
-  bool operator==(const Mask& o) const { return w == o.w; }
-};
-
 std::uint64_t mix64(std::uint64_t x) {  // the splitmix64 finaliser
   x ^= x >> 30;
   x *= 0xBF58476D1CE4E5B9ULL;
@@ -52,21 +42,7 @@ std::uint64_t mix64(std::uint64_t x) {  // the splitmix64 finaliser
   return x ^ (x >> 31);
 }
 
-struct MaskHash {
-  std::size_t operator()(const Mask& m) const noexcept {
-    std::uint64_t h = 0x9E3779B97F4A7C15ULL;
-    for (auto x : m.w) h = mix64(h ^ x);
-    return static_cast<std::size_t>(h);
-  }
-};
-
-Mask to_mask(const std::vector<int>& as, Index m) {
-  Mask k(m);
-  for (int i : as) k.set(i);
-  return k;
-}
-
-// Every active set met so far, as masks of a fixed number of words in one pool, with an
+// Every active set met so far, as bit masks of a fixed number of words in one pool, with an
 // open-addressing hash index (linear probing, load <= 1/2): no allocation per set.
 class ActiveSetPool {
 public:
@@ -86,6 +62,16 @@ public:
     return {id, true};
   }
   const std::uint64_t* get(int id) const { return pool_.data() + static_cast<std::size_t>(id) * words_; }
+  /// The id of the mask, or -1 when it was never added.
+  int find(const std::uint64_t* key) const {
+    std::size_t slot = hash(key) & (index_.size() - 1);
+    while (index_[slot] >= 0) {
+      if (std::equal(key, key + words_, get(index_[slot]))) return index_[slot];
+      slot = (slot + 1) & (index_.size() - 1);
+    }
+    return -1;
+  }
+  std::size_t size() const { return size_; }
 
 private:
   std::size_t hash(const std::uint64_t* key) const {
@@ -304,7 +290,9 @@ int thread_count(int requested) {
 
 // A fixed set of threads that runs batches of independent items: run(count, fn) calls
 // fn(worker, item) for every item < count, the calling thread taking part as worker 0, and returns
-// when all are done. Small batches run on the calling thread alone.
+// when all are done. Small batches run on the calling thread alone. The exploration runs one batch
+// per level of its search, often hundreds of short ones, so both sides spin briefly (tens of
+// microseconds) before they sleep: a sleeping thread takes far longer than that to wake.
 class WorkPool {
 public:
   explicit WorkPool(int threads) {
@@ -313,7 +301,7 @@ public:
   ~WorkPool() {
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      quit_ = true;
+      quit_.store(true);
     }
     wake_.notify_all();
     for (auto& th : threads_) th.join();
@@ -331,35 +319,45 @@ public:
       fn_ = &fn;
       count_ = count;
       next_.store(0);
-      busy_ = static_cast<int>(threads_.size());
-      ++generation_;
+      busy_.store(static_cast<int>(threads_.size()));
+      generation_.fetch_add(1);
     }
     wake_.notify_all();
     work(0);
+    spin([&] { return busy_.load() == 0; });
     std::unique_lock<std::mutex> lock(mutex_);
-    done_.wait(lock, [&] { return busy_ == 0; });
+    done_.wait(lock, [&] { return busy_.load() == 0; });
     fn_ = nullptr;
   }
 
 private:
+  // Spins until `ready()` or about 50 microseconds have passed.
+  template <class Ready>
+  static void spin(Ready ready) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(50);
+    while (!ready()) {
+      for (int k = 0; k < 64 && !ready(); ++k) std::this_thread::yield();
+      if (std::chrono::steady_clock::now() > until) return;
+    }
+  }
   void work(int worker) {
     for (std::size_t j; (j = next_.fetch_add(1)) < count_;) (*fn_)(worker, j);
   }
   void loop(int worker) {
     std::uint64_t seen = 0;
     for (;;) {
+      spin([&] { return quit_.load() || generation_.load() != seen; });
       {
         std::unique_lock<std::mutex> lock(mutex_);
-        wake_.wait(lock, [&] { return quit_ || generation_ != seen; });
-        if (quit_) return;
-        seen = generation_;
+        wake_.wait(lock, [&] { return quit_.load() || generation_.load() != seen; });
+        if (quit_.load()) return;
+        seen = generation_.load();
       }
       work(worker);
-      {
+      if (busy_.fetch_sub(1) == 1) {
         std::lock_guard<std::mutex> lock(mutex_);
-        --busy_;
+        done_.notify_one();
       }
-      done_.notify_one();
     }
   }
   std::vector<std::thread> threads_;
@@ -368,9 +366,9 @@ private:
   const std::function<void(int, std::size_t)>* fn_ = nullptr;
   std::size_t count_ = 0;
   std::atomic<std::size_t> next_{0};
-  int busy_ = 0;
-  std::uint64_t generation_ = 0;
-  bool quit_ = false;
+  std::atomic<int> busy_{0};
+  std::atomic<std::uint64_t> generation_{0};
+  std::atomic<bool> quit_{false};
 };
 
 // The per-thread part of the exploration: workspaces and counters.
@@ -597,9 +595,17 @@ void Explorer::minimal_rows(Worker& w) const {
   std::vector<char> alive(static_cast<std::size_t>(rows), 1);
   std::vector<int> same_as(static_cast<std::size_t>(rows), -1);  // a removed duplicate: the row it coincides with
   // Exact duplicates first.
+  auto same_normal = [&](Index i, Index j) {
+    double d2 = 0;
+    for (Index c = 0; c < p && d2 <= 1e-20; ++c) {
+      const double d = cand.g(i, c) - cand.g(j, c);
+      d2 += d * d;
+    }
+    return d2 <= 1e-20;
+  };
   for (Index i = 0; i < rows; ++i)
     for (Index j = 0; j < i && alive[static_cast<std::size_t>(i)]; ++j)
-      if (alive[static_cast<std::size_t>(j)] && (cand.g.row(i) - cand.g.row(j)).norm() <= 1e-10) {
+      if (alive[static_cast<std::size_t>(j)] && same_normal(i, j)) {
         const Index drop = cand.h(i) >= cand.h(j) ? i : j, stay = drop == i ? j : i;
         alive[static_cast<std::size_t>(drop)] = 0;
         if (std::abs(cand.h(i) - cand.h(j)) <= 1e-9 * std::max(1.0, std::abs(cand.h(stay))))
@@ -867,6 +873,7 @@ ExplicitSolution Explorer::run() {
   std::vector<int> frontier{seen.insert(key.data()).first}, next;
   std::vector<std::vector<RowKind>> facet_kinds;
   std::vector<std::vector<int>> facet_idx;
+  std::vector<int> region_set;  // id of each region's active set in `seen`
   const int threads = thread_count(s_.threads);
   std::vector<Worker> workers(static_cast<std::size_t>(threads));
   std::vector<Outcome> outcomes;
@@ -884,40 +891,54 @@ ExplicitSolution Explorer::run() {
       s_.progress(static_cast<long>(sol_.regions.size()), static_cast<long>(frontier.size()), t);
       next_report = t + 1.0;
     }
-    if (outcomes.size() < frontier.size()) outcomes.resize(frontier.size());
-    pool.run(frontier.size(), [&](int worker, std::size_t j) {
-      if (out_of_time.load(std::memory_order_relaxed)) return;
-      if (s_.time_limit > 0 && (j & 15) == 0 && elapsed() > s_.time_limit) {
-        out_of_time.store(true);
-        return;
-      }
-      process(workers[static_cast<std::size_t>(worker)], seen.get(frontier[j]), outcomes[j]);
-    });
-    if (out_of_time.load()) {
-      sol_.status = MpqpStatus::time_limit;
-      break;
-    }
+    // The level in chunks: outcomes are merged chunk by chunk, in frontier order, so the memory held
+    // by outcomes stays bounded however wide the level is, and the result is the same.
     next.clear();
-    for (std::size_t j = 0; j < frontier.size(); ++j) {
-      Outcome& o = outcomes[j];
-      if (o.has_region) {
-        if (s_.region_limit > 0 && static_cast<long>(sol_.regions.size()) >= s_.region_limit) {
-          sol_.status = MpqpStatus::region_limit;
-          stop = true;
-          break;
+    constexpr std::size_t kChunk = 4096;
+    for (std::size_t base = 0; base < frontier.size() && !stop; base += kChunk) {
+      const std::size_t count = std::min(kChunk, frontier.size() - base);
+      if (outcomes.size() < count) outcomes.resize(count);
+      pool.run(count, [&](int worker, std::size_t j) {
+        if (out_of_time.load(std::memory_order_relaxed)) return;
+        if (s_.time_limit > 0 && (j & 15) == 0 && elapsed() > s_.time_limit) {
+          out_of_time.store(true);
+          return;
         }
-        sol_.regions.push_back(std::move(o.region));
-        facet_kinds.push_back(std::move(o.kinds));
-        facet_idx.push_back(std::move(o.idx));
-        o.region = CriticalRegion{};
+        process(workers[static_cast<std::size_t>(worker)], seen.get(frontier[base + j]), outcomes[j]);
+      });
+      if (out_of_time.load()) {
+        sol_.status = MpqpStatus::time_limit;
+        stop = true;
+        break;
       }
-      std::copy(seen.get(frontier[j]), seen.get(frontier[j]) + words, key.begin());
-      for (int i : o.flips) {
-        key[static_cast<std::size_t>(i) >> 6] ^= std::uint64_t{1} << (i & 63);
-        if (const auto [id, added] = seen.insert(key.data()); added) next.push_back(id);
-        key[static_cast<std::size_t>(i) >> 6] ^= std::uint64_t{1} << (i & 63);
+      for (std::size_t j = 0; j < count; ++j) {
+        Outcome& o = outcomes[j];
+        if (o.has_region) {
+          if (s_.region_limit > 0 && static_cast<long>(sol_.regions.size()) >= s_.region_limit) {
+            sol_.status = MpqpStatus::region_limit;
+            stop = true;
+            break;
+          }
+          sol_.regions.push_back(std::move(o.region));
+          region_set.push_back(frontier[base + j]);
+          facet_kinds.push_back(std::move(o.kinds));
+          facet_idx.push_back(std::move(o.idx));
+          o.region = CriticalRegion{};
+        }
+        std::copy(seen.get(frontier[base + j]), seen.get(frontier[base + j]) + words, key.begin());
+        for (int i : o.flips) {
+          key[static_cast<std::size_t>(i) >> 6] ^= std::uint64_t{1} << (i & 63);
+          if (const auto [id, added] = seen.insert(key.data()); added) next.push_back(id);
+          key[static_cast<std::size_t>(i) >> 6] ^= std::uint64_t{1} << (i & 63);
+        }
+      }
+      if (s_.progress && elapsed() >= next_report) {
+        s_.progress(static_cast<long>(sol_.regions.size()),
+                    static_cast<long>(frontier.size() - base - count + next.size()), elapsed());
+        next_report = elapsed() + 1.0;
       }
     }
+    if (stop) break;
     frontier.swap(next);
   }
   for (const Worker& w : workers) {
@@ -940,28 +961,28 @@ ExplicitSolution Explorer::run() {
   std::vector<CriticalRegion> regions;
   std::vector<std::vector<RowKind>> kinds;
   std::vector<std::vector<int>> idx;
+  std::vector<int> region_of(seen.size(), -1);  // active-set id -> region
   for (std::size_t i : order) {
+    region_of[static_cast<std::size_t>(region_set[i])] = static_cast<int>(regions.size());
     regions.push_back(std::move(sol_.regions[i]));
     kinds.push_back(std::move(facet_kinds[i]));
     idx.push_back(std::move(facet_idx[i]));
+    region_set.push_back(region_set[i]);  // (appended: region_set[order.size() + r] is region r's set)
   }
   sol_.regions = std::move(regions);
-  std::unordered_map<Mask, int, MaskHash> where;
-  for (std::size_t r = 0; r < sol_.regions.size(); ++r)
-    where.emplace(to_mask(sol_.regions[r].active_set, m), static_cast<int>(r));
-  for (std::size_t r = 0; r < sol_.regions.size(); ++r) {
+  const std::size_t n_regions = sol_.regions.size();
+  for (std::size_t r = 0; r < n_regions; ++r) {
     auto& reg = sol_.regions[r];
     reg.neighbours.assign(static_cast<std::size_t>(reg.E.rows()), -1);
-    const Mask base = to_mask(reg.active_set, m);
+    const std::uint64_t* base = seen.get(region_set[n_regions + r]);
+    std::copy(base, base + words, key.begin());
     for (std::size_t q = 0; q < reg.neighbours.size(); ++q) {
       if (kinds[r][q] == RowKind::parameter) continue;
-      Mask key = base;
-      if (kinds[r][q] == RowKind::dual) {
-        key.reset(idx[r][q]);
-      } else {
-        key.set(idx[r][q]);
-      }
-      if (auto it = where.find(key); it != where.end()) reg.neighbours[q] = it->second;
+      // A dual row of j leads to AS \ {j}, a primal row of i to AS + {i}: flip the bit either way.
+      const int i = idx[r][q];
+      key[static_cast<std::size_t>(i) >> 6] ^= std::uint64_t{1} << (i & 63);
+      if (const int id = seen.find(key.data()); id >= 0) reg.neighbours[q] = region_of[static_cast<std::size_t>(id)];
+      key[static_cast<std::size_t>(i) >> 6] ^= std::uint64_t{1} << (i & 63);
     }
   }
   sol_.diagnostics.regions = static_cast<long>(sol_.regions.size());
