@@ -63,11 +63,11 @@ void bind_codegen(py::module_& m) {
         o.output_names = output_names;
         return generate_c(law, o);
       },
-      py::arg("law"), py::arg("prefix") = "empc_controller", py::arg("real") = "double", py::arg("index") = "int32",
+      py::arg("law"), py::arg("prefix") = "empc_controller", py::arg("real") = "double", py::arg("index") = "auto",
       py::arg("tolerance") = -1.0, py::arg("source") = "<python>",
       py::arg("parameter_names") = std::vector<std::string>{}, py::arg("output_names") = std::vector<std::string>{},
       "C99 controller for an ExplicitController (its search tree when built, else sequential search); "
-      "real \"float\"/\"double\", index \"int8\"..\"uint32\"; tolerance < 0: the default.");
+      "real \"float\"/\"double\", index \"auto\" or \"int8\"..\"uint32\"; tolerance < 0: the default.");
   m.def("write_generated", &write_generated, py::arg("folder"), py::arg("code"),
         "Writes the four generated files into folder (created when missing); returns their paths.");
   m.def("c_literal", &c_literal, py::arg("x"), py::arg("as_float") = false);

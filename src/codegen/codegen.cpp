@@ -27,6 +27,7 @@ std::string_view to_string(IndexType t) {
     case IndexType::uint8: return "uint8";
     case IndexType::uint16: return "uint16";
     case IndexType::uint32: return "uint32";
+    case IndexType::automatic: return "auto";
   }
   return "?";
 }
@@ -39,11 +40,13 @@ RealType parse_real_type(std::string_view name) {
 
 IndexType parse_index_type(std::string_view name) {
   std::string s(name);
+  if (s == "auto") return IndexType::automatic;
   if (s.size() > 2 && s.compare(s.size() - 2, 2, "_t") == 0) s.resize(s.size() - 2);
   for (IndexType t :
        {IndexType::int8, IndexType::int16, IndexType::int32, IndexType::uint8, IndexType::uint16, IndexType::uint32})
     if (s == to_string(t)) return t;
-  throw Error(fmt::format("index type: expected int8, int16, int32, uint8, uint16 or uint32, got '{}'", name));
+  throw Error(
+      fmt::format("index type: expected auto, int8, int16, int32, uint8, uint16 or uint32, got '{}'", name));
 }
 
 std::int64_t index_max(IndexType t) {
@@ -53,7 +56,8 @@ std::int64_t index_max(IndexType t) {
     case IndexType::int32: return std::numeric_limits<std::int32_t>::max();
     case IndexType::uint8: return std::numeric_limits<std::uint8_t>::max();
     case IndexType::uint16: return std::numeric_limits<std::uint16_t>::max();
-    case IndexType::uint32: return std::numeric_limits<std::uint32_t>::max();
+    case IndexType::uint32:
+    case IndexType::automatic: return std::numeric_limits<std::uint32_t>::max();
   }
   return 0;
 }
@@ -67,9 +71,18 @@ std::size_t index_bytes(IndexType t) {
     case IndexType::int16:
     case IndexType::uint16: return 2;
     case IndexType::int32:
-    case IndexType::uint32: return 4;
+    case IndexType::uint32:
+    case IndexType::automatic: return 4;
   }
   return 4;
+}
+
+// The type of one table: the chosen type, or with `automatic` the narrowest unsigned type holding vmax.
+IndexType table_type(IndexType chosen, std::int64_t vmax) {
+  if (chosen != IndexType::automatic) return chosen;
+  if (vmax <= index_max(IndexType::uint8)) return IndexType::uint8;
+  if (vmax <= index_max(IndexType::uint16)) return IndexType::uint16;
+  return IndexType::uint32;
 }
 
 }  // namespace
@@ -195,6 +208,7 @@ private:
 struct IndexTable {
   std::string name, comment;
   std::vector<std::int64_t> values;
+  IndexType type = IndexType::int32;  // set once the values are known
 };
 
 void append_wrapped(std::string& out, const std::vector<std::string>& items, const std::string& indent) {
@@ -459,8 +473,11 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
     tables.push_back({"limit_upper", "1: output <= a'theta + b, 0: output >= a'theta + b", limit_upper});
   }
   const std::int64_t imax = index_max(options.index);
-  for (const auto& t : tables) {
+  IndexType widest = IndexType::uint8;  // the <prefix>_index typedef with `automatic`
+  for (auto& t : tables) {
     const std::int64_t vmax = t.values.empty() ? 0 : *std::max_element(t.values.begin(), t.values.end());
+    t.type = table_type(options.index, vmax);
+    if (index_bytes(t.type) > index_bytes(widest)) widest = t.type;
     if (vmax > imax)
       throw Error(
           fmt::format("codegen: index type {} is too small: table {} needs values up to {} (the type holds "
@@ -482,9 +499,9 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
   st.n_leaf_entries = n_leaf_entries;
   st.tree_depth = depth;
   st.max_leaf_regions = max_leaf;
-  const std::size_t rb = as_float ? 4 : 8, ib = index_bytes(options.index);
+  const std::size_t rb = as_float ? 4 : 8;
   st.table_bytes = rb * static_cast<std::size_t>(std::max<Index>(n_hp, 1) * (p + 1) + n_laws * q * (p + 1));
-  for (const auto& t : tables) st.table_bytes += ib * std::max<std::size_t>(t.values.size(), 1);
+  for (const auto& t : tables) st.table_bytes += index_bytes(t.type) * std::max<std::size_t>(t.values.size(), 1);
   st.table_bytes += rb * limit_rows.size() * static_cast<std::size_t>(p + 1);
 
   const std::string real_t = prefix + "_real", index_t = prefix + "_index";
@@ -529,8 +546,12 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
       "/* Status of {}_evaluate. */\n#define {}_FOUND 0\n#define {}_OUTSIDE 1 /* theta is in no region: "
       "outside the feasible set; u is left untouched */\n\n",
       prefix, P, P);
-  h += fmt::format("typedef {} {};\ntypedef {}_t {};\n\n", to_string(options.real), real_t, to_string(options.index),
-                   index_t);
+  const IndexType index_type = options.index == IndexType::automatic ? widest : options.index;
+  h += fmt::format("typedef {} {};\ntypedef {}_t {};{}\n\n", to_string(options.real), real_t, to_string(index_type),
+                   index_t,
+                   options.index == IndexType::automatic
+                       ? " /* the widest index type; each table has the narrowest that holds it */"
+                       : "");
   h += fmt::format(
       "/* Half-space tolerance of the leaf check: theta is in a region when every row a'theta <= b + tol. */\n"
       "#ifndef {0}_TOLERANCE\n#define {0}_TOLERANCE (({1}){2})\n#endif\n\n",
@@ -601,7 +622,8 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
     c += "};\n\n";
   }
   for (const auto& t : tables) {
-    c += fmt::format("/* {} */\nstatic const {} {}_{}[{}] = {{\n", t.comment, index_t, prefix, t.name,
+    const std::string type = options.index == IndexType::automatic ? fmt::format("{}_t", to_string(t.type)) : index_t;
+    c += fmt::format("/* {} */\nstatic const {} {}_{}[{}] = {{\n", t.comment, type, prefix, t.name,
                      std::max<std::size_t>(t.values.size(), 1));
     std::vector<std::string> items;
     for (std::size_t k = 0; k < t.values.size(); ++k)

@@ -234,6 +234,35 @@ TEST(Generate, IndexTypeTooSmallIsAnError) {
   EXPECT_EQ(code.stats.n_leaf_entries, 30 * code.stats.n_regions);
 }
 
+TEST(Generate, AutomaticIndexTypesAreTheNarrowestPerTable) {
+  const Problem& pr = fj(4);
+  const auto tree = sequential_tree(static_cast<Index>(pr.solution.regions.size()), pr.solution.p);
+  CodegenOptions o;
+  EXPECT_EQ(o.index, IndexType::automatic);  // the default
+  EXPECT_EQ(parse_index_type("auto"), IndexType::automatic);
+  const auto narrow = generate_c(pr.solution, 1, tree, o);
+  o.index = IndexType::uint32;
+  const auto wide = generate_c(pr.solution, 1, tree, o);
+  // 1183 regions: the region tables need 16 bits, the rows (tens of thousands of codes) 16 or 32; a
+  // table of at most 255 values gets 8 bits. Every table is declared with its own type.
+  auto declared = [&](const std::string& src, const std::string& table) {
+    const auto at = src.find("_" + table + "[");
+    if (at == std::string::npos) return std::string();
+    const auto line = src.rfind("static const ", at);
+    return src.substr(line + 13, src.find(' ', line + 13) - line - 13);
+  };
+  EXPECT_EQ(declared(narrow.source, "region_law"), "uint16_t");
+  EXPECT_EQ(declared(narrow.source, "leaf_start"), "uint16_t");  // {0, 1183}
+  EXPECT_EQ(declared(wide.source, "region_law"), "empc_controller_index");
+  const std::int64_t max_start = narrow.stats.n_region_rows;
+  EXPECT_EQ(declared(narrow.source, "region_start"), max_start <= 65535 ? "uint16_t" : "uint32_t");
+  EXPECT_LT(narrow.stats.table_bytes, wide.stats.table_bytes);
+  // The typedef names the widest type used.
+  EXPECT_NE(narrow.header.find(max_start <= 65535 ? "typedef uint16_t empc_controller_index;"
+                                                  : "typedef uint32_t empc_controller_index;"),
+            std::string::npos);
+}
+
 TEST(Generate, RefusesNonFiniteNumbers) {
   const Problem& pr = random_problem();
   const auto tree = sequential_tree(static_cast<Index>(pr.solution.regions.size()), pr.solution.p);
@@ -629,15 +658,9 @@ TEST(CortexM4, FlexibleJointFloatControllersFitInFlash) {
     CodegenOptions o;
     o.prefix = "m4_" + k.name;
     o.real = RealType::float32;
-    o.index = IndexType::uint16;
+    o.index = IndexType::automatic;  // the narrowest type per table
     o.source = k.name;
-    GeneratedCode code;
-    try {
-      code = generate_c(law, tree, o);
-    } catch (const Error&) {  // a table too long for 16-bit indices (the FJ-5 tree)
-      o.index = IndexType::uint32;
-      code = generate_c(law, tree, o);
-    }
+    const GeneratedCode code = generate_c(law, tree, o);
     const ArmSize s = arm_compile(code, testing::temp_folder("arm_" + k.name));
     ASSERT_GT(s.text, 0) << k.name;
     EXPECT_EQ(s.data + s.bss, 0) << k.name;  // every table is const: no RAM

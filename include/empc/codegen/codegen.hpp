@@ -28,8 +28,9 @@ inline constexpr std::string_view kEmpcVersion = "0.1.0";
 
 /// The C type of every number of the generated controller.
 enum class RealType { float32, float64 };
-/// The C type of every table index: int8_t .. uint32_t (<stdint.h>).
-enum class IndexType { int8, int16, int32, uint8, uint16, uint32 };
+/// The C type of the table indices: int8_t .. uint32_t (<stdint.h>) for every table, or `automatic`:
+/// each table gets the narrowest of uint8_t, uint16_t, uint32_t that holds its values.
+enum class IndexType { int8, int16, int32, uint8, uint16, uint32, automatic };
 
 /// "float" / "double".
 std::string_view to_string(RealType t);
@@ -39,13 +40,13 @@ std::string_view to_string(IndexType t);
 RealType parse_real_type(std::string_view name);
 /// Parses "int8".."uint32" (also "int8_t".."uint32_t"); throws empc::Error naming the choices.
 IndexType parse_index_type(std::string_view name);
-/// Largest value the index type holds.
+/// Largest value the index type holds (for `automatic`, that of uint32_t).
 std::int64_t index_max(IndexType t);
 
 struct CodegenOptions {
   std::string prefix = "empc_controller";  ///< C identifier: functions <prefix>_..., macros <PREFIX>_...
   RealType real = RealType::float64;
-  IndexType index = IndexType::int32;
+  IndexType index = IndexType::automatic;
   /// Half-space tolerance of the leaf check (the <PREFIX>_TOLERANCE macro); negative: the
   /// controller's tolerance (1e-9) for double, 1e-5 for float (a few float ulps of the offsets, so
   /// that shared facets leave no gap).
