@@ -116,6 +116,8 @@ json run_problem(int N, long samples, int trajectories, bool merge, bool clamps,
                {"laws", tree_report.laws},
                {"saturated_regions", tree_report.saturated_regions},
                {"law_change_planes", tree_report.law_change_planes},
+               {"hoisted_tests", tree_report.hoisted_tests},
+               {"checks_removed", tree_report.checks_removed},
                {"leaves", law.search_tree().n_leaves()},
                {"hyperplanes", law.search_tree().hyperplanes.rows()}};
   j["cost"] = {{"sequential", cost_json(law.sequential_cost())},
@@ -256,13 +258,15 @@ int main(int argc, char** argv) {
   std::printf("timer overhead (two steady_clock reads, median): %.0f ns, included below\n", overhead);
   for (const auto& p : problems) {
     std::printf(
-        "%s: %d regions (%ld saturated at a clamp), %ld laws, tree %d nodes / %d leaves (built in %.2f s), depth %d; "
+        "%s: %d regions (%ld saturated at a clamp), %ld laws, tree %d nodes / %d leaves (built in %.2f s; %ld "
+        "hoisted tests replace %ld leaf checks), depth %d; "
         "worst case: tree %ld "
         "half-space "
         "tests / %ld MACs, sequential %ld / %ld; footprint %ld B (double) + tree %ld B\n",
         p["problem"].get<std::string>().c_str(), p["regions"].get<int>(), p["tree"]["saturated_regions"].get<long>(),
         p["tree"]["laws"].get<long>(), p["tree"]["nodes"].get<int>(), p["tree"]["leaves"].get<int>(),
-        p["tree_seconds"].get<double>(), p["cost"]["tree"]["depth"].get<int>(),
+        p["tree_seconds"].get<double>(), p["tree"]["hoisted_tests"].get<long>(),
+        p["tree"]["checks_removed"].get<long>(), p["cost"]["tree"]["depth"].get<int>(),
         p["cost"]["tree"]["max_halfspace_tests"].get<long>(), p["cost"]["tree"]["max_multiply_adds"].get<long>(),
         p["cost"]["sequential"]["max_halfspace_tests"].get<long>(),
         p["cost"]["sequential"]["max_multiply_adds"].get<long>(), p["footprint_bytes"]["regions_double"].get<long>(),

@@ -76,7 +76,9 @@ const Command codegen_command(60, [](CLI::App& app, CLI::App*& sub) -> Runner {
   sub->add_option("-o,--output", o->output, "Folder to write (created when missing)")->required();
   sub->add_option("--prefix", o->prefix, "C prefix of functions, types and macros")->capture_default_str();
   sub->add_option("--real", o->real, "Real type: float or double")->capture_default_str();
-  sub->add_option("--index", o->index, "Index type of the tables: auto (the narrowest unsigned type per table), int8, int16, int32, uint8, uint16 or uint32")
+  sub->add_option("--index", o->index,
+                  "Index type of the tables: auto (the narrowest unsigned type per table), int8, int16, int32, uint8, "
+                  "uint16 or uint32")
       ->capture_default_str();
   sub->add_option("--tree", o->tree, "Point location: bst (binary search tree) or sequential")->capture_default_str();
   sub->add_option("--tolerance", o->tolerance, "Half-space tolerance (default: 1e-9 double, 1e-5 float)");

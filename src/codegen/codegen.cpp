@@ -45,8 +45,7 @@ IndexType parse_index_type(std::string_view name) {
   for (IndexType t :
        {IndexType::int8, IndexType::int16, IndexType::int32, IndexType::uint8, IndexType::uint16, IndexType::uint32})
     if (s == to_string(t)) return t;
-  throw Error(
-      fmt::format("index type: expected auto, int8, int16, int32, uint8, uint16 or uint32, got '{}'", name));
+  throw Error(fmt::format("index type: expected auto, int8, int16, int32, uint8, uint16 or uint32, got '{}'", name));
 }
 
 std::int64_t index_max(IndexType t) {
@@ -547,11 +546,10 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
       "outside the feasible set; u is left untouched */\n\n",
       prefix, P, P);
   const IndexType index_type = options.index == IndexType::automatic ? widest : options.index;
-  h += fmt::format("typedef {} {};\ntypedef {}_t {};{}\n\n", to_string(options.real), real_t, to_string(index_type),
-                   index_t,
-                   options.index == IndexType::automatic
-                       ? " /* the widest index type; each table has the narrowest that holds it */"
-                       : "");
+  h += fmt::format(
+      "typedef {} {};\ntypedef {}_t {};{}\n\n", to_string(options.real), real_t, to_string(index_type), index_t,
+      options.index == IndexType::automatic ? " /* the widest index type; each table has the narrowest that holds it */"
+                                            : "");
   h += fmt::format(
       "/* Half-space tolerance of the leaf check: theta is in a region when every row a'theta <= b + tol. */\n"
       "#ifndef {0}_TOLERANCE\n#define {0}_TOLERANCE (({1}){2})\n#endif\n\n",

@@ -21,6 +21,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
+#include <iterator>
 #include <map>
 #include <numeric>
 #include <set>
@@ -65,6 +67,145 @@ struct Classified {
   std::vector<double> extra_true, extra_false;  // new witnesses (p each) found by LP
 };
 
+// Boundary checks shared by every law leaf of a subtree, tested once above it. The checks of a
+// complete partition's law leaves are facets of the convex feasible set, so failing one anywhere
+// means "outside": the test may sit anywhere on the path. A hoisted check at a node costs the paths
+// below it one test and saves each of their leaves the same check, so the worst case stays, and the
+// stored checks shrink. The node's hyperplane carries the leaf tolerance in its offset (a'theta <=
+// b + tol, or -a'theta <= -b + tol), so it answers exactly as the leaf check did, in floating point
+// too. Nodes are renumbered in preorder (children after parents).
+void hoist_checks(SearchTree& t, double tol, long& hoisted, long& removed) {
+  const auto nodes = static_cast<std::size_t>(t.n_nodes());
+  if (nodes == 0) return;
+  // common[i]: sorted checks made by every law leaf below node i; `any` when no leaf below
+  // constrains the choice (only outside leaves: they answer "outside" whatever is tested first).
+  std::vector<std::vector<int>> common(nodes);
+  std::vector<char> any(nodes, 0);
+  std::vector<int> law_leaves(nodes, 0);  // law leaves below each node
+  std::vector<int> a, b;
+  auto child_set = [&](int c, std::vector<int>& out, bool& free) {
+    free = false;
+    out.clear();
+    if (c >= 0) {
+      free = any[static_cast<std::size_t>(c)] != 0;
+      out = common[static_cast<std::size_t>(c)];
+      return;
+    }
+    const auto lu = static_cast<std::size_t>(-(c + 1));
+    if (t.is_law_leaf(static_cast<Index>(lu))) {
+      out = t.leaf_checks[lu];
+      std::sort(out.begin(), out.end());
+      out.erase(std::unique(out.begin(), out.end()), out.end());
+    } else {
+      free = t.leaf_regions[lu].empty();  // an outside leaf; a region leaf checks its regions
+    }
+  };
+  for (std::size_t i = nodes; i-- > 0;) {
+    for (int c : {t.node_true[i], t.node_false[i]})
+      law_leaves[i] += c >= 0 ? law_leaves[static_cast<std::size_t>(c)] : t.is_law_leaf(-(c + 1)) ? 1 : 0;
+    bool fa = false, fb = false;
+    child_set(t.node_true[i], a, fa);
+    child_set(t.node_false[i], b, fb);
+    if (fa && fb) {
+      any[i] = 1;
+    } else if (fa) {
+      common[i] = b;
+    } else if (fb) {
+      common[i] = a;
+    } else {
+      std::set_intersection(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(common[i]));
+    }
+  }
+  SearchTree out;
+  out.p = t.p;
+  out.leaf_regions = t.leaf_regions;
+  out.leaf_law = t.leaf_law;
+  out.leaf_checks = t.leaf_checks;
+  out.single_leaf = t.single_leaf;
+  std::vector<std::pair<Vector, double>> extra;  // hyperplanes of the hoisted checks
+  std::vector<int> plane_of_code(2 * static_cast<std::size_t>(t.hyperplanes.rows()), -1);
+  const auto h0 = static_cast<int>(t.hyperplanes.rows());
+  auto plane_for = [&](int code) {
+    int& id = plane_of_code[static_cast<std::size_t>(code)];
+    if (id < 0) {
+      const Index h = code >> 1;
+      const double off = t.offsets(h);
+      if (code & 1) {
+        extra.emplace_back(-t.hyperplanes.row(h).transpose(), -(off - tol));
+      } else {
+        extra.emplace_back(t.hyperplanes.row(h).transpose(), off + tol);
+      }
+      id = h0 + static_cast<int>(extra.size()) - 1;
+    }
+    return id;
+  };
+  auto add_node = [&](int plane) {
+    out.node_hyperplane.push_back(plane);
+    out.node_true.push_back(0);
+    out.node_false.push_back(0);
+    return static_cast<int>(out.node_hyperplane.size()) - 1;
+  };
+  int outside = 0;  // one outside leaf serves every hoisted test
+  auto outside_leaf = [&] {
+    if (outside == 0) {
+      out.leaf_regions.emplace_back();
+      out.leaf_law.push_back(-1);
+      out.leaf_checks.emplace_back();
+      outside = -static_cast<int>(out.leaf_regions.size());
+    }
+    return outside;
+  };
+  // Emits the subtree of old child c with the checks in `done` (sorted) already tested above.
+  std::function<int(int, const std::vector<int>&)> emit = [&](int c, const std::vector<int>& done) -> int {
+    if (c < 0) {
+      const auto lu = static_cast<std::size_t>(-(c + 1));
+      if (t.is_law_leaf(static_cast<Index>(lu)) && !done.empty()) {
+        auto& checks = out.leaf_checks[lu];
+        const std::size_t before = checks.size();
+        checks.erase(std::remove_if(checks.begin(), checks.end(),
+                                    [&](int code) { return std::binary_search(done.begin(), done.end(), code); }),
+                     checks.end());
+        removed += static_cast<long>(before - checks.size());
+      }
+      return c;
+    }
+    const auto cu = static_cast<std::size_t>(c);
+    std::vector<int> add;
+    // A test above fewer law leaves than this stores more than the checks it replaces.
+    constexpr int kMinLeaves = 3;
+    if (!any[cu] && law_leaves[cu] >= kMinLeaves)
+      std::set_difference(common[cu].begin(), common[cu].end(), done.begin(), done.end(), std::back_inserter(add));
+    int first = -1, prev = -1;
+    for (int code : add) {
+      const int n = add_node(plane_for(code));
+      out.node_false[static_cast<std::size_t>(n)] = outside_leaf();
+      if (prev >= 0) out.node_true[static_cast<std::size_t>(prev)] = n;
+      if (first < 0) first = n;
+      prev = n;
+      ++hoisted;
+    }
+    const int m = add_node(t.node_hyperplane[cu]);
+    if (prev >= 0) out.node_true[static_cast<std::size_t>(prev)] = m;
+    std::vector<int> below;
+    std::set_union(done.begin(), done.end(), add.begin(), add.end(), std::back_inserter(below));
+    const int tc = emit(t.node_true[cu], below);
+    out.node_true[static_cast<std::size_t>(m)] = tc;
+    const int fc = emit(t.node_false[cu], below);
+    out.node_false[static_cast<std::size_t>(m)] = fc;
+    return first >= 0 ? first : m;
+  };
+  emit(0, {});
+  out.hyperplanes.resize(h0 + static_cast<Index>(extra.size()), t.p);
+  out.offsets.resize(h0 + static_cast<Index>(extra.size()));
+  out.hyperplanes.topRows(h0) = t.hyperplanes;
+  out.offsets.head(h0) = t.offsets;
+  for (std::size_t k = 0; k < extra.size(); ++k) {
+    out.hyperplanes.row(h0 + static_cast<Index>(k)) = extra[k].first.transpose();
+    out.offsets(h0 + static_cast<Index>(k)) = extra[k].second;
+  }
+  t = std::move(out);
+}
+
 class Builder {
 public:
   Builder(const ExplicitController& law, const TreeSettings& s) : law_(law), s_(s), p_(law.n_parameter()) {
@@ -98,18 +239,34 @@ public:
     }
     tree_.hyperplanes = std::move(H);
     tree_.offsets = std::move(b);
+    long hoisted = 0, removed = 0;
+    if (s_.hoist_checks && !tree_.leaf_checks.empty()) hoist_checks(tree_, law_.tolerance(), hoisted, removed);
     if (report) {
+      report->hoisted_tests = hoisted;
+      report->checks_removed = removed;
       report->nodes = static_cast<long>(tree_.n_nodes());
       report->leaves = static_cast<long>(tree_.n_leaves());
       report->law_leaves = law_leaves_;
       report->region_leaves = region_leaves_;
-      report->outside_leaves = outside_leaves_;
+      report->outside_leaves = outside_leaves_ + (hoisted > 0 ? 1 : 0);
       report->laws = n_laws_;
       report->saturated_regions = saturated_;
       report->planes = n_planes_;
       report->law_change_planes = n_change_planes_;
       report->lps = lps_;
       report->depth = max_depth_seen_;
+      if (hoisted > 0) {  // the hoisted tests lengthen the paths: the depth from the tree
+        std::vector<int> depth(static_cast<std::size_t>(tree_.n_nodes()), 1);
+        int deepest = 0;
+        for (std::size_t i = 0; i < depth.size(); ++i)
+          for (int c : {tree_.node_true[i], tree_.node_false[i]}) {
+            if (c >= 0)
+              depth[static_cast<std::size_t>(c)] = depth[i] + 1;
+            else
+              deepest = std::max(deepest, depth[i]);
+          }
+        report->depth = deepest;
+      }
       report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     }
     return std::move(tree_);

@@ -108,7 +108,7 @@ struct Normalised {
   Matrix G;           // M M'
   Matrix theta_rows;  // parameter constraints in t: theta_rows t <= theta_rhs (unit rows)
   Vector theta_rhs;
-  Vector t_lo, t_hi;  // a box in t holding every region (infinite where unknown)
+  Vector t_lo, t_hi;                        // a box in t holding every region (infinite where unknown)
   std::vector<int> candidates;              // rows that may enter an active set
   std::vector<std::vector<int>> conflicts;  // rows that are parallel to each row (cannot be active together)
   bool empty_parameter_set = false;

@@ -669,10 +669,11 @@ TEST(CortexM4, FlexibleJointFloatControllersFitInFlash) {
     EXPECT_LT(s.text, 1024) << k.name;
     std::cout << "[ Cortex-M4F ] " << k.name << " float: " << code.stats.n_regions << " regions, "
               << code.stats.n_hyperplanes << " hyperplanes, " << code.stats.n_region_rows << " region rows, "
-              << code.stats.n_laws << " laws, tree depth " << code.stats.tree_depth << ", max leaf "
-              << code.stats.max_leaf_regions << ", " << to_string(o.index) << " indices: .text " << s.text
-              << " .rodata " << s.rodata << " .data " << s.data << " .bss " << s.bss << ", flash " << s.flash()
-              << " B (" << s.flash() / 1024.0 << " KiB), estimate " << code.stats.table_bytes << " B\n";
+              << code.stats.n_laws << " laws, " << code.stats.n_nodes << " nodes, " << code.stats.n_leaves
+              << " leaves, tree depth " << code.stats.tree_depth << ", max leaf " << code.stats.max_leaf_regions << ", "
+              << to_string(o.index) << " indices: .text " << s.text << " .rodata " << s.rodata << " .data " << s.data
+              << " .bss " << s.bss << ", flash " << s.flash() << " B (" << s.flash() / 1024.0 << " KiB), estimate "
+              << code.stats.table_bytes << " B\n";
     RecordProperty(k.name + "_flash", static_cast<int>(s.flash()));
     if (k.name.rfind("fj5", 0) == 0) {
       const long limit = 128 * 1024;

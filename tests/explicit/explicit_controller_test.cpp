@@ -197,6 +197,56 @@ TEST(ExplicitController, Fj3TreeWithMpcLimitsIsExactAndSmaller) {
   EXPECT_GT(found, 2000);
 }
 
+// Hoisting the boundary checks that all law leaves of a subtree share (TreeSettings::hoist_checks)
+// changes where they are tested, not the answers, and never the worst case.
+TEST(ExplicitController, HoistedChecksGiveTheSameAnswersAndWorstCase) {
+  const Case& c = fj3();
+  const mpc::MpcProblem problem = mpc::flexible_joint_benchmark(3);
+  SolutionFile file;
+  file.kind = "mpc";
+  file.n_output = 1;
+  file.layout = mpc::condense(problem).layout;
+  file.u_min = problem.u_min;
+  file.u_max = problem.u_max;
+  file.du_min = problem.du_min;
+  file.du_max = problem.du_max;
+  ExplicitController hoisted(c.solution, 1), flat(c.solution, 1);
+  install_mpc_limits(file, hoisted);
+  install_mpc_limits(file, flat);
+  TreeSettings off;
+  off.hoist_checks = false;
+  TreeReport rh, rf;
+  hoisted.set_search_tree(build_search_tree(hoisted, {}, &rh));
+  flat.set_search_tree(build_search_tree(flat, off, &rf));
+  EXPECT_EQ(rf.hoisted_tests, 0);
+  ASSERT_GT(rh.hoisted_tests, 0);
+  EXPECT_EQ(rh.nodes, rf.nodes + rh.hoisted_tests);
+  auto check_entries = [](const SearchTree& t) {
+    long n = 0;
+    for (const auto& l : t.leaf_checks) n += static_cast<long>(l.size());
+    return n;
+  };
+  EXPECT_EQ(check_entries(hoisted.search_tree()), check_entries(flat.search_tree()) - rh.checks_removed);
+  EXPECT_GT(rh.checks_removed, rh.hoisted_tests);  // each hoisted test replaces several checks
+  EXPECT_LE(hoisted.tree_cost().max_halfspace_tests, flat.tree_cost().max_halfspace_tests);
+  // Same status and law everywhere, also just outside the feasible set and the box.
+  std::mt19937_64 rng(5);
+  const Vector pad = 0.05 * (c.hi - c.lo);
+  Vector uh(1), uf(1);
+  long outside = 0;
+  for (int s = 0; s < 20000; ++s) {
+    const Vector theta = sample(rng, c.lo - pad, c.hi + pad);
+    const EvalStatus a = hoisted.evaluate_tree(theta.data(), uh.data());
+    ASSERT_EQ(a, flat.evaluate_tree(theta.data(), uf.data())) << "sample " << s;
+    if (a == EvalStatus::outside) {
+      ++outside;
+      continue;
+    }
+    ASSERT_NEAR(uh(0), uf(0), 1e-12) << "sample " << s;
+  }
+  EXPECT_GT(outside, 1000);
+}
+
 // The walk along a closed-loop-like trajectory (small steps): it mostly stays or moves a few regions,
 // and agrees with the sequential search.
 TEST(ExplicitController, WalkAlongTrajectoryAgreesAndIsShort) {

@@ -205,6 +205,10 @@ struct TreeSettings {
   std::function<void(long nodes, long leaves, long pending, double seconds)> progress;
   double tolerance = 1e-9;  ///< a region counts as on one side when it crosses the hyperplane by less
   LeafCheck leaf_check = LeafCheck::automatic;
+  /// A boundary check that every law leaf below a node makes becomes one test above that node (its
+  /// failing side an outside leaf), checked once instead of in every leaf: the same answers and the
+  /// same worst case, fewer stored checks.
+  bool hoist_checks = true;
 };
 
 struct TreeReport {
@@ -217,6 +221,8 @@ struct TreeReport {
   long planes = 0;             ///< distinct hyperplanes of the regions' rows
   long law_change_planes = 0;  ///< of which those with a facet across which the law changes
   long lps = 0;                ///< LPs solved
+  long hoisted_tests = 0;      ///< nodes that test a hoisted boundary check (TreeSettings::hoist_checks)
+  long checks_removed = 0;     ///< leaf check entries those nodes replace
   int depth = 0;
   double seconds = 0.0;
 };
