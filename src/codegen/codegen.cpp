@@ -337,6 +337,21 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
       leaf_lists[lu].push_back(e);
     }
   }
+  // Leaves with the same list are stored once and the nodes point to the shared copy (in a tree
+  // with law leaves many cells end in the same pseudo-region); this also keeps the child indices
+  // small.
+  std::vector<std::int64_t> leaf_id(static_cast<std::size_t>(n_leaves));
+  {
+    std::map<std::vector<std::int64_t>, std::int64_t> first;
+    std::vector<std::vector<std::int64_t>> shared;
+    for (std::size_t l = 0; l < leaf_lists.size(); ++l) {
+      const auto [it, inserted] = first.try_emplace(leaf_lists[l], static_cast<std::int64_t>(shared.size()));
+      if (inserted) shared.push_back(leaf_lists[l]);
+      leaf_id[l] = it->second;
+    }
+    leaf_lists = std::move(shared);
+  }
+  const auto n_stored_leaves = static_cast<Index>(leaf_lists.size());
   Index n_leaf_entries = 0, max_leaf = 0;
   for (const auto& list : leaf_lists) {
     n_leaf_entries += static_cast<Index>(list.size());
@@ -444,7 +459,7 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
     node_test.push_back(hyperplanes.add(std::move(row)));
     // Children in one index space: internal nodes 0 .. n_nodes-1, then the leaves.
     for (auto [c, dst] : {std::pair{tree.node_true[iu], &node_true}, std::pair{tree.node_false[iu], &node_false}})
-      dst->push_back(c >= 0 ? c : n_nodes + (-(static_cast<std::int64_t>(c) + 1)));
+      dst->push_back(c >= 0 ? c : n_nodes + leaf_id[static_cast<std::size_t>(-(static_cast<std::int64_t>(c) + 1))]);
   }
   std::vector<std::int64_t> leaf_start{0}, leaf_regions;
   for (const auto& list : leaf_lists) {
@@ -494,7 +509,7 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
   st.n_hyperplanes = n_hp;
   st.n_laws = n_laws;
   st.n_nodes = n_nodes;
-  st.n_leaves = n_leaves;
+  st.n_leaves = n_stored_leaves;
   st.n_leaf_entries = n_leaf_entries;
   st.tree_depth = depth;
   st.max_leaf_regions = max_leaf;
@@ -538,7 +553,8 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
   h += fmt::format("#define {}_N_HYPERPLANES {} /* distinct hyperplanes (regions and tree) */\n", P, n_hp);
   h += fmt::format("#define {}_N_REGION_ROWS {} /* half-spaces of all regions */\n", P, region_rows.size());
   h += fmt::format("#define {}_N_NODES {} /* internal tree nodes */\n", P, n_nodes);
-  h += fmt::format("#define {}_N_LEAVES {}\n", P, n_leaves);
+  h += fmt::format("#define {}_N_LEAVES {} /* distinct leaves (cells with the same list share one) */\n", P,
+                   n_stored_leaves);
   h += fmt::format("#define {}_TREE_DEPTH {} /* hyperplane tests on the longest path */\n", P, depth);
   h += fmt::format("#define {}_MAX_LEAF_REGIONS {} /* candidate regions of the largest leaf */\n\n", P, max_leaf);
   h += fmt::format(
@@ -665,7 +681,7 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
         "  leaf = node - {1}_N_NODES;\n",
         prefix, P, real_t);
   } else {
-    c += fmt::format("  leaf = {}; /* no internal node: one leaf */\n", root_leaf);
+    c += fmt::format("  leaf = {}; /* no internal node: one leaf */\n", leaf_id[static_cast<std::size_t>(root_leaf)]);
   }
   c += fmt::format(
       "  end = (unsigned long){0}_leaf_start[leaf + 1];\n"

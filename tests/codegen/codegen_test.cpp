@@ -263,6 +263,28 @@ TEST(Generate, AutomaticIndexTypesAreTheNarrowestPerTable) {
             std::string::npos);
 }
 
+TEST(Generate, LeavesWithTheSameListAreStoredOnce) {
+  const Problem& pr = random_problem();
+  const auto n = static_cast<Index>(pr.solution.regions.size());
+  // One node whose two children list the same regions: one stored leaf, both children point to it.
+  auto tree = sequential_tree(n, pr.solution.p);
+  tree.single_leaf = -1;
+  tree.hyperplanes = Matrix::Zero(1, pr.solution.p);
+  tree.hyperplanes(0, 0) = 1.0;
+  tree.offsets = Vector::Zero(1);
+  tree.node_hyperplane = {0};
+  tree.node_true = {-1};
+  tree.node_false = {-2};
+  tree.leaf_regions.push_back(tree.leaf_regions[0]);
+  const auto code = generate_c(pr.solution, 2, tree, CodegenOptions{});
+  EXPECT_EQ(code.stats.n_nodes, 1);
+  EXPECT_EQ(code.stats.n_leaves, 1);
+  EXPECT_EQ(code.stats.n_leaf_entries, n);
+  // Child values >= N_NODES name leaves: both are leaf 0, i.e. 1.
+  EXPECT_NE(code.source.find("_node_true[1] = {\n  1\n}"), std::string::npos) << code.source.substr(0, 4000);
+  EXPECT_NE(code.source.find("_node_false[1] = {\n  1\n}"), std::string::npos);
+}
+
 TEST(Generate, RefusesNonFiniteNumbers) {
   const Problem& pr = random_problem();
   const auto tree = sequential_tree(static_cast<Index>(pr.solution.regions.size()), pr.solution.p);
