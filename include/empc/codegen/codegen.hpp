@@ -58,11 +58,11 @@ struct CodegenOptions {
 /// Sizes of the generated tables.
 struct CodegenStats {
   Index n_parameter = 0, n_output = 0, n_regions = 0;
-  Index n_region_rows = 0;  ///< half-space references of all regions (sum of their rows)
-  Index n_hyperplanes = 0;  ///< distinct hyperplanes stored (regions' rows and tree tests)
-  Index n_laws = 0;         ///< distinct laws stored
+  Index n_region_rows = 0;                              ///< half-space references of all regions (sum of their rows)
+  Index n_hyperplanes = 0;                              ///< distinct hyperplanes stored (regions' rows and tree tests)
+  Index n_laws = 0;                                     ///< distinct laws stored
   Index n_nodes = 0, n_leaves = 0, n_leaf_entries = 0;  ///< leaves: distinct leaf lists stored
-  Index tree_depth = 0;  ///< hyperplane tests on the longest root-to-leaf path
+  Index tree_depth = 0;                                 ///< hyperplane tests on the longest root-to-leaf path
   Index max_leaf_regions = 0;
   std::size_t table_bytes = 0;  ///< bytes of all static const tables (sizeof real / index)
 };
