@@ -23,20 +23,6 @@
 #include "empc/sim/realtime.hpp"
 
 namespace empc::cli {
-namespace {
-
-using json = nlohmann::ordered_json;
-
-/// Traces of runs up to this many periods are kept by default (about 250 B per period); longer runs
-/// keep one only with -o.
-constexpr long kTraceByDefault = 1'000'000;
-
-struct RunOptions {
-  std::string spec, controller = "lqr", solution, reference, plant, sensor, output;
-  std::string period, duration, priority = "80", cpu;
-  bool no_mlock = false, json = false;
-  std::vector<std::string> sets;
-};
 
 double parse_number(const std::string& option, const std::string& text) {
   double v = 0;
@@ -52,6 +38,21 @@ double parse_positive(const std::string& option, const std::string& text, const 
   if (v <= 0) throw Error(fmt::format("{}: must be positive [{}], got {}", option, unit, text));
   return v;
 }
+
+namespace {
+
+using json = nlohmann::ordered_json;
+
+/// Traces of runs up to this many periods are kept by default (about 250 B per period); longer runs
+/// keep one only with -o.
+constexpr long kTraceByDefault = 1'000'000;
+
+struct RunOptions {
+  std::string spec, controller = "lqr", solution, reference, plant, sensor, output;
+  std::string period, duration, priority = "80", cpu;
+  bool no_mlock = false, json = false;
+  std::vector<std::string> sets;
+};
 
 int parse_int(const std::string& option, const std::string& text, int lo, int hi, const char* what) {
   int v = 0;

@@ -25,8 +25,7 @@ namespace {
 using json = nlohmann::ordered_json;
 
 struct SimulateOptions {
-  std::string spec, controller = "lqr", reference, plant, sensor, output, solution;
-  double duration = 0;
+  std::string spec, controller = "lqr", reference, plant, sensor, output, solution, duration;
   bool json = false;
   std::vector<std::string> sets;
 };
@@ -34,7 +33,12 @@ struct SimulateOptions {
 int run_simulate(const SimulateOptions& o) {
   io::Spec spec = io::load_spec(o.spec, o.sets);
   if (!o.reference.empty()) spec.simulation.reference = o.reference;
-  if (o.duration > 0) spec.simulation.duration = o.duration;
+  if (!o.duration.empty()) {
+    const double duration = parse_positive("--duration", o.duration, "s");
+    if (duration / spec.discrete.dt > 1e7)
+      throw Error(fmt::format("--duration: {} s is more than 10^7 steps of {} s", o.duration, spec.discrete.dt));
+    spec.simulation.duration = duration;
+  }
   const sim::Reference ref = sim::Reference::parse(spec.simulation.reference);
   const std::string plant_kind = o.plant.empty() ? spec.simulation.plant : o.plant;
   const std::string sensor_kind = o.sensor.empty() ? spec.simulation.sensor : o.sensor;
@@ -79,7 +83,7 @@ const Command simulate_command(10, [](CLI::App& app, CLI::App*& sub) -> Runner {
   sub->add_option("--reference", o->reference, "step:A[:T0], ramp:SLOPE[:T0[:LIMIT]] or sine:A:FREQ[:T0]");
   sub->add_option("--plant", o->plant, "linear or nonlinear")->check(CLI::IsMember({"linear", "nonlinear"}));
   sub->add_option("--sensor", o->sensor, "ideal or encoder")->check(CLI::IsMember({"ideal", "encoder"}));
-  sub->add_option("--duration", o->duration, "Simulated time [s]")->check(CLI::PositiveNumber);
+  sub->add_option("--duration", o->duration, "Simulated time [s] (default: the spec's simulation.duration)");
   sub->add_flag("--json", o->json, "Print one JSON object on stdout");
   sub->add_option("-o,--output", o->output, "Write the trace as CSV");
   sub->add_option("--set", o->sets, "Override a spec entry: KEY=VALUE (TOML dotted key and value)");

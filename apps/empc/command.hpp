@@ -27,6 +27,11 @@ struct Registered {
 };
 std::vector<Registered>& registry();
 
+/// The number in an option's text; empc::Error naming the option when it is not a finite number.
+double parse_number(const std::string& option, const std::string& text);
+/// The same, and positive (`unit` names it in the message).
+double parse_positive(const std::string& option, const std::string& text, const char* unit);
+
 /// Writes a progress line for long mpQP solves on stderr (rewritten in place on a terminal).
 void progress_line(long regions, long pending, double seconds);
 /// The same for long search-tree builds.

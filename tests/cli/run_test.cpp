@@ -123,6 +123,30 @@ INSTANTIATE_TEST_SUITE_P(
         BadRun{"missing_solution", {"--controller", "explicit", "--solution", "/nonexistent.solution"}, "cannot read"}),
     [](const ::testing::TestParamInfo<BadRun>& info) { return std::string(info.param.name); });
 
+// `empc simulate --duration` is read as `empc run` reads it: a finite positive number of at most
+// 10^7 steps, or exit status 2 with one line naming the option (no trace written).
+TEST(Simulate, BadDurationIsRefused) {
+  const std::pair<const char*, const char*> cases[] = {{"nan", "--duration: must be finite"},
+                                                       {"inf", "--duration: must be finite"},
+                                                       {"0", "--duration: must be positive"},
+                                                       {"-1", "--duration: must be positive"},
+                                                       {"5s", "--duration: '5s' is not a number"},
+                                                       {"1e9", "more than 10^7 steps"}};
+  for (const auto& [value, reason] : cases) {
+    const auto out = scratch_dir() / "simulate_bad_duration.csv";
+    std::filesystem::remove(out);
+    const CliResult r = run_cli({"simulate", kFlexibleJoint, "--set", "mpc.horizon=1", "--duration", value, "-o",
+                                 out.string()});
+    EXPECT_EQ(r.status, 2) << value << ": " << r.err;
+    EXPECT_EQ(r.err.rfind("empc: error: ", 0), 0u) << r.err;
+    EXPECT_NE(r.err.find(reason), std::string::npos) << "expected '" << reason << "' in:\n" << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(out)) << value;
+  }
+  const CliResult ok = run_cli({"simulate", kFlexibleJoint, "--set", "mpc.horizon=1", "--duration", "0.5", "--json"});
+  EXPECT_EQ(ok.status, 0) << ok.err;
+}
+
 TEST(Run, SolutionAtAnotherSamplingTimeIsRefused) {
   const auto sol = scratch_dir() / "run_fj1.solution";
   ASSERT_EQ(run_cli({"solve", kFlexibleJoint, "--set", "mpc.horizon=1", "-o", sol.string()}).status, 0);
