@@ -126,17 +126,15 @@ INSTANTIATE_TEST_SUITE_P(
 // `empc simulate --duration` is read as `empc run` reads it: a finite positive number of at most
 // 10^7 steps, or exit status 2 with one line naming the option (no trace written).
 TEST(Simulate, BadDurationIsRefused) {
-  const std::pair<const char*, const char*> cases[] = {{"nan", "--duration: must be finite"},
-                                                       {"inf", "--duration: must be finite"},
-                                                       {"0", "--duration: must be positive"},
-                                                       {"-1", "--duration: must be positive"},
-                                                       {"5s", "--duration: '5s' is not a number"},
-                                                       {"1e9", "more than 10^7 steps"}};
+  const std::pair<const char*, const char*> cases[] = {
+      {"nan", "--duration: must be finite"},      {"inf", "--duration: must be finite"},
+      {"0", "--duration: must be positive"},      {"-1", "--duration: must be positive"},
+      {"5s", "--duration: '5s' is not a number"}, {"1e9", "more than 10^7 steps"}};
   for (const auto& [value, reason] : cases) {
     const auto out = scratch_dir() / "simulate_bad_duration.csv";
     std::filesystem::remove(out);
-    const CliResult r = run_cli({"simulate", kFlexibleJoint, "--set", "mpc.horizon=1", "--duration", value, "-o",
-                                 out.string()});
+    const CliResult r =
+        run_cli({"simulate", kFlexibleJoint, "--set", "mpc.horizon=1", "--duration", value, "-o", out.string()});
     EXPECT_EQ(r.status, 2) << value << ": " << r.err;
     EXPECT_EQ(r.err.rfind("empc: error: ", 0), 0u) << r.err;
     EXPECT_NE(r.err.find(reason), std::string::npos) << "expected '" << reason << "' in:\n" << r.err;
