@@ -137,11 +137,8 @@ TEST(ExplicitController, RandomMpqpsTreeWalkSequentialAndQpAgree) {
   }
 }
 
-// FJ-3 with its first move's constraints as clamps (install_mpc_limits): the tree leaves saturated
-// regions to the clamp, is much smaller, and still gives the exact law (the sequential search of the
-// unclamped controller) and says outside exactly where it does.
-TEST(ExplicitController, Fj3TreeWithMpcLimitsIsExactAndSmaller) {
-  const Case& c = fj3();
+// The parts of an FJ-3 solution file that install_mpc_limits reads: the input and move-rate bounds.
+SolutionFile fj3_mpc_limits() {
   const mpc::MpcProblem problem = mpc::flexible_joint_benchmark(3);
   SolutionFile file;
   file.kind = "mpc";
@@ -151,6 +148,15 @@ TEST(ExplicitController, Fj3TreeWithMpcLimitsIsExactAndSmaller) {
   file.u_max = problem.u_max;
   file.du_min = problem.du_min;
   file.du_max = problem.du_max;
+  return file;
+}
+
+// FJ-3 with its first move's constraints as clamps (install_mpc_limits): the tree leaves saturated
+// regions to the clamp, is much smaller, and still gives the exact law (the sequential search of the
+// unclamped controller) and says outside exactly where it does.
+TEST(ExplicitController, Fj3TreeWithMpcLimitsIsExactAndSmaller) {
+  const Case& c = fj3();
+  const SolutionFile file = fj3_mpc_limits();
   ExplicitController law(c.solution, 1);
   install_mpc_limits(file, law);
   ASSERT_TRUE(law.clamps_output());
@@ -201,15 +207,7 @@ TEST(ExplicitController, Fj3TreeWithMpcLimitsIsExactAndSmaller) {
 // changes where they are tested, not the answers, and never the worst case.
 TEST(ExplicitController, HoistedChecksGiveTheSameAnswersAndWorstCase) {
   const Case& c = fj3();
-  const mpc::MpcProblem problem = mpc::flexible_joint_benchmark(3);
-  SolutionFile file;
-  file.kind = "mpc";
-  file.n_output = 1;
-  file.layout = mpc::condense(problem).layout;
-  file.u_min = problem.u_min;
-  file.u_max = problem.u_max;
-  file.du_min = problem.du_min;
-  file.du_max = problem.du_max;
+  const SolutionFile file = fj3_mpc_limits();
   ExplicitController hoisted(c.solution, 1), flat(c.solution, 1);
   install_mpc_limits(file, hoisted);
   install_mpc_limits(file, flat);
