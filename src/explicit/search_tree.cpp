@@ -254,19 +254,16 @@ public:
       report->planes = n_planes_;
       report->law_change_planes = n_change_planes_;
       report->lps = lps_;
-      report->depth = max_depth_seen_;
-      if (hoisted > 0) {  // the hoisted tests lengthen the paths: the depth from the tree
-        std::vector<int> depth(static_cast<std::size_t>(tree_.n_nodes()), 1);
-        int deepest = 0;
-        for (std::size_t i = 0; i < depth.size(); ++i)
-          for (int c : {tree_.node_true[i], tree_.node_false[i]}) {
-            if (c >= 0)
-              depth[static_cast<std::size_t>(c)] = depth[i] + 1;
-            else
-              deepest = std::max(deepest, depth[i]);
-          }
-        report->depth = deepest;
-      }
+      // Tests on the longest path, hoisted ones included (children come after their parents).
+      std::vector<int> depth(static_cast<std::size_t>(tree_.n_nodes()), 1);
+      report->depth = 0;
+      for (std::size_t i = 0; i < depth.size(); ++i)
+        for (int c : {tree_.node_true[i], tree_.node_false[i]}) {
+          if (c >= 0)
+            depth[static_cast<std::size_t>(c)] = depth[i] + 1;
+          else
+            report->depth = std::max(report->depth, depth[i]);
+        }
       report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     }
     return std::move(tree_);
@@ -725,7 +722,6 @@ private:
 
   // Returns the node index (>= 0) or the leaf code -(leaf + 1).
   int build(std::vector<Part>& parts, int depth) {
-    max_depth_seen_ = std::max(max_depth_seen_, depth);
     report_progress();
     if (parts.empty()) return region_leaf(parts);
     const auto count_laws = [&] {
@@ -882,7 +878,6 @@ private:
   double next_report_ = 1.0;
   long pending_ = 0;
   long lps_ = 0, law_leaves_ = 0, region_leaves_ = 0, outside_leaves_ = 0;
-  int max_depth_seen_ = 0;
   SearchTree tree_;
 };
 
