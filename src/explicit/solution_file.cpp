@@ -75,10 +75,23 @@ std::string serialize_solution(const SolutionFile& f) {
                       {"lps_solved", d.lps_solved},
                       {"ldps_solved", d.ldps_solved},
                       {"seconds", d.seconds}};
-  auto regions = nlohmann::ordered_json::array();
-  for (const auto& r : s.regions) regions.push_back(region_json(r));
-  j["regions"] = std::move(regions);
-  const std::string payload = j.dump();
+  // The regions are the bulk (hundreds of thousands on large problems): each is dumped on its own and
+  // appended, so only one region at a time is held as a JSON tree. The text is the same as dumping
+  // one tree with "regions" as its last key.
+  std::string payload = j.dump();
+  payload.pop_back();  // the closing brace
+  std::size_t numbers = 0;  // a generous size estimate (pages not written to cost no memory)
+  for (const auto& r : s.regions)
+    numbers += static_cast<std::size_t>(r.E.size() + r.e.size() + r.K.size() + r.k.size() + r.K_dual.size() +
+                                        r.k_dual.size() + r.center.size()) +
+               r.active_set.size() + r.neighbours.size() + 1;
+  payload.reserve(payload.size() + 26 * numbers + 128 * s.regions.size() + 64);
+  payload += R"(,"regions":[)";
+  for (std::size_t i = 0; i < s.regions.size(); ++i) {
+    if (i > 0) payload += ',';
+    payload += region_json(s.regions[i]).dump();
+  }
+  payload += "]}";
   nlohmann::ordered_json header;
   header["format"] = "empc-solution";
   header["version"] = kSolutionFormatVersion;

@@ -12,11 +12,14 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <random>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "empc/core/atomic_file.hpp"
 #include "empc/core/error.hpp"
@@ -166,6 +169,14 @@ TEST(SolutionFile, RoundTripIsExact) {
   }
   // Saving what was loaded gives the same bytes.
   EXPECT_EQ(serialize_solution(g), slurp(dir.file("a.solution")));
+  // The regions are written one by one; the payload is still the text of a single JSON dump (parsing
+  // it and dumping it again changes nothing), with "regions" the last key.
+  const std::string text = serialize_solution(f);
+  const std::string payload = text.substr(text.find('\n') + 1);
+  const auto tree = nlohmann::ordered_json::parse(payload);
+  EXPECT_EQ(tree.dump(), payload);
+  EXPECT_EQ(tree["regions"].size(), f.solution.regions.size());
+  EXPECT_EQ(std::prev(tree.end()).key(), "regions");
 }
 
 TEST(SolutionFile, LoadedLawEvaluatesBitForBitEqual) {
