@@ -79,7 +79,7 @@ std::string serialize_solution(const SolutionFile& f) {
   // appended, so only one region at a time is held as a JSON tree. The text is the same as dumping
   // one tree with "regions" as its last key.
   std::string payload = j.dump();
-  payload.pop_back();  // the closing brace
+  payload.pop_back();       // the closing brace
   std::size_t numbers = 0;  // a generous size estimate (pages not written to cost no memory)
   for (const auto& r : s.regions)
     numbers += static_cast<std::size_t>(r.E.size() + r.e.size() + r.K.size() + r.k.size() + r.K_dual.size() +
