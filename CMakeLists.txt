@@ -47,11 +47,15 @@ set(empc_deps_codegen core model qp mpc mpqp explicit)
 set(empc_deps_sim core model qp mpc mpqp explicit)
 set(empc_deps_io core model qp mpc mpqp explicit codegen sim)
 
+# The version, for the code: <build>/include/empc/core/version.hpp (installed with the headers).
+configure_file(cmake/version.hpp.in ${PROJECT_BINARY_DIR}/include/empc/core/version.hpp @ONLY)
+
 add_library(empc)
 add_library(empc::empc ALIAS empc)
 set_target_properties(empc PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 target_include_directories(empc PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(empc PUBLIC Eigen3::Eigen PRIVATE tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt
   $<BUILD_INTERFACE:empc_flags>)
@@ -63,7 +67,8 @@ foreach(stage IN LISTS EMPC_STAGES)
     continue()
   endif()
   add_library(empc_${stage} OBJECT ${stage_sources})
-  target_include_directories(empc_${stage} PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_include_directories(empc_${stage} PUBLIC ${PROJECT_SOURCE_DIR}/include ${PROJECT_BINARY_DIR}/include
+                             PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(empc_${stage} PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt empc_flags)
   target_sources(empc PRIVATE $<TARGET_OBJECTS:empc_${stage}>)
 endforeach()
@@ -101,6 +106,7 @@ install(TARGETS empc EXPORT empcTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/empc DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${PROJECT_BINARY_DIR}/include/empc/core/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/empc/core)
 install(EXPORT empcTargets NAMESPACE empc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/empc)
 configure_package_config_file(cmake/empcConfig.cmake.in ${PROJECT_BINARY_DIR}/empcConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/empc)

@@ -22,7 +22,7 @@ if(cli_tests)
   empc_link_stage(empc_cli_tests io)
   target_include_directories(empc_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(empc_cli_tests PRIVATE GTest::gtest GTest::gtest_main empc_flags)
-  target_compile_definitions(empc_cli_tests PRIVATE EMPC_CLI="$<TARGET_FILE:empc_cli>"
+  target_compile_definitions(empc_cli_tests PRIVATE EMPC_CLI="$<TARGET_FILE:empc_cli>" EMPC_PROJECT_VERSION="${PROJECT_VERSION}"
     EMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" EMPC_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
   add_dependencies(empc_cli_tests empc_cli)
   gtest_discover_tests(empc_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli)

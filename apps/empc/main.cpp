@@ -5,9 +5,11 @@
 #include <algorithm>
 #include <cstdio>
 #include <new>
+#include <string>
 
 #include "command.hpp"
 #include "empc/core/error.hpp"
+#include "empc/core/version.hpp"
 
 namespace empc::cli {
 
@@ -38,7 +40,7 @@ int main(int argc, char** argv) {
   using namespace empc::cli;
   CLI::App app{"empc: explicit model predictive control"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "empc 0.1.0");
+  app.set_version_flag("--version", "empc " + std::string(empc::kVersion));
   auto& commands = registry();
   std::sort(commands.begin(), commands.end(), [](const auto& a, const auto& b) { return a.order < b.order; });
   std::vector<std::pair<CLI::App*, Runner>> subs;

@@ -3,6 +3,7 @@
 
 #include "bindings.hpp"
 #include "empc/core/error.hpp"
+#include "empc/core/version.hpp"
 #include "empc/model/flexible_joint.hpp"
 #include "empc/model/lqr.hpp"
 #include "empc/model/lti.hpp"
@@ -204,7 +205,7 @@ void bind_qp(py::module_& m) {
 
 PYBIND11_MODULE(_empc, m) {
   m.doc() = "empc: explicit model predictive control (C++ core)";
-  m.attr("__version__") = "0.1.0";
+  m.attr("__version__") = std::string(empc::kVersion);
   empc::python::bind_core(m);
   empc::python::bind_model(m);
   empc::python::bind_qp(m);

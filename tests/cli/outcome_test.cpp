@@ -36,6 +36,12 @@ std::vector<std::vector<double>> parse_rows(const std::string& out, std::vector<
   return rows;
 }
 
+TEST(Outcome, VersionIsTheProjectVersion) {
+  const CliResult r = run_cli({"--version"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out, std::string("empc ") + EMPC_PROJECT_VERSION + "\n");
+}
+
 TEST(Outcome, RegionLimitIsAStatusWithExitZeroAndAUsableFile) {
   const auto sol = scratch_dir() / "fj_limit.solution";
   const CliResult r = run_cli({"solve", kFlexibleJoint, "--region-limit", "25", "--json", "-o", sol.string()});

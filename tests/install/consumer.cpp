@@ -1,6 +1,9 @@
-// Uses the installed empc: the flexible joint, DLQR, and one explicit MPC evaluation.
+// Uses the installed empc: the flexible joint, DLQR, and one explicit MPC evaluation; the installed
+// version header agrees with the package version.
 #include <cstdio>
+#include <string_view>
 
+#include "empc/core/version.hpp"
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/model/flexible_joint.hpp"
 #include "empc/model/lqr.hpp"
@@ -8,6 +11,10 @@
 #include "empc/mpqp/mpqp_solver.hpp"
 
 int main() {
+  if (empc::kVersion != std::string_view(EMPC_PACKAGE_VERSION)) {
+    std::printf("version.hpp says %s, the package %s\n", empc::kVersion.data(), EMPC_PACKAGE_VERSION);
+    return 1;
+  }
   const auto sys = empc::model::discretize_zoh(empc::model::flexible_joint_paper_eq7(), 0.02);
   const auto gain = empc::model::dlqr(sys.A, sys.B, Eigen::Vector4d(10, 1, 1, 1).asDiagonal().toDenseMatrix(),
                                       Eigen::MatrixXd::Identity(1, 1));

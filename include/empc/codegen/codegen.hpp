@@ -23,9 +23,6 @@
 
 namespace empc::codegen {
 
-/// The empc version named in the banner of generated files.
-inline constexpr std::string_view kEmpcVersion = "0.1.0";
-
 /// The C type of every number of the generated controller.
 enum class RealType { float32, float64 };
 /// The C type of the table indices: int8_t .. uint32_t (<stdint.h>) for every table, or `automatic`:
