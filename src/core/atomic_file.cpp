@@ -10,7 +10,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
+#include <vector>
 
 #include "empc/core/error.hpp"
 
@@ -45,10 +45,15 @@ std::string read_file(const std::string& path) {
   if (std::filesystem::is_directory(path, ec)) throw Error(fmt::format("{}: cannot read: is a folder", path));
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(fmt::format("{}: cannot read: {}", path, std::strerror(errno)));
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  // Read straight into one string sized from the file (a stream buffer and its copy would double
+  // the memory of a large solution file).
+  std::string text;
+  if (const auto size = std::filesystem::file_size(path, ec); !ec) text.reserve(static_cast<std::size_t>(size));
+  std::vector<char> chunk(1 << 16);
+  while (in.read(chunk.data(), static_cast<std::streamsize>(chunk.size())) || in.gcount() > 0)
+    text.append(chunk.data(), static_cast<std::size_t>(in.gcount()));
   if (in.bad()) throw Error(fmt::format("{}: cannot read", path));
-  return ss.str();
+  return text;
 }
 
 std::string format_double(double x) {

@@ -2,8 +2,12 @@
 
 #include <fmt/format.h>
 
+#include <array>
 #include <cmath>
+#include <limits>
+#include <optional>
 #include <tuple>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -36,6 +40,34 @@ nlohmann::ordered_json region_json(const mpqp::CriticalRegion& r) {
   j["radius"] = r.radius;
   j["neighbours"] = r.neighbours;
   return j;
+}
+
+// The ranges of n, m and p in a solution file.
+constexpr std::array<const char*, 3> kDimName{"n", "m", "p"};
+constexpr std::array<long, 3> kDimLo{1, 0, 1}, kDimHi{1L << 20, 1L << 24, 1L << 20};
+
+// One element of "regions"; a neighbour is checked against the number of regions by the caller.
+mpqp::CriticalRegion read_region(const nlohmann::json& j, const std::string& path, std::size_t i, long n, long m,
+                                 long p) {
+  const JsonReader rr(j, path, {"active_set", "E", "e", "K", "k", "K_dual", "k_dual", "center", "radius", "neighbours"},
+                      fmt::format("regions[{}]", i));
+  mpqp::CriticalRegion reg;
+  reg.active_set = rr.integers("active_set", 0, m - 1);
+  reg.E = rr.matrix("E", -1, p);
+  reg.e = rr.vector("e", reg.E.rows(), false);
+  reg.K = rr.matrix("K", n, p);
+  reg.k = rr.vector("k", n, false);
+  if (rr.has("K_dual")) {
+    reg.K_dual = rr.matrix("K_dual", static_cast<Index>(reg.active_set.size()), p);
+    reg.k_dual = rr.vector("k_dual", static_cast<Index>(reg.active_set.size()), false);
+  }
+  reg.center = rr.vector("center", p, false);
+  reg.radius = rr.number("radius");
+  reg.neighbours = rr.integers("neighbours", -1, std::numeric_limits<int>::max());
+  if (static_cast<Index>(reg.neighbours.size()) != reg.E.rows())
+    rr.fail("neighbours",
+            fmt::format("expected {} entries (one per row of E), got {}", reg.E.rows(), reg.neighbours.size()));
+  return reg;
 }
 
 }  // namespace
@@ -133,10 +165,46 @@ SolutionFile parse_solution(std::string_view text, const std::string& path) {
   if (want != got)
     throw InputError(path, "checksum", fmt::format("mismatch (file says {}, content is {}): corrupted", want, got));
   nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(payload);
-  } catch (const nlohmann::json::exception&) {
-    throw InputError(path, "", "payload is not valid JSON");
+  // The regions are the bulk of a file. Each is converted as soon as the parser has read it and then
+  // dropped from the JSON tree, so a large file never becomes a tree of all its regions. Converting
+  // needs n, m and p, which a file written here gives before the regions; when they come later (or
+  // are not valid) the regions stay in the tree and are converted after the other keys are checked.
+  std::vector<mpqp::CriticalRegion> streamed;
+  std::optional<std::array<long, 3>> dims;  // n, m, p as read before "regions"
+  {
+    std::array<long, 3> seen{0, -1, 0};
+    std::string top_key;
+    bool in_regions = false;
+    int regions_arrays = 0;
+    using Event = nlohmann::json::parse_event_t;
+    const auto callback = [&](int depth, Event event, nlohmann::json& parsed) -> bool {
+      if (depth == 1 && event == Event::key) {
+        top_key = parsed.get<std::string>();
+      } else if (depth == 1 && event == Event::value && !in_regions) {
+        for (std::size_t d = 0; d < 3; ++d)  // a value out of range leaves the regions for later
+          if (top_key == kDimName[d]) {
+            const bool ok =
+                parsed.is_number_integer() && parsed.get<long>() >= kDimLo[d] && parsed.get<long>() <= kDimHi[d];
+            seen[d] = ok ? parsed.get<long>() : kDimLo[d] - 1;
+          }
+      } else if (depth == 1 && event == Event::array_start && top_key == "regions") {
+        if (++regions_arrays > 1) throw InputError(path, "regions", "appears more than once");
+        in_regions = true;
+        if (seen[0] >= 1 && seen[1] >= 0 && seen[2] >= 1) dims = seen;
+      } else if (depth == 1 && event == Event::array_end) {
+        in_regions = false;
+      } else if (in_regions && dims && depth == 2 &&
+                 (event == Event::object_end || event == Event::array_end || event == Event::value)) {
+        streamed.push_back(read_region(parsed, path, streamed.size(), (*dims)[0], (*dims)[1], (*dims)[2]));
+        return false;  // read: not kept in the tree
+      }
+      return true;
+    };
+    try {
+      j = nlohmann::json::parse(payload, callback);
+    } catch (const nlohmann::json::exception&) {
+      throw InputError(path, "", "payload is not valid JSON");
+    }
   }
   const JsonReader r(j, path, {"kind",        "source",   "name",         "status",          "n",        "m",
                                "p",           "n_output", "output_names", "parameter_names", "theta_lb", "theta_ub",
@@ -154,9 +222,9 @@ SolutionFile parse_solution(std::string_view text, const std::string& path) {
                   mpqp::MpqpStatus::no_feasible_parameter, mpqp::MpqpStatus::numerical_error})
     if (status == mpqp::to_string(st)) s.status = st, known = true;
   if (!known) r.fail("status", fmt::format("unknown status '{}'", status));
-  s.n = r.integer("n", 1, 1 << 20);
-  s.m = r.integer("m", 0, 1 << 24);
-  s.p = r.integer("p", 1, 1 << 20);
+  s.n = r.integer("n", kDimLo[0], kDimHi[0]);
+  s.m = r.integer("m", kDimLo[1], kDimHi[1]);
+  s.p = r.integer("p", kDimLo[2], kDimHi[2]);
   f.n_output = r.integer("n_output", 1, s.n);
   f.output_names = r.strings("output_names", -1);
   s.parameter_names = r.strings("parameter_names", s.p);
@@ -210,27 +278,17 @@ SolutionFile parse_solution(std::string_view text, const std::string& path) {
   d.seconds = dg.number("seconds");
   const auto& regions = r.at("regions");
   if (!regions.is_array()) r.fail("regions", "expected an array");
-  for (std::size_t i = 0; i < regions.size(); ++i) {
-    const JsonReader rr(regions[i], path,
-                        {"active_set", "E", "e", "K", "k", "K_dual", "k_dual", "center", "radius", "neighbours"},
-                        fmt::format("regions[{}]", i));
-    mpqp::CriticalRegion reg;
-    reg.active_set = rr.integers("active_set", 0, s.m - 1);
-    reg.E = rr.matrix("E", -1, s.p);
-    reg.e = rr.vector("e", reg.E.rows(), false);
-    reg.K = rr.matrix("K", s.n, s.p);
-    reg.k = rr.vector("k", s.n, false);
-    if (rr.has("K_dual")) {
-      reg.K_dual = rr.matrix("K_dual", static_cast<Index>(reg.active_set.size()), s.p);
-      reg.k_dual = rr.vector("k_dual", static_cast<Index>(reg.active_set.size()), false);
-    }
-    reg.center = rr.vector("center", s.p, false);
-    reg.radius = rr.number("radius");
-    reg.neighbours = rr.integers("neighbours", -1, static_cast<long>(regions.size()) - 1);
-    if (static_cast<Index>(reg.neighbours.size()) != reg.E.rows())
-      rr.fail("neighbours",
-              fmt::format("expected {} entries (one per row of E), got {}", reg.E.rows(), reg.neighbours.size()));
-    s.regions.push_back(std::move(reg));
+  if (dims && ((*dims)[0] != s.n || (*dims)[1] != s.m || (*dims)[2] != s.p))
+    r.fail("regions", "n, m or p is given twice with different values");
+  s.regions = std::move(streamed);
+  for (std::size_t i = 0; i < regions.size(); ++i) s.regions.push_back(read_region(regions[i], path, i, s.n, s.m, s.p));
+  const long last = static_cast<long>(s.regions.size()) - 1;
+  for (std::size_t i = 0; i < s.regions.size(); ++i) {
+    const auto& nb = s.regions[i].neighbours;
+    for (std::size_t q = 0; q < nb.size(); ++q)
+      if (nb[q] > last)
+        throw InputError(path, fmt::format("regions[{}].neighbours[{}]", i, q),
+                         fmt::format("must be between -1 and {}", last));
   }
   if (static_cast<long>(s.regions.size()) != d.regions)
     r.fail("regions", fmt::format("{} regions, but diagnostics.regions says {}", s.regions.size(), d.regions));

@@ -2,6 +2,7 @@
 // files with a clear error, and atomic writes.
 #include "empc/explicit/solution_file.hpp"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 #include <unistd.h>
@@ -258,6 +259,58 @@ TEST(SolutionFile, InconsistentPayloadIsRejected) {
   f = good;
   f.solution.regions[0].neighbours.push_back(0);
   expect_rejected(serialize_solution(f), "one per row of E", "regions[0].neighbours");
+}
+
+// The file text for `payload` with a correct header.
+std::string with_header(const std::string& payload) {
+  return fmt::format(
+      "{{\"format\":\"empc-solution\",\"version\":{},\"bytes\":{},\"checksum\":\"fnv1a64:{:016x}\"}}\n{}",
+      kSolutionFormatVersion, payload.size(), fnv1a64(payload), payload);
+}
+
+nlohmann::ordered_json payload_of(const std::string& text) {
+  return nlohmann::ordered_json::parse(text.substr(text.find('\n') + 1));
+}
+
+TEST(SolutionFile, RegionsBeforeTheDimensionsLoadTheSame) {
+  // The reader converts regions while parsing when n, m and p came first (as written here); a file
+  // that gives them after the regions takes the other path and must load the same.
+  const SolutionFile f = make_file(8);
+  const std::string text = serialize_solution(f);
+  const auto tree = payload_of(text);
+  nlohmann::ordered_json moved;
+  moved["regions"] = tree["regions"];
+  for (const auto& [key, value] : tree.items())
+    if (key != "regions") moved[key] = value;
+  const SolutionFile a = parse_solution(text, "a.solution"),
+                     b = parse_solution(with_header(moved.dump()), "b.solution");
+  ASSERT_EQ(b.solution.regions.size(), a.solution.regions.size());
+  EXPECT_EQ(serialize_solution(b), serialize_solution(a));
+  // The neighbour check against the number of regions holds on both paths.
+  for (const bool regions_first : {false, true}) {
+    SCOPED_TRACE(regions_first);
+    nlohmann::ordered_json bad = regions_first ? moved : tree;
+    const auto last = static_cast<int>(f.solution.regions.size()) - 1;
+    bad["regions"][1]["neighbours"][0] = last + 1;
+    expect_rejected(with_header(bad.dump()), fmt::format("must be between -1 and {}", last),
+                    "regions[1].neighbours[0]");
+  }
+}
+
+TEST(SolutionFile, RegionsTwiceOrMalformedAreRejected) {
+  const std::string text = serialize_solution(make_file(9));
+  std::string payload = text.substr(text.find('\n') + 1);
+  payload.insert(1, R"("regions":[],)");
+  expect_rejected(with_header(payload), "appears more than once", "regions");
+  auto tree = payload_of(text);
+  tree["regions"][2] = 7;
+  expect_rejected(with_header(tree.dump()), "expected a JSON object", "regions[2]");
+  tree = payload_of(text);
+  tree["regions"][0]["E"] = "x";
+  expect_rejected(with_header(tree.dump()), "", "regions[0].E");
+  tree = payload_of(text);
+  tree["p"] = 4;  // the regions have 3 columns
+  expect_rejected(with_header(tree.dump()), "", "regions[0].E[0]");
 }
 
 TEST(SolutionFile, FileNotFoundNamesThePath) {
