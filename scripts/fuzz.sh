@@ -14,7 +14,7 @@ jobs=${EMPC_JOBS:-2}
 cxx=${CXX_FUZZ:-$(command -v clang++ || command -v clang++-14)}
 
 start=$(date +%s)
-CXX="$cxx" cmake -S "$root/fuzz" -B "$build" -G Ninja >/dev/null
+CXX="$cxx" cmake -S "$root/fuzz" -B "$build" -G Ninja "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG" >/dev/null
 cmake --build "$build" -j "$jobs"
 built=$(date +%s)
 echo "fuzz: built in $((built - start)) s"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Builds empc with AddressSanitizer and UndefinedBehaviorSanitizer (build-asan/, RelWithDebInfo)
+# Builds empc with AddressSanitizer and UndefinedBehaviorSanitizer (build-asan/, -O1 -g1)
 # and runs every test with any sanitizer report fatal. Exits non-zero on a build failure, a test
 # failure or a sanitizer report. Options: EMPC_ASAN_BUILD_DIR (default build-asan), EMPC_JOBS
 # (default 2), extra arguments go to ctest (e.g. -L cli, -R Solution).
@@ -9,8 +9,10 @@ build=${EMPC_ASAN_BUILD_DIR:-$root/build-asan}
 jobs=${EMPC_JOBS:-2}
 start=$(date +%s)
 
-cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DEMPC_SANITIZE=ON -DEMPC_WERROR=ON \
-  -DEMPC_BUILD_BENCH=OFF -DEMPC_BUILD_PYTHON=OFF >/dev/null
+# -O1 -g1 (line tables): the sanitizers' usual optimisation level, and gcc compiles the Eigen-heavy code
+# about twice as fast as with -O2 -g; reports still name file and line.
+cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" \
+  -DEMPC_SANITIZE=ON -DEMPC_WERROR=ON -DEMPC_BUILD_BENCH=OFF -DEMPC_BUILD_PYTHON=OFF >/dev/null
 cmake --build "$build" -j "$jobs"
 built=$(date +%s)
 
