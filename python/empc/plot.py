@@ -153,6 +153,11 @@ def slice_polygons(solution, dims=(0, 1), fixed=None, box=None, min_area=0.0):
     {(a, b) : E[:, dims] (a, b) <= e - E[:, others] theta_others}, computed by clipping the box
     ``box = ((xmin, xmax), (ymin, ymax))`` (default: the region of interest) by each half-plane.
     Returns a list of (region index, k x 2 vertex array) for the non-empty polygons.
+
+    A slice that lies in the hyperplane of a facet (a row with no component along ``dims`` that the
+    fixed parameters meet with equality) touches the regions on both sides of it; the region is then
+    kept only on one side (the side the first non-zero coefficient of the row points away from), so
+    every point of the slice is drawn and counted once.
     """
     p = int(solution.p)
     i, j = int(dims[0]), int(dims[1])
@@ -183,6 +188,11 @@ def slice_polygons(solution, dims=(0, 1), fixed=None, box=None, min_area=0.0):
                 if rhs[row] < -1e-9:
                     ok = False
                     break
+                if rhs[row] <= 1e-9:  # the slice lies on this row's hyperplane: keep one side
+                    nz = np.flatnonzero(np.abs(E[row]) > 1e-14)
+                    if len(nz) and E[row, nz[0]] > 0:
+                        ok = False
+                        break
                 continue
             poly = clip_polygon(poly, a, rhs[row])
             if len(poly) < 3:

@@ -35,6 +35,25 @@ def test_clip_polygon_closed_forms():
     assert plot.polygon_area(box) == pytest.approx(4 - 2 * leg * leg)
 
 
+def test_slice_on_a_shared_facet_counts_each_point_once():
+    # Two boxes in 3-D that share the facet theta3 = 0. A slice at theta3 = 0 meets both in the same
+    # square; one of them is drawn. A slice at theta3 = 0.5 meets only the upper one.
+    from types import SimpleNamespace
+
+    def box(lo3, hi3):
+        E = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=float)
+        e = np.array([1, 1, 1, 1, hi3, -lo3], dtype=float)
+        return SimpleNamespace(E=E, e=e, center=np.zeros(3), radius=0.5)
+
+    sol = SimpleNamespace(p=3, regions=[box(-1, 0), box(0, 1)], theta_lb=-np.ones(3), theta_ub=np.ones(3))
+    on = plot.slice_polygons(sol, dims=(0, 1), fixed={2: 0.0})
+    assert len(on) == 1 and plot.polygon_area(on[0][1]) == pytest.approx(4.0)
+    above = plot.slice_polygons(sol, dims=(0, 1), fixed={2: 0.5})
+    assert [idx for idx, _ in above] == [1]
+    below = plot.slice_polygons(sol, dims=(0, 1), fixed={2: -0.5})
+    assert [idx for idx, _ in below] == [0]
+
+
 def test_slice_polygons_agree_with_point_location(fj3):
     cm, sol = fj3
     fixed = np.array([0.0, 0.0, 0.0, 0.0, 0.3, 0.2])
