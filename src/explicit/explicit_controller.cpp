@@ -361,18 +361,12 @@ EvaluationCost ExplicitController::tree_cost() const {
   if (tree_nodes_.empty()) {
     c.max_halfspace_tests = leaf_rows(tree_.single_leaf);
   } else {
-    // Nodes are numbered so that children come after parents: depth by a forward pass.
-    const auto nodes = static_cast<std::size_t>(tree_.n_nodes());
-    std::vector<int> depth(nodes, 0);
-    depth[0] = 1;
-    for (std::size_t i = 0; i < nodes; ++i) {
+    const std::vector<int> depth = tree_.node_depths();
+    for (std::size_t i = 0; i < depth.size(); ++i) {
       for (int child : {tree_.node_true[i], tree_.node_false[i]}) {
-        if (child >= 0) {
-          depth[static_cast<std::size_t>(child)] = depth[i] + 1;
-        } else {
-          c.depth = std::max(c.depth, depth[i]);
-          c.max_halfspace_tests = std::max(c.max_halfspace_tests, depth[i] + leaf_rows(-(child + 1)));
-        }
+        if (child >= 0) continue;
+        c.depth = std::max(c.depth, depth[i]);
+        c.max_halfspace_tests = std::max(c.max_halfspace_tests, depth[i] + leaf_rows(-(child + 1)));
       }
     }
   }

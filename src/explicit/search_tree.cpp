@@ -254,16 +254,9 @@ public:
       report->planes = n_planes_;
       report->law_change_planes = n_change_planes_;
       report->lps = lps_;
-      // Tests on the longest path, hoisted ones included (children come after their parents).
-      std::vector<int> depth(static_cast<std::size_t>(tree_.n_nodes()), 1);
-      report->depth = 0;
-      for (std::size_t i = 0; i < depth.size(); ++i)
-        for (int c : {tree_.node_true[i], tree_.node_false[i]}) {
-          if (c >= 0)
-            depth[static_cast<std::size_t>(c)] = depth[i] + 1;
-          else
-            report->depth = std::max(report->depth, depth[i]);
-        }
+      // Tests on the longest path, hoisted ones included: the deepest node (every path ends in a leaf).
+      const std::vector<int> depth = tree_.node_depths();
+      report->depth = depth.empty() ? 0 : *std::max_element(depth.begin(), depth.end());
       report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     }
     return std::move(tree_);
@@ -882,6 +875,14 @@ private:
 };
 
 }  // namespace
+
+std::vector<int> SearchTree::node_depths() const {
+  std::vector<int> depth(node_hyperplane.size(), 1);
+  for (std::size_t i = 0; i < depth.size(); ++i)
+    for (int c : {node_true[i], node_false[i]})
+      if (c >= 0) depth[static_cast<std::size_t>(c)] = depth[i] + 1;
+  return depth;
+}
 
 SearchTree build_search_tree(const ExplicitController& law, const TreeSettings& settings, TreeReport* report) {
   require(settings.max_depth >= 0, "build_search_tree: max_depth must be >= 0");

@@ -41,6 +41,9 @@ struct SearchTree {
   bool is_law_leaf(Index leaf) const {
     return static_cast<std::size_t>(leaf) < leaf_law.size() && leaf_law[static_cast<std::size_t>(leaf)] >= 0;
   }
+  /// Per internal node: the hyperplane tests on the path from the root to it, its own included
+  /// (children are numbered after their parents, as build_search_tree makes them).
+  std::vector<int> node_depths() const;
 };
 
 }  // namespace empc::explicit_
