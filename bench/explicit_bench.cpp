@@ -11,6 +11,8 @@
 //   loop  parameters met along closed-loop trajectories (empc::sim, explicit controller on the linear
 //         plant, random initial angles and random reference steps): the walk starts from the previous
 //         region, the QP from the previous active set.
+// The tree is also timed on the feasible iid parameters alone ("tree (in F)", those the QP gets) and on
+// points of its costliest paths ("worst": warm, each point repeated; cold, after an iid parameter).
 #include <fmt/format.h>
 
 #include <cstdio>
@@ -118,6 +120,7 @@ json run_problem(int N, long samples, int trajectories, bool merge, bool clamps,
                {"law_change_planes", tree_report.law_change_planes},
                {"hoisted_tests", tree_report.hoisted_tests},
                {"checks_removed", tree_report.checks_removed},
+               {"checks_pruned", tree_report.checks_pruned},
                {"leaves", law.search_tree().n_leaves()},
                {"hyperplanes", law.search_tree().hyperplanes.rows()}};
   j["cost"] = {{"sequential", cost_json(law.sequential_cost())},
@@ -201,6 +204,12 @@ json run_problem(int N, long samples, int trajectories, bool merge, bool clamps,
                       sink = sink +
                              static_cast<double>(law.evaluate_tree(P[static_cast<std::size_t>(k)].data(), out.data()));
                     })});
+    if (set == &iid)  // on the parameters the QP is timed on
+      rows.push_back({name, set_name, "tree (in F)",
+                      empc::explicit_::time_calls(static_cast<long>(feasible.size()), passes, [&](long k) {
+                        sink = sink + static_cast<double>(
+                                          law.evaluate_tree(feasible[static_cast<std::size_t>(k)].data(), out.data()));
+                      })});
     int region = -1;
     rows.push_back({name, set_name, "walk", empc::explicit_::time_calls(n, passes, [&](long k) {
                       sink = sink + static_cast<double>(
@@ -217,6 +226,11 @@ json run_problem(int N, long samples, int trajectories, bool merge, bool clamps,
            sink = sink + qr.z(0);
          })});
   }
+  // The costliest paths of the tree (its stated worst case), timed warm and after unrelated parameters.
+  const empc::explicit_::WorstPathTiming worst = empc::explicit_::time_worst_paths(law, iid);
+  j["worst_path"] = {{"tests", worst.tests}, {"paths", worst.paths}};
+  rows.push_back({name, "worst", "tree (warm)", worst.warm});
+  rows.push_back({name, "worst", "tree (cold)", worst.cold});
   return j;
 }
 
@@ -271,16 +285,19 @@ int main(int argc, char** argv) {
         p["cost"]["sequential"]["max_halfspace_tests"].get<long>(),
         p["cost"]["sequential"]["max_multiply_adds"].get<long>(), p["footprint_bytes"]["regions_double"].get<long>(),
         p["footprint_bytes"]["tree_double"].get<long>());
+    std::printf("  %ld leaf checks pruned as implied; costliest paths timed (rows \"worst\"): %ld tests, %d paths\n",
+                p["tree"]["checks_pruned"].get<long>(), p["worst_path"]["tests"].get<long>(),
+                p["worst_path"]["paths"].get<int>());
     if (p.contains("merge"))
       std::printf("  merged: %ld regions (%ld B double); with clipping: %ld regions (%ld B double)\n",
                   p["merge"]["regions"].get<long>(), p["merge"]["bytes_double"].get<long>(),
                   p["merge"]["clipped_regions"].get<long>(), p["merge"]["clipped_bytes_double"].get<long>());
   }
-  std::printf("%-6s %-5s %-11s %8s %10s %10s %10s\n", "prob", "set", "method", "samples", "median_ns", "p99_ns",
+  std::printf("%-6s %-5s %-12s %8s %10s %10s %10s\n", "prob", "set", "method", "samples", "median_ns", "p99_ns",
               "max_ns");
   json timings = json::array();
   for (const auto& r : rows) {
-    std::printf("%-6s %-5s %-11s %8ld %10.0f %10.0f %10.0f\n", r.problem.c_str(), r.set.c_str(), r.method.c_str(),
+    std::printf("%-6s %-5s %-12s %8ld %10.0f %10.0f %10.0f\n", r.problem.c_str(), r.set.c_str(), r.method.c_str(),
                 r.stats.samples, r.stats.median_ns, r.stats.p99_ns, r.stats.max_ns);
     json t = to_json(r.stats);
     t["problem"] = r.problem;

@@ -213,18 +213,21 @@ void ExplicitController::build_tree(const TreeSettings& settings) {
   set_search_tree(build_search_tree(*this, settings));
 }
 
-int ExplicitController::locate_tree(const double* theta) const {
-  if (!has_tree_) return locate_sequential(theta);
+// The tree walk with the number of parameters a compile-time constant (P > 0: unrolled dot
+// products, the same sums in the same order) or read at run time (P = 0).
+template <int P>
+int ExplicitController::locate_tree_fixed(const double* theta) const {
+  const Index p = P > 0 ? P : p_;
+  const auto w = static_cast<std::size_t>(p + 1);
   int leaf = tree_.single_leaf;
   if (!tree_nodes_.empty()) {
     int node = 0;
-    const std::size_t w = static_cast<std::size_t>(p_ + 1);
     for (;;) {
       const int* nd = tree_nodes_.data() + 3 * static_cast<std::size_t>(node);
       const double* plane = tree_planes_.data() + static_cast<std::size_t>(nd[0]) * w;
       double s = 0;
-      for (Index j = 0; j < p_; ++j) s += plane[j] * theta[j];
-      const int child = s <= plane[p_] ? nd[1] : nd[2];
+      for (Index j = 0; j < p; ++j) s += plane[j] * theta[j];
+      const int child = s <= plane[p] ? nd[1] : nd[2];
       if (child < 0) {
         leaf = -(child + 1);
         break;
@@ -234,13 +237,12 @@ int ExplicitController::locate_tree(const double* theta) const {
   }
   const auto lu = static_cast<std::size_t>(leaf);
   if (leaf_law_[lu] >= 0) {
-    const std::size_t w = static_cast<std::size_t>(p_ + 1);
     for (int i = check_start_[lu]; i < check_start_[lu + 1]; ++i) {
       const int code = check_list_[static_cast<std::size_t>(i)];
       const double* plane = tree_planes_.data() + static_cast<std::size_t>(code >> 1) * w;
       double s = 0;
-      for (Index j = 0; j < p_; ++j) s += plane[j] * theta[j];
-      const bool holds = (code & 1) ? s >= plane[p_] - tol_ : s <= plane[p_] + tol_;
+      for (Index j = 0; j < p; ++j) s += plane[j] * theta[j];
+      const bool holds = (code & 1) ? s >= plane[p] - tol_ : s <= plane[p] + tol_;
       if (!holds) return -1;  // NaN: not inside
     }
     return leaf_law_[lu];
@@ -250,6 +252,21 @@ int ExplicitController::locate_tree(const double* theta) const {
     if (contains(r, theta)) return r;
   }
   return -1;
+}
+
+int ExplicitController::locate_tree(const double* theta) const {
+  if (!has_tree_) return locate_sequential(theta);
+  switch (p_) {
+    case 1: return locate_tree_fixed<1>(theta);
+    case 2: return locate_tree_fixed<2>(theta);
+    case 3: return locate_tree_fixed<3>(theta);
+    case 4: return locate_tree_fixed<4>(theta);
+    case 5: return locate_tree_fixed<5>(theta);
+    case 6: return locate_tree_fixed<6>(theta);
+    case 7: return locate_tree_fixed<7>(theta);
+    case 8: return locate_tree_fixed<8>(theta);
+    default: return locate_tree_fixed<0>(theta);
+  }
 }
 
 EvalStatus ExplicitController::evaluate_tree(const double* theta, double* out) const {

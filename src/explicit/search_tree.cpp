@@ -244,6 +244,7 @@ public:
     if (report) {
       report->hoisted_tests = hoisted;
       report->checks_removed = removed;
+      report->checks_pruned = pruned_;
       report->nodes = static_cast<long>(tree_.n_nodes());
       report->leaves = static_cast<long>(tree_.n_leaves());
       report->law_leaves = law_leaves_;
@@ -626,18 +627,25 @@ private:
     return push_leaf(std::move(regions), -1, {});
   }
 
-  int law_leaf(std::vector<Part>& parts, int rep) {
-    // Boundary rows whose facet the leaf's parts reach.
-    std::vector<int> checks;
+  // A boundary check of a law leaf: the row sg a'x <= sg b of a plane.
+  struct CheckRow {
+    int plane = 0;
+    double sg = 1;
+  };
+
+  // Boundary rows whose facet the leaf's parts reach, less those the cell and the others imply.
+  std::vector<CheckRow> leaf_checks(std::vector<Part>& parts) {
+    std::vector<CheckRow> checks;
     for (auto& part : parts) {
       const auto& rd = regions_[static_cast<std::size_t>(part.region)];
       for (std::size_t i = 0; i < rd.plane.size(); ++i) {
         if (!rd.boundary[i]) continue;
-        const int code = 2 * plane_id(rd.plane[i]) + (rd.sign[i] > 0 ? 0 : 1);
-        if (std::find(checks.begin(), checks.end(), code) != checks.end()) continue;
-        const Plane& plane = planes_[static_cast<std::size_t>(rd.plane[i])];
-        // Row: sg a'x <= sg b. Reached when max over the part of sg a'x is within tol of sg b.
+        const int pl = rd.plane[i];
         const double sg = rd.sign[i];
+        if (std::any_of(checks.begin(), checks.end(), [&](const CheckRow& c) { return c.plane == pl && c.sg == sg; }))
+          continue;
+        const Plane& plane = planes_[static_cast<std::size_t>(pl)];
+        // Row: sg a'x <= sg b. Reached when max over the part of sg a'x is within tol of sg b.
         const double tol = 1e-9 * (1.0 + std::abs(plane.b));
         double lo = 0, hi = 0;
         witness_range(part, plane, lo, hi);
@@ -649,12 +657,64 @@ private:
           ++lps_;
           reached = lp.status != qp::LpStatus::optimal || -lp.objective >= sg * plane.b - tol;
         }
-        if (reached) checks.push_back(code);
+        if (reached) checks.push_back({pl, sg});
       }
     }
+    if (s_.prune_checks) prune_checks(parts, checks);
+    return checks;
+  }
+
+  int law_leaf(int rep, const std::vector<CheckRow>& rows) {
+    std::vector<int> checks;
+    for (const CheckRow& c : rows) checks.push_back(2 * plane_id(c.plane) + (c.sg > 0 ? 0 : 1));
     std::sort(checks.begin(), checks.end());
     ++law_leaves_;
     return push_leaf({}, rep, std::move(checks));
+  }
+
+  // Drops the checks that the cell and the other checks imply (one LP each: max of the row over the
+  // cell and the remaining checks is within the tolerance of its offset). A facet that the parts
+  // reach only along a lower-dimensional face (a ridge on the cell's boundary) is such a check. The
+  // set {cell, checks} is unchanged, so the leaf answers as before.
+  void prune_checks(const std::vector<Part>& parts, std::vector<CheckRow>& checks) {
+    const auto n = static_cast<Index>(checks.size());
+    if (n < 2 || parts.empty()) return;
+    const auto cells = static_cast<Index>(path_.size());
+    Matrix A(cells + n, p_);
+    Vector b(cells + n);
+    for (Index k = 0; k < cells; ++k) {
+      const auto [pl, sg] = path_[static_cast<std::size_t>(k)];
+      const Plane& plane = planes_[static_cast<std::size_t>(pl)];
+      A.row(k) = sg * plane.a.transpose();
+      b(k) = sg * plane.b;
+    }
+    for (Index k = 0; k < n; ++k) {
+      const CheckRow& c = checks[static_cast<std::size_t>(k)];
+      const Plane& plane = planes_[static_cast<std::size_t>(c.plane)];
+      A.row(cells + k) = c.sg * plane.a.transpose();
+      b(cells + k) = c.sg * plane.b;
+    }
+    const Vector start = Eigen::Map<const Vector>(parts.front().points.data(), p_);
+    std::vector<char> keep(static_cast<std::size_t>(n), 1);
+    for (Index k = 0; k < n; ++k) {
+      // Row k relaxed (its offset far away) while it is tested.
+      const Vector c = -A.row(cells + k).transpose();
+      const double bk = b(cells + k);
+      b(cells + k) = bk + 1e6 * (1.0 + std::abs(bk));
+      const qp::LpResult lp = qp::solve_lp(c, A, b, start);
+      ++lps_;
+      const double tol = 1e-9 * (1.0 + std::abs(bk));
+      if (lp.status == qp::LpStatus::optimal && -lp.objective <= bk + tol) {
+        keep[static_cast<std::size_t>(k)] = 0;  // implied: stays relaxed
+      } else {
+        b(cells + k) = bk;
+      }
+    }
+    std::size_t w = 0;
+    for (std::size_t k = 0; k < checks.size(); ++k)
+      if (keep[k]) checks[w++] = checks[k];
+    pruned_ += static_cast<long>(checks.size() - w);
+    checks.resize(w);
   }
 
   int plane_id(int pl) {
@@ -731,7 +791,7 @@ private:
     if (laws <= 1) {
       if (!boundary_mode_) return region_leaf(parts);
       const int rep = leaf_law_for(parts);
-      if (rep >= 0) return law_leaf(parts, rep);
+      if (rep >= 0) return law_leaf(rep, leaf_checks(parts));
       laws = count_laws();  // with the parts found hard
     }
     n_laws_node_ = laws;
@@ -870,6 +930,7 @@ private:
   std::chrono::steady_clock::time_point start_;
   double next_report_ = 1.0;
   long pending_ = 0;
+  long pruned_ = 0;
   long lps_ = 0, law_leaves_ = 0, region_leaves_ = 0, outside_leaves_ = 0;
   SearchTree tree_;
 };

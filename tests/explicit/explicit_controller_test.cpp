@@ -4,6 +4,7 @@
 // paths allocate nothing.
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/solution_file.hpp"
+#include "empc/explicit/timing.hpp"
 
 #include <gtest/gtest.h>
 
@@ -205,6 +206,12 @@ TEST(ExplicitController, Fj3TreeWithMpcLimitsIsExactAndSmaller) {
 
 // Hoisting the boundary checks that all law leaves of a subtree share (TreeSettings::hoist_checks)
 // changes where they are tested, not the answers, and never the worst case.
+long check_entries(const SearchTree& t) {
+  long n = 0;
+  for (const auto& l : t.leaf_checks) n += static_cast<long>(l.size());
+  return n;
+}
+
 TEST(ExplicitController, HoistedChecksGiveTheSameAnswersAndWorstCase) {
   const Case& c = fj3();
   const SolutionFile file = fj3_mpc_limits();
@@ -219,11 +226,6 @@ TEST(ExplicitController, HoistedChecksGiveTheSameAnswersAndWorstCase) {
   EXPECT_EQ(rf.hoisted_tests, 0);
   ASSERT_GT(rh.hoisted_tests, 0);
   EXPECT_EQ(rh.nodes, rf.nodes + rh.hoisted_tests);
-  auto check_entries = [](const SearchTree& t) {
-    long n = 0;
-    for (const auto& l : t.leaf_checks) n += static_cast<long>(l.size());
-    return n;
-  };
   EXPECT_EQ(check_entries(hoisted.search_tree()), check_entries(flat.search_tree()) - rh.checks_removed);
   EXPECT_GT(rh.checks_removed, rh.hoisted_tests);  // each hoisted test replaces several checks
   EXPECT_LE(hoisted.tree_cost().max_halfspace_tests, flat.tree_cost().max_halfspace_tests);
@@ -243,6 +245,149 @@ TEST(ExplicitController, HoistedChecksGiveTheSameAnswersAndWorstCase) {
     ASSERT_NEAR(uh(0), uf(0), 1e-12) << "sample " << s;
   }
   EXPECT_GT(outside, 1000);
+}
+
+// Dropping the checks that a leaf's cell and its other checks imply changes no answer: the pruned
+// and the unpruned tree agree with each other and with the sequential search, inside and outside.
+TEST(ExplicitController, PrunedChecksGiveTheSameAnswers) {
+  const Case& c = fj3();
+  const SolutionFile file = fj3_mpc_limits();
+  ExplicitController pruned(c.solution, 1), full(c.solution, 1);
+  install_mpc_limits(file, pruned);
+  install_mpc_limits(file, full);
+  TreeSettings on, off;
+  on.hoist_checks = off.hoist_checks = false;
+  off.prune_checks = false;
+  TreeReport rp, rf;
+  pruned.set_search_tree(build_search_tree(pruned, on, &rp));
+  full.set_search_tree(build_search_tree(full, off, &rf));
+  EXPECT_EQ(rf.checks_pruned, 0);
+  ASSERT_GT(rp.checks_pruned, 0);
+  EXPECT_EQ(rp.nodes, rf.nodes);  // the splits are the same, only the leaves' checks differ
+  EXPECT_EQ(check_entries(pruned.search_tree()), check_entries(full.search_tree()) - rp.checks_pruned);
+  EXPECT_LE(pruned.tree_cost().max_halfspace_tests, full.tree_cost().max_halfspace_tests);
+  // Leaf by leaf (the two trees split alike): the kept checks are some of the full ones, and each
+  // dropped one holds on the cell cut by the kept ones (LP: its maximum there is at most its offset).
+  const SearchTree &tp = pruned.search_tree(), &tf = full.search_tree();
+  ASSERT_EQ(tp.n_leaves(), tf.n_leaves());
+  std::vector<std::pair<int, bool>> parent(static_cast<std::size_t>(tp.n_leaves()), {-1, true}),
+      node_parent(static_cast<std::size_t>(tp.n_nodes()), {-1, true});
+  for (Index i = 0; i < tp.n_nodes(); ++i)
+    for (bool side : {true, false}) {
+      const int ch = side ? tp.node_true[static_cast<std::size_t>(i)] : tp.node_false[static_cast<std::size_t>(i)];
+      (ch >= 0 ? node_parent[static_cast<std::size_t>(ch)] : parent[static_cast<std::size_t>(-(ch + 1))]) = {
+          static_cast<int>(i), side};
+    }
+  auto row_of = [](const SearchTree& t, int code) {
+    const double sg = (code & 1) ? -1.0 : 1.0;
+    Vector r(t.p + 1);
+    r.head(t.p) = sg * t.hyperplanes.row(code >> 1).transpose();
+    r(t.p) = sg * t.offsets(code >> 1);
+    return r;
+  };
+  long dropped = 0;
+  for (Index l = 0; l < tp.n_leaves(); ++l) {
+    const auto lu = static_cast<std::size_t>(l);
+    ASSERT_EQ(tp.is_law_leaf(l), tf.is_law_leaf(l));
+    if (!tp.is_law_leaf(l)) continue;
+    std::vector<Vector> kept, all;
+    for (int code : tp.leaf_checks[lu]) kept.push_back(row_of(tp, code));
+    for (int code : tf.leaf_checks[lu]) all.push_back(row_of(tf, code));
+    std::vector<Vector> rows;
+    for (auto at = parent[lu]; at.first >= 0; at = node_parent[static_cast<std::size_t>(at.first)]) {
+      const int h = tp.node_hyperplane[static_cast<std::size_t>(at.first)];
+      rows.push_back(row_of(tp, 2 * h + (at.second ? 0 : 1)));
+    }
+    rows.insert(rows.end(), kept.begin(), kept.end());
+    Matrix A(static_cast<Index>(rows.size()), tp.p);
+    Vector b(static_cast<Index>(rows.size()));
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      A.row(static_cast<Index>(k)) = rows[k].head(tp.p).transpose();
+      b(static_cast<Index>(k)) = rows[k](tp.p);
+    }
+    for (const Vector& r : all) {
+      const bool is_kept =
+          std::any_of(kept.begin(), kept.end(), [&](const Vector& k) { return (k - r).norm() <= 1e-12; });
+      if (is_kept) continue;
+      ++dropped;
+      const qp::LpResult lp = qp::solve_lp(Vector(-r.head(tp.p)), A, b);
+      ASSERT_EQ(lp.status, qp::LpStatus::optimal) << "leaf " << l;
+      EXPECT_LE(-lp.objective, r(tp.p) + 1e-7 * (1.0 + std::abs(r(tp.p)))) << "leaf " << l;
+    }
+    for (const Vector& k : kept)
+      EXPECT_TRUE(std::any_of(all.begin(), all.end(), [&](const Vector& r) { return (k - r).norm() <= 1e-12; }))
+          << "leaf " << l;
+  }
+  EXPECT_EQ(dropped, rp.checks_pruned);
+  std::mt19937_64 rng(11);
+  const Vector pad = 0.05 * (c.hi - c.lo);
+  Vector up(1), uf(1), us(1);
+  long outside = 0;
+  for (int s = 0; s < 20000; ++s) {
+    const Vector theta = sample(rng, c.lo - pad, c.hi + pad);
+    const EvalStatus a = pruned.evaluate_tree(theta.data(), up.data());
+    ASSERT_EQ(a, full.evaluate_tree(theta.data(), uf.data())) << "sample " << s;
+    ASSERT_EQ(a, pruned.evaluate(theta.data(), us.data())) << "sample " << s;
+    if (a == EvalStatus::outside) {
+      ++outside;
+      continue;
+    }
+    ASSERT_NEAR(up(0), uf(0), 1e-12) << "sample " << s;
+    ASSERT_NEAR(up(0), us(0), 1e-9) << "sample " << s;
+  }
+  EXPECT_GT(outside, 1000);
+}
+
+// The points of the costliest paths reach their leaf, lie in the feasible set and make as many tests
+// as stated (counted here by walking the tree's own arrays), costliest first.
+TEST(ExplicitController, CostliestPathsMakeTheirTests) {
+  const Case& c = fj3();
+  const SolutionFile file = fj3_mpc_limits();
+  ExplicitController law(c.solution, 1);
+  install_mpc_limits(file, law);
+  law.build_tree();
+  const std::vector<WorstPath> worst = costliest_paths(law, 8);
+  ASSERT_EQ(worst.size(), 8u);
+  const SearchTree& t = law.search_tree();
+  long law_leaf_max = 0;
+  {
+    std::vector<int> depth = t.node_depths();
+    for (std::size_t i = 0; i < depth.size(); ++i)
+      for (int ch : {t.node_true[i], t.node_false[i]})
+        if (ch < 0 && t.is_law_leaf(-(ch + 1)))
+          law_leaf_max = std::max(
+              law_leaf_max, depth[i] + static_cast<long>(t.leaf_checks[static_cast<std::size_t>(-(ch + 1))].size()));
+  }
+  EXPECT_EQ(worst.front().tests, law_leaf_max);
+  EXPECT_LE(worst.front().tests, law.tree_cost().max_halfspace_tests);
+  for (std::size_t k = 0; k < worst.size(); ++k) {
+    const double* x = worst[k].theta.data();
+    if (k > 0) {
+      EXPECT_LE(worst[k].tests, worst[k - 1].tests);
+    }
+    long tests = 0;
+    int node = 0, leaf = -1;
+    while (leaf < 0) {
+      const int h = t.node_hyperplane[static_cast<std::size_t>(node)];
+      ++tests;
+      const int ch = t.hyperplanes.row(h).dot(worst[k].theta) <= t.offsets(h)
+                         ? t.node_true[static_cast<std::size_t>(node)]
+                         : t.node_false[static_cast<std::size_t>(node)];
+      if (ch < 0) leaf = -(ch + 1);
+      node = ch;
+    }
+    ASSERT_TRUE(t.is_law_leaf(leaf));
+    tests += static_cast<long>(t.leaf_checks[static_cast<std::size_t>(leaf)].size());
+    EXPECT_EQ(tests, worst[k].tests) << "path " << k;
+    Vector u(1);
+    EXPECT_EQ(law.evaluate_tree(x, u.data()), EvalStatus::found) << "path " << k;
+    EXPECT_GE(law.locate_sequential(x), 0) << "path " << k;
+  }
+  const WorstPathTiming timing = time_worst_paths(law, {}, 4, 50);
+  EXPECT_EQ(timing.paths, 4);
+  EXPECT_EQ(timing.tests, worst.front().tests);
+  EXPECT_EQ(timing.warm.samples, 4);
+  EXPECT_EQ(timing.cold.samples, 50);
 }
 
 // The walk along a closed-loop-like trajectory (small steps): it mostly stays or moves a few regions,

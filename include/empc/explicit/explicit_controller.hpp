@@ -159,6 +159,8 @@ public:
 
 private:
   int walk_fallback(const double* theta) const;
+  template <int P>
+  int locate_tree_fixed(const double* theta) const;
 
   Index p_ = 0, q_ = 0;
   double tol_ = 1e-9;
@@ -209,6 +211,8 @@ struct TreeSettings {
   /// failing side an outside leaf), checked once instead of in every leaf: the same answers and the
   /// same worst case, fewer stored checks.
   bool hoist_checks = true;
+  /// A law leaf drops the checks that its cell and its other checks imply (one LP each).
+  bool prune_checks = true;
 };
 
 struct TreeReport {
@@ -223,6 +227,7 @@ struct TreeReport {
   long lps = 0;                ///< LPs solved
   long hoisted_tests = 0;      ///< nodes that test a hoisted boundary check (TreeSettings::hoist_checks)
   long checks_removed = 0;     ///< leaf check entries those nodes replace
+  long checks_pruned = 0;      ///< leaf checks dropped as implied by the cell and the other checks
   int depth = 0;
   double seconds = 0.0;
 };

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <vector>
 
+#include "empc/explicit/explicit_controller.hpp"
 #include "empc/mpqp/mpqp_solver.hpp"
 
 namespace empc::explicit_ {
@@ -37,6 +38,32 @@ TimingStats time_calls(long calls, int passes, Call&& call) {
     }
   return summarize_ns(ns);
 }
+
+/// A parameter that walks one of the costliest paths of the controller's tree: it reaches a law leaf
+/// whose tests on the path plus checks are the most, and lies in the feasible set, so the evaluation
+/// makes every one of those tests (the tree's stated worst case, tree_cost(), when it is the
+/// costliest leaf).
+struct WorstPath {
+  Vector theta;
+  long tests = 0;  ///< half-space tests the evaluation of theta makes
+};
+
+/// Points on the `count` costliest root-to-leaf paths of the installed tree (law leaves only; each the
+/// Chebyshev centre of the leaf's cell cut by its checks), costliest first. Empty without a tree or
+/// law leaves. Offline (LPs).
+std::vector<WorstPath> costliest_paths(const ExplicitController& law, int count);
+
+/// The tree timed on its costliest paths (evaluate_tree). `warm`: each point evaluated again and
+/// again, caches and branch predictors trained on it (the path's own cost); `cold`: before each
+/// timed call one of the `disturb` parameters is evaluated (untimed), as a stream of unrelated
+/// parameters would leave them. Both include the timer's cost.
+struct WorstPathTiming {
+  long tests = 0;  ///< half-space tests of the costliest path found
+  int paths = 0;   ///< paths timed
+  TimingStats warm, cold;
+};
+WorstPathTiming time_worst_paths(const ExplicitController& law, const std::vector<Vector>& disturb, int paths = 16,
+                                 long calls = 2000);
 
 /// Box to sample parameters of `solution` from: its region of interest, with every unbounded
 /// coordinate replaced by the extent of the regions (exact, by LP over each region).
