@@ -117,6 +117,9 @@ int run_bench(const BenchOptions& o) {
         sink + static_cast<double>(law.evaluate_walk(trajectory[static_cast<std::size_t>(k)].data(), a.data(), region));
   });
 
+  // The costliest paths of the tree, timed warm and after unrelated (uniform) parameters.
+  const explicit_::WorstPathTiming worst = explicit_::time_worst_paths(law, iid);
+
   const auto& t = law.search_tree();
   const explicit_::Footprint fr = law.footprint(), ft = law.tree_footprint();
   json j{{"solution", o.path},
@@ -144,7 +147,10 @@ int run_bench(const BenchOptions& o) {
           {{"sequential", stats_json(seq)},
            {"tree", stats_json(tree)},
            {"tree_trajectory", stats_json(tree_traj)},
-           {"walk_trajectory", stats_json(walk)}}}};
+           {"walk_trajectory", stats_json(walk)},
+           {"tree_worst_path_warm", stats_json(worst.warm)},
+           {"tree_worst_path_cold", stats_json(worst.cold)}}},
+         {"worst_path", {{"tests", worst.tests}, {"paths", worst.paths}}}};
   if (o.json) {
     std::cout << j.dump(2) << "\n";
     return mismatches == 0 ? 0 : 1;
@@ -163,8 +169,13 @@ int run_bench(const BenchOptions& o) {
   std::cout << fmt::format("timer overhead {:.0f} ns (included)\n{:<16} {:>10} {:>10} {:>10}\n", overhead, "method",
                            "median_ns", "p99_ns", "max_ns");
   for (const auto& [name, s] : {std::pair{"sequential", seq}, std::pair{"tree", tree},
-                                std::pair{"tree (traj.)", tree_traj}, std::pair{"walk (traj.)", walk}})
+                                std::pair{"tree (traj.)", tree_traj}, std::pair{"walk (traj.)", walk},
+                                std::pair{"tree worst warm", worst.warm}, std::pair{"tree worst cold", worst.cold}})
     std::cout << fmt::format("{:<16} {:>10.0f} {:>10.0f} {:>10.0f}\n", name, s.median_ns, s.p99_ns, s.max_ns);
+  std::cout << fmt::format(
+      "tree worst: the {} costliest paths to a law leaf ({} tests at most), warm: each repeated; cold: after a "
+      "uniform parameter\n",
+      worst.paths, worst.tests);
   return mismatches == 0 ? 0 : 1;
 }
 

@@ -207,6 +207,8 @@ void hoist_checks(SearchTree& t, double tol, long& hoisted, long& removed) {
 }
 
 class Builder {
+  static constexpr int kMaxStalls = 16;
+
 public:
   Builder(const ExplicitController& law, const TreeSettings& s) : law_(law), s_(s), p_(law.n_parameter()) {
     boundary_mode_ = s.leaf_check == LeafCheck::boundary || (s.leaf_check == LeafCheck::automatic && law.complete());
@@ -734,6 +736,7 @@ private:
     double cost = 0;
     bool stall = false;  // one side keeps every part and every law
     bool operator<(const Score& o) const {
+      if (stall != o.stall) return !stall;  // progress first
       if (cost != o.cost) return cost < o.cost;
       if (worst_laws != o.worst_laws) return worst_laws < o.worst_laws;
       return worst_parts < o.worst_parts;
@@ -774,7 +777,8 @@ private:
   }
 
   // Returns the node index (>= 0) or the leaf code -(leaf + 1).
-  int build(std::vector<Part>& parts, int depth) {
+  // `stalls`: splits in a row on the path that kept every part and law on one side.
+  int build(std::vector<Part>& parts, int depth, int stalls = 0) {
     report_progress();
     if (parts.empty()) return region_leaf(parts);
     const auto count_laws = [&] {
@@ -800,8 +804,9 @@ private:
     int best = -1;
     bool best_stall = false;
     std::vector<Classified> best_cls;
-    allow_stall_ = static_cast<long>(parts.size()) <= s_.max_leaf_regions;
-    for (int round = 0; round < 2 && best < 0; ++round) {
+    allow_stall_ = boundary_mode_ || static_cast<long>(parts.size()) <= s_.max_leaf_regions;
+    Score best_score;
+    for (int round = 0; round < 2 && (best < 0 || best_stall); ++round) {
       // Candidates: planes of rows across which the law changes (round 1: of every interior row),
       // by the number of such rows in the node.
       std::vector<int> cands;
@@ -832,7 +837,6 @@ private:
         std::sort(scored.begin(), scored.end());
         if (scored.size() > static_cast<std::size_t>(s_.shortlist)) scored.pop_back();
       }
-      Score best_score;
       for (const auto& [est, pl] : scored) {
         std::vector<Classified> cls(parts.size());
         for (std::size_t k = 0; k < parts.size(); ++k) cls[k] = exact_side(parts[k], pl);
@@ -846,8 +850,14 @@ private:
         }
       }
     }
-    // A node small enough whose best split makes no progress ends as a region leaf.
-    if (best < 0 || (allow_stall_ && best_stall)) return region_leaf(parts);
+    // A node small enough whose best split makes no progress ends as a region leaf, except with law
+    // leaves: there the split is made anyway (a few times in a row at most), since the side that
+    // keeps everything has a smaller cell and the plane cannot come again on the path, and the
+    // other side often needs one law only (a region surrounded by another law's regions is
+    // isolated facet by facet, far cheaper than checking every region's rows in a leaf).
+    if (best < 0) return region_leaf(parts);
+    if (best_stall && (!boundary_mode_ || stalls >= kMaxStalls)) return region_leaf(parts);
+    const int child_stalls = best_stall ? stalls + 1 : 0;
 
     // Children.
     const Plane& plane = planes_[static_cast<std::size_t>(best)];
@@ -894,12 +904,12 @@ private:
     on_path_[static_cast<std::size_t>(best)] = 1;
     path_.push_back({best, 1});
     ++pending_;  // the false child waits
-    const int t = build(in_true, depth + 1);
+    const int t = build(in_true, depth + 1, child_stalls);
     --pending_;
     in_true.clear();
     in_true.shrink_to_fit();
     path_.back().second = -1;
-    const int f = build(in_false, depth + 1);
+    const int f = build(in_false, depth + 1, child_stalls);
     path_.pop_back();
     on_path_[static_cast<std::size_t>(best)] = 0;
     tree_.node_true[static_cast<std::size_t>(node)] = t;

@@ -118,6 +118,34 @@ TEST(Outcome, EvalOutsideTheFeasibleSetPrintsInfeasible) {
   EXPECT_EQ(rows[2][0], u(0));
 }
 
+// `empc bench --json`: the three point-location methods agree on every sample, and the figures are
+// there and consistent: the costliest timed path is at most the stated worst case, every timing has
+// its samples, medians are positive and below the maxima.
+TEST(Outcome, BenchReportsAgreementCostsAndTimings) {
+  const auto sol = scratch_dir() / "bench.solution";
+  ASSERT_EQ(run_cli({"solve", bad_file("base.toml"), "-o", sol.string()}).status, 0);
+  const CliResult r = run_cli({"bench", sol.string(), "--json", "--samples", "3000"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json j = parse_json(r);
+  ASSERT_TRUE(j.is_object());
+  EXPECT_EQ(j["samples"]["mismatches"], 0);
+  EXPECT_EQ(j["samples"]["iid"], 3000);
+  EXPECT_GT(j["samples"]["iid_outside"].get<long>(), 0);
+  const long stated = j["cost"]["tree"]["max_halfspace_tests"].get<long>();
+  EXPECT_GT(j["worst_path"]["paths"].get<int>(), 0);
+  EXPECT_GT(j["worst_path"]["tests"].get<long>(), 0);
+  EXPECT_LE(j["worst_path"]["tests"].get<long>(), stated);
+  EXPECT_LE(stated, j["cost"]["sequential"]["max_halfspace_tests"].get<long>());
+  for (const char* name :
+       {"sequential", "tree", "tree_trajectory", "walk_trajectory", "tree_worst_path_warm", "tree_worst_path_cold"}) {
+    const auto& t = j["timing"][name];
+    ASSERT_TRUE(t.is_object()) << name;
+    EXPECT_GT(t["samples"].get<long>(), 0) << name;
+    EXPECT_GT(t["median_ns"].get<double>(), 0.0) << name;
+    EXPECT_LE(t["median_ns"].get<double>(), t["max_ns"].get<double>()) << name;
+  }
+}
+
 TEST(Outcome, UnboundedRegionOfInterestIsAllowed) {
   // min 1/2 z^2 + theta z  s.t.  z <= 1, theta free: z* = -theta for theta >= -1, else 1. The
   // parameter set is unbounded and nothing needs it bounded: the partition has two unbounded regions.

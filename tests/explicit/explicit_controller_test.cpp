@@ -204,6 +204,23 @@ TEST(ExplicitController, Fj3TreeWithMpcLimitsIsExactAndSmaller) {
   EXPECT_GT(found, 2000);
 }
 
+// Without clamps FJ-3's saturated plateaus are separate laws; nodes where every split keeps all parts
+// and laws on one side are still split (not left as region leaves that check each region's rows), so
+// every leaf is a law leaf and the worst case is that of the costliest law leaf (it was 271 tests
+// with region leaves, 42 without).
+TEST(ExplicitController, Fj3TreeWithoutClampsHasOnlyLawLeaves) {
+  const Case& c = fj3();
+  const SearchTree& t = c.law.search_tree();
+  long region_leaves = 0;
+  for (Index l = 0; l < t.n_leaves(); ++l)
+    region_leaves += !t.is_law_leaf(l) && !t.leaf_regions[static_cast<std::size_t>(l)].empty() ? 1 : 0;
+  EXPECT_EQ(region_leaves, 0);
+  const std::vector<WorstPath> worst = costliest_paths(c.law, 1);
+  ASSERT_EQ(worst.size(), 1u);
+  EXPECT_EQ(worst.front().tests, c.law.tree_cost().max_halfspace_tests);
+  EXPECT_LE(c.law.tree_cost().max_halfspace_tests, 60);
+}
+
 // Hoisting the boundary checks that all law leaves of a subtree share (TreeSettings::hoist_checks)
 // changes where they are tested, not the answers, and never the worst case.
 long check_entries(const SearchTree& t) {

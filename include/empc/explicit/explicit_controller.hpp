@@ -199,8 +199,10 @@ struct TreeSettings {
   /// Split cost: laws in both children together + balance x laws in the larger child (0: least
   /// duplication, the smallest trees; larger: shallower trees).
   double balance = 2.0;
-  /// A node with at most this many region parts may end as a region leaf when no hyperplane makes
-  /// progress (one child would keep all its parts and laws); larger nodes always split.
+  /// With region leaves (LeafCheck::regions): a node with at most this many region parts may end as
+  /// a region leaf when no hyperplane makes progress (one child would keep all its parts and laws);
+  /// larger nodes always split. With law leaves every node splits while a plane divides its parts at
+  /// all (at most 16 such splits without progress in a row).
   int max_leaf_regions = 8;
   /// Called about once a second during long builds with the nodes and leaves so far, the nodes
   /// waiting to be split, and the seconds since the start.
