@@ -763,7 +763,9 @@ private:
     // No split, or no progress: one side keeps every part and every law (the same node again).
     const auto n = static_cast<long>(parts.size());
     const bool stall = std::max(nt, nf) >= n && std::max(lt, lf) >= n_laws_node_;
-    if (nt == 0 || nf == 0 || (stall && !allow_stall_)) return {};
+    // Both children keeping every part is no progress on either side (and, taken repeatedly, would
+    // double the subtree each time): never a split.
+    if (nt == 0 || nf == 0 || (stall && !allow_stall_) || std::min(nt, nf) >= n) return {};
     return {true, std::max(lt, lf), std::max(nt, nf),
             static_cast<double>(lt + lf) + s_.balance * static_cast<double>(std::max(lt, lf)), stall};
   }
