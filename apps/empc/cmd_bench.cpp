@@ -172,10 +172,13 @@ int run_bench(const BenchOptions& o) {
                                 std::pair{"tree (traj.)", tree_traj}, std::pair{"walk (traj.)", walk},
                                 std::pair{"tree worst warm", worst.warm}, std::pair{"tree worst cold", worst.cold}})
     std::cout << fmt::format("{:<16} {:>10.0f} {:>10.0f} {:>10.0f}\n", name, s.median_ns, s.p99_ns, s.max_ns);
-  std::cout << fmt::format(
-      "tree worst: the {} costliest paths to a law leaf ({} tests at most), warm: each repeated; cold: after a "
-      "uniform parameter\n",
-      worst.paths, worst.tests);
+  if (worst.paths > 0)
+    std::cout << fmt::format(
+        "tree worst: the {} costliest paths to a law leaf ({} tests at most); warm: medians of each point "
+        "repeated; cold: each call after a uniform parameter\n",
+        worst.paths, worst.tests);
+  else
+    std::cout << "tree worst: no path to a law leaf (the tree has region leaves only), not timed\n";
   return mismatches == 0 ? 0 : 1;
 }
 

@@ -17,7 +17,8 @@
 // segment from a feasible point of the cell to an infeasible one would leave the feasible set
 // through a boundary facet inside the cell, whose row theta violates), hence in a region of that law.
 // A boundary row is a region row whose neighbour is unknown and beyond whose facet (just past an
-// interior point of it) no region lies; a leaf keeps the rows whose facet its parts reach.
+// interior point of it) no region lies; a leaf keeps the rows whose facet its parts reach, less those
+// that its cell and its other rows imply (also with the leaf tolerance on them, see prune_checks).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -207,7 +208,7 @@ void hoist_checks(SearchTree& t, double tol, long& hoisted, long& removed) {
 }
 
 class Builder {
-  static constexpr int kMaxStalls = 16;
+  static constexpr int kMaxStalls = 8;
 
 public:
   Builder(const ExplicitController& law, const TreeSettings& s) : law_(law), s_(s), p_(law.n_parameter()) {
@@ -674,10 +675,10 @@ private:
     return push_leaf({}, rep, std::move(checks));
   }
 
-  // Drops the checks that the cell and the other checks imply (one LP each: max of the row over the
-  // cell and the remaining checks is within the tolerance of its offset). A facet that the parts
-  // reach only along a lower-dimensional face (a ridge on the cell's boundary) is such a check. The
-  // set {cell, checks} is unchanged, so the leaf answers as before.
+  // Drops the checks that the cell and the other checks imply (one LP each: the maximum of the row
+  // over the cell and the remaining checks, all checks with the leaf tolerance added, is at most its
+  // offset plus that tolerance). A facet that the parts reach only along a lower-dimensional face (a
+  // ridge on the cell's boundary) is such a check. The leaf accepts the same parameters as before.
   void prune_checks(const std::vector<Part>& parts, std::vector<CheckRow>& checks) {
     const auto n = static_cast<Index>(checks.size());
     if (n < 2 || parts.empty()) return;
@@ -690,11 +691,15 @@ private:
       A.row(k) = sg * plane.a.transpose();
       b(k) = sg * plane.b;
     }
+    // The checks with the leaf tolerance on them, as the leaf tests them (the planes have unit
+    // normals): a dropped check then holds within the tolerance wherever the kept ones do, so the
+    // leaf answers as before also for parameters within the tolerance of a facet.
+    const double tol = law_.tolerance();
     for (Index k = 0; k < n; ++k) {
       const CheckRow& c = checks[static_cast<std::size_t>(k)];
       const Plane& plane = planes_[static_cast<std::size_t>(c.plane)];
       A.row(cells + k) = c.sg * plane.a.transpose();
-      b(cells + k) = c.sg * plane.b;
+      b(cells + k) = c.sg * plane.b + tol;
     }
     const Vector start = Eigen::Map<const Vector>(parts.front().points.data(), p_);
     std::vector<char> keep(static_cast<std::size_t>(n), 1);
@@ -705,8 +710,7 @@ private:
       b(cells + k) = bk + 1e6 * (1.0 + std::abs(bk));
       const qp::LpResult lp = qp::solve_lp(c, A, b, start);
       ++lps_;
-      const double tol = 1e-9 * (1.0 + std::abs(bk));
-      if (lp.status == qp::LpStatus::optimal && -lp.objective <= bk + tol) {
+      if (lp.status == qp::LpStatus::optimal && -lp.objective <= bk + 1e-11 * (1.0 + std::abs(bk))) {
         keep[static_cast<std::size_t>(k)] = 0;  // implied: stays relaxed
       } else {
         b(cells + k) = bk;
@@ -829,12 +833,14 @@ private:
 
       // Estimate (the first max_candidates that split the node, by weight), shortlist, settle exactly.
       std::vector<std::pair<Score, int>> scored;
-      int splitting = 0;
+      // Stalled splits (boundary mode) do not use up the budget, up to four times as many estimates.
+      int splitting = 0, estimated = 0;
       for (int pl : cands) {
-        if (splitting >= s_.max_candidates) break;
+        if (splitting >= s_.max_candidates || estimated >= 4 * s_.max_candidates) break;
         const Score sc = score(parts, [&](std::size_t k) { return estimated_side(parts[k], pl); });
         if (!sc.splits) continue;
-        ++splitting;
+        ++estimated;
+        if (!sc.stall) ++splitting;
         scored.push_back({sc, pl});
         std::sort(scored.begin(), scored.end());
         if (scored.size() > static_cast<std::size_t>(s_.shortlist)) scored.pop_back();
@@ -853,7 +859,7 @@ private:
       }
     }
     // A node small enough whose best split makes no progress ends as a region leaf, except with law
-    // leaves: there the split is made anyway (a few times in a row at most), since the side that
+    // leaves: there the split is made anyway (kMaxStalls times in a row at most), since the side that
     // keeps everything has a smaller cell and the plane cannot come again on the path, and the
     // other side often needs one law only (a region surrounded by another law's regions is
     // isolated facet by facet, far cheaper than checking every region's rows in a leaf).

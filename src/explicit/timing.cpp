@@ -77,9 +77,16 @@ std::vector<WorstPath> costliest_paths(const ExplicitController& law, int count)
       b(static_cast<Index>(k)) = rows[k].second;
     }
     const qp::ChebyshevBall ball = qp::chebyshev_ball(A, b);
-    if (ball.status != qp::LpStatus::optimal || !(ball.radius > 0)) continue;  // a sliver: try the next
-    // The centre must reach this leaf and get a law (it is in the feasible set).
-    if (law.locate_tree(ball.center.data()) < 0) continue;
+    if (ball.status != qp::LpStatus::optimal || !(ball.radius > 1e-9)) continue;  // a sliver: try the next
+    // The centre must reach this leaf (walked here as locate_tree walks) and get a law (it is in the
+    // feasible set).
+    int at = t.n_nodes() > 0 ? 0 : -(t.single_leaf + 1);
+    while (at >= 0) {
+      const auto au = static_cast<std::size_t>(at);
+      const int h = t.node_hyperplane[au];
+      at = t.hyperplanes.row(h).dot(ball.center) <= t.offsets(h) ? t.node_true[au] : t.node_false[au];
+    }
+    if (-(at + 1) != leaf || law.locate_tree(ball.center.data()) < 0) continue;
     out.push_back({ball.center, tests});
   }
   return out;

@@ -53,10 +53,11 @@ struct WorstPath {
 /// law leaves. Offline (LPs).
 std::vector<WorstPath> costliest_paths(const ExplicitController& law, int count);
 
-/// The tree timed on its costliest paths (evaluate_tree). `warm`: each point evaluated again and
-/// again, caches and branch predictors trained on it (the path's own cost); `cold`: before each
-/// timed call one of the `disturb` parameters is evaluated (untimed), as a stream of unrelated
-/// parameters would leave them. Both include the timer's cost.
+/// The tree timed on its costliest paths (evaluate_tree). `warm`: each point evaluated `calls` times
+/// in a row, caches and branch predictors trained on it (the path's own cost); its statistics are
+/// over the per-point medians (samples = points). `cold`: `calls` calls over the points in turn,
+/// each after one of the `disturb` parameters (evaluated untimed), as a stream of unrelated
+/// parameters would leave caches and predictors; per-call statistics. Both include the timer's cost.
 struct WorstPathTiming {
   long tests = 0;  ///< half-space tests of the costliest path found
   int paths = 0;   ///< paths timed
