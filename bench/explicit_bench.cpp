@@ -121,6 +121,7 @@ json run_problem(int N, long samples, int trajectories, bool merge, bool clamps,
                {"hoisted_tests", tree_report.hoisted_tests},
                {"checks_removed", tree_report.checks_removed},
                {"checks_pruned", tree_report.checks_pruned},
+               {"check_splits", tree_report.check_splits},
                {"leaves", law.search_tree().n_leaves()},
                {"hyperplanes", law.search_tree().hyperplanes.rows()}};
   j["cost"] = {{"sequential", cost_json(law.sequential_cost())},
@@ -285,9 +286,11 @@ int main(int argc, char** argv) {
         p["cost"]["sequential"]["max_halfspace_tests"].get<long>(),
         p["cost"]["sequential"]["max_multiply_adds"].get<long>(), p["footprint_bytes"]["regions_double"].get<long>(),
         p["footprint_bytes"]["tree_double"].get<long>());
-    std::printf("  %ld leaf checks pruned as implied; costliest paths timed (rows \"worst\"): %ld tests, %d paths\n",
-                p["tree"]["checks_pruned"].get<long>(), p["worst_path"]["tests"].get<long>(),
-                p["worst_path"]["paths"].get<int>());
+    std::printf(
+        "  %ld leaf checks pruned as implied, %ld nodes split checks; costliest paths timed (rows \"worst\"): %ld "
+        "tests, %d paths\n",
+        p["tree"]["checks_pruned"].get<long>(), p["tree"]["check_splits"].get<long>(),
+        p["worst_path"]["tests"].get<long>(), p["worst_path"]["paths"].get<int>());
     if (p.contains("merge"))
       std::printf("  merged: %ld regions (%ld B double); with clipping: %ld regions (%ld B double)\n",
                   p["merge"]["regions"].get<long>(), p["merge"]["bytes_double"].get<long>(),

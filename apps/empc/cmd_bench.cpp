@@ -29,6 +29,7 @@ struct BenchOptions {
   std::string path;
   long samples = 20000;
   unsigned seed = 1;
+  int max_path_tests = explicit_::TreeSettings{}.max_path_tests;
   bool json = false;
 };
 
@@ -43,12 +44,15 @@ json cost_json(const explicit_::EvaluationCost& c) {
 
 int run_bench(const BenchOptions& o) {
   if (o.samples < 1) throw Error(fmt::format("--samples: expected a positive count, got {}", o.samples));
+  if (o.max_path_tests < 0)
+    throw Error(fmt::format("--max-path-tests: expected 0 (off) or a positive count, got {}", o.max_path_tests));
   const explicit_::SolutionFile file = explicit_::load_solution(o.path);
   explicit_::ExplicitController law(file.solution, file.n_output);
   explicit_::install_mpc_limits(file, law);  // exact clamps: smaller trees
   const auto t0 = std::chrono::steady_clock::now();
   bool tree_progress = false;
   explicit_::TreeSettings tree_settings;
+  tree_settings.max_path_tests = o.max_path_tests;
   tree_settings.progress = [&](long n, long l, long pending, double t) {
     tree_progress = true;
     tree_progress_line(n, l, pending, t);
@@ -188,6 +192,9 @@ const Command bench_command(70, [](CLI::App& app, CLI::App*& sub) -> Runner {
   sub->add_option("solution", o->path, "Solution file")->required();
   sub->add_option("--samples", o->samples, "Random parameters to time (default 20000)");
   sub->add_option("--seed", o->seed, "Seed of the random parameters (default 1)");
+  sub->add_option("--max-path-tests", o->max_path_tests,
+                  "Split the checks of tree leaves whose path makes more half-space tests than this (0: off)")
+      ->capture_default_str();
   sub->add_flag("--json", o->json, "Print one JSON object");
   return [o] { return run_bench(*o); };
 });

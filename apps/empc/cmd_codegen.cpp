@@ -20,6 +20,7 @@ namespace {
 struct CodegenCliOptions {
   std::string solution, output, prefix = "empc_controller", real = "float", index = "auto", tree = "bst";
   double tolerance = -1.0;
+  int max_path_tests = explicit_::TreeSettings{}.max_path_tests;
   bool merge = false;
 };
 
@@ -32,6 +33,8 @@ int run_codegen(const CodegenCliOptions& o) {
   opt.source = o.solution;
   require(o.tree == "bst" || o.tree == "sequential",
           fmt::format("--tree: expected bst or sequential, got '{}'", o.tree));
+  require(o.max_path_tests >= 0,
+          fmt::format("--max-path-tests: expected 0 (off) or a positive count, got {}", o.max_path_tests));
   const explicit_::SolutionFile file = explicit_::load_solution(o.solution);
   opt.parameter_names = file.solution.parameter_names;
   opt.output_names = file.output_names;
@@ -50,6 +53,7 @@ int run_codegen(const CodegenCliOptions& o) {
   }
   bool tree_progress = false;
   explicit_::TreeSettings tree_settings;
+  tree_settings.max_path_tests = o.max_path_tests;
   tree_settings.progress = [&](long n, long l, long pending, double t) {
     tree_progress = true;
     tree_progress_line(n, l, pending, t);
@@ -82,6 +86,9 @@ const Command codegen_command(60, [](CLI::App& app, CLI::App*& sub) -> Runner {
       ->capture_default_str();
   sub->add_option("--tree", o->tree, "Point location: bst (binary search tree) or sequential")->capture_default_str();
   sub->add_option("--tolerance", o->tolerance, "Half-space tolerance (default: 1e-9 double, 1e-5 float)");
+  sub->add_option("--max-path-tests", o->max_path_tests,
+                  "Split the checks of tree leaves whose path makes more half-space tests than this (0: off)")
+      ->capture_default_str();
   sub->add_flag("--merge", o->merge, "Merge regions with equal (clamped) laws first");
   return [o] { return run_codegen(*o); };
 });

@@ -24,6 +24,7 @@
 #include <cmath>
 #include <functional>
 #include <iterator>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <set>
@@ -248,6 +249,7 @@ public:
       report->hoisted_tests = hoisted;
       report->checks_removed = removed;
       report->checks_pruned = pruned_;
+      report->check_splits = check_splits_;
       report->nodes = static_cast<long>(tree_.n_nodes());
       report->leaves = static_cast<long>(tree_.n_leaves());
       report->law_leaves = law_leaves_;
@@ -634,6 +636,7 @@ private:
   struct CheckRow {
     int plane = 0;
     double sg = 1;
+    Vector at;  // a point of the leaf's parts on (or within the tolerance of) the facet
   };
 
   // Boundary rows whose facet the leaf's parts reach, less those the cell and the others imply.
@@ -650,17 +653,26 @@ private:
         const Plane& plane = planes_[static_cast<std::size_t>(pl)];
         // Row: sg a'x <= sg b. Reached when max over the part of sg a'x is within tol of sg b.
         const double tol = 1e-9 * (1.0 + std::abs(plane.b));
-        double lo = 0, hi = 0;
-        witness_range(part, plane, lo, hi);
-        bool reached = sg > 0 ? hi >= -tol : lo <= tol;
-        if (!reached) {
-          ensure_matrix(part);
-          const Vector start = Eigen::Map<const Vector>(part.points.data(), p_);
-          const qp::LpResult lp = qp::solve_lp(Vector(-sg * plane.a), part.A, part.b, start);
-          ++lps_;
-          reached = lp.status != qp::LpStatus::optimal || -lp.objective >= sg * plane.b - tol;
+        double best = -INFINITY;
+        const double* arg = part.points.data();
+        const double* x = part.points.data();
+        for (std::size_t k = 0; k < part.points.size(); k += static_cast<std::size_t>(p_), x += p_) {
+          double v = -plane.b;
+          for (Index j = 0; j < p_; ++j) v += plane.a(j) * x[j];
+          if (sg * v > best) best = sg * v, arg = x;
         }
-        if (reached) checks.push_back({pl, sg});
+        if (best >= -tol) {
+          checks.push_back({pl, sg, Eigen::Map<const Vector>(arg, p_)});
+          continue;
+        }
+        ensure_matrix(part);
+        const Vector start = Eigen::Map<const Vector>(part.points.data(), p_);
+        const qp::LpResult lp = qp::solve_lp(Vector(-sg * plane.a), part.A, part.b, start);
+        ++lps_;
+        if (lp.status != qp::LpStatus::optimal)
+          checks.push_back({pl, sg, start});  // cannot tell: checking it is always safe
+        else if (-lp.objective >= sg * plane.b - tol)
+          checks.push_back({pl, sg, lp.x});
       }
     }
     if (s_.prune_checks) prune_checks(parts, checks);
@@ -718,9 +730,52 @@ private:
     }
     std::size_t w = 0;
     for (std::size_t k = 0; k < checks.size(); ++k)
-      if (keep[k]) checks[w++] = checks[k];
+      if (keep[k]) checks[w++] = std::move(checks[k]);
     pruned_ += static_cast<long>(checks.size() - w);
     checks.resize(w);
+  }
+
+  // A plane that divides a law leaf's checks: the bisector (n_k - n_l)'x = c_k - c_l of two checks
+  // n'x <= c (unit normals). On the feasible set facet k lies on its >= side and facet l on its <=
+  // side, and on the >= side check l follows from check k (n_l'x = n_k'x - (n_k - n_l)'x <= c_l, also
+  // with the tolerance on both), so pruning drops it there; likewise k on the other side. The pair is
+  // the one whose larger side keeps the fewest checks, judged by the point of each check's facet.
+  // Returns a new plane, or -1 when no pair is judged to leave each side two checks fewer.
+  int check_split_plane(const std::vector<CheckRow>& checks) {
+    const std::size_t n = checks.size();
+    long best = static_cast<long>(n) - 1;
+    Vector best_v;
+    double best_d = 0;
+    for (std::size_t k = 0; k < n; ++k)
+      for (std::size_t l = k + 1; l < n; ++l) {
+        const Plane& pk = planes_[static_cast<std::size_t>(checks[k].plane)];
+        const Plane& pl = planes_[static_cast<std::size_t>(checks[l].plane)];
+        Vector v = checks[k].sg * pk.a - checks[l].sg * pl.a;
+        double d = checks[k].sg * pk.b - checks[l].sg * pl.b;
+        const double nrm = v.norm();
+        if (!(nrm > 1e-6)) continue;
+        v /= nrm;
+        d /= nrm;
+        long ge = 0, le = 0;
+        for (std::size_t m = 0; m < n; ++m) {
+          if (m == k || m == l) continue;
+          const double val = v.dot(checks[m].at) - d;
+          ge += val > -1e-9 ? 1 : 0;
+          le += val < 1e-9 ? 1 : 0;
+        }
+        const long worst = std::max(ge, le) + 1;  // each side keeps one of k and l
+        if (worst < best) best = worst, best_v = v, best_d = d;
+      }
+    if (best >= static_cast<long>(n) - 1) return -1;
+    Index first = 0;
+    while (first < p_ && std::abs(best_v(first)) < 1e-12) ++first;
+    if (first < p_ && best_v(first) < 0) best_v = -best_v, best_d = -best_d;
+    planes_.push_back({best_v, best_d});
+    used_.push_back(-1);
+    on_path_.push_back(0);
+    weight_.push_back(0);
+    ++check_splits_;
+    return static_cast<int>(planes_.size()) - 1;
   }
 
   int plane_id(int pl) {
@@ -783,8 +838,9 @@ private:
   }
 
   // Returns the node index (>= 0) or the leaf code -(leaf + 1).
-  // `stalls`: splits in a row on the path that kept every part and law on one side.
-  int build(std::vector<Part>& parts, int depth, int stalls = 0) {
+  // `stalls`: splits in a row on the path that kept every part and law on one side; `max_checks`: a
+  // law leaf may split its checks only if it has fewer than this (below a split of checks).
+  int build(std::vector<Part>& parts, int depth, int stalls = 0, long max_checks = std::numeric_limits<long>::max()) {
     report_progress();
     if (parts.empty()) return region_leaf(parts);
     const auto count_laws = [&] {
@@ -801,7 +857,21 @@ private:
     if (laws <= 1) {
       if (!boundary_mode_) return region_leaf(parts);
       const int rep = leaf_law_for(parts);
-      if (rep >= 0) return law_leaf(rep, leaf_checks(parts));
+      if (rep >= 0) {
+        std::vector<CheckRow> checks = leaf_checks(parts);
+        const auto n = static_cast<long>(checks.size());
+        // A path whose tests and checks exceed the budget: split the checks between two children.
+        if (s_.max_path_tests > 0 && depth + n > s_.max_path_tests && depth < s_.max_path_tests && n >= 3 &&
+            n < max_checks && depth < s_.max_depth) {
+          const int pl = check_split_plane(checks);
+          if (pl >= 0) {
+            std::vector<Classified> cls(parts.size());
+            for (std::size_t k = 0; k < parts.size(); ++k) cls[k] = exact_side(parts[k], pl);
+            return split(parts, pl, cls, depth, 0, n);
+          }
+        }
+        return law_leaf(rep, checks);
+      }
       laws = count_laws();  // with the parts found hard
     }
     n_laws_node_ = laws;
@@ -865,9 +935,12 @@ private:
     // isolated facet by facet, far cheaper than checking every region's rows in a leaf).
     if (best < 0) return region_leaf(parts);
     if (best_stall && (!boundary_mode_ || stalls >= kMaxStalls)) return region_leaf(parts);
-    const int child_stalls = best_stall ? stalls + 1 : 0;
+    return split(parts, best, best_cls, depth, best_stall ? stalls + 1 : 0, std::numeric_limits<long>::max());
+  }
 
-    // Children.
+  // Splits the node by plane `best` (the parts' sides in `best_cls`) and builds both children.
+  int split(std::vector<Part>& parts, int best, const std::vector<Classified>& best_cls, int depth, int child_stalls,
+            long max_checks) {
     const Plane& plane = planes_[static_cast<std::size_t>(best)];
     std::vector<Part> in_true, in_false;
     for (std::size_t k = 0; k < parts.size(); ++k) {
@@ -912,12 +985,12 @@ private:
     on_path_[static_cast<std::size_t>(best)] = 1;
     path_.push_back({best, 1});
     ++pending_;  // the false child waits
-    const int t = build(in_true, depth + 1, child_stalls);
+    const int t = build(in_true, depth + 1, child_stalls, max_checks);
     --pending_;
     in_true.clear();
     in_true.shrink_to_fit();
     path_.back().second = -1;
-    const int f = build(in_false, depth + 1, child_stalls);
+    const int f = build(in_false, depth + 1, child_stalls, max_checks);
     path_.pop_back();
     on_path_[static_cast<std::size_t>(best)] = 0;
     tree_.node_true[static_cast<std::size_t>(node)] = t;
@@ -948,7 +1021,7 @@ private:
   std::chrono::steady_clock::time_point start_;
   double next_report_ = 1.0;
   long pending_ = 0;
-  long pruned_ = 0;
+  long pruned_ = 0, check_splits_ = 0;
   long lps_ = 0, law_leaves_ = 0, region_leaves_ = 0, outside_leaves_ = 0;
   SearchTree tree_;
 };
@@ -969,6 +1042,7 @@ SearchTree build_search_tree(const ExplicitController& law, const TreeSettings& 
   require(settings.shortlist >= 1, "build_search_tree: shortlist must be >= 1");
   require(settings.tolerance >= 0, "build_search_tree: tolerance must be >= 0");
   require(settings.balance >= 0 && std::isfinite(settings.balance), "build_search_tree: balance must be >= 0");
+  require(settings.max_path_tests >= 0, "build_search_tree: max_path_tests must be >= 0");
   require(law.n_parameter() >= 1, "build_search_tree: the controller is empty");
   if (settings.leaf_check == LeafCheck::boundary)
     require(law.complete(), "build_search_tree: boundary leaf checks need a complete controller");

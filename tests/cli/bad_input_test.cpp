@@ -262,6 +262,18 @@ TEST(BadOptions, SetOnAnMpqpFileAndUnknownOptionsAreMisuse) {
   EXPECT_NE(r.err.find("pid"), std::string::npos) << r.err;
   r = run_cli({"frobnicate"});
   EXPECT_EQ(r.status, 2) << r.err;
+  // A negative path budget of the tree (codegen and bench), before any file is written.
+  const auto sol = scratch_dir() / "options.solution";
+  ASSERT_EQ(run_cli({"solve", bad_file("base.toml"), "-o", sol.string()}).status, 0);
+  const auto dir = scratch_dir() / "options_codegen";
+  for (const std::string cmd : {"codegen", "bench"}) {
+    std::vector<std::string> args{cmd, sol.string(), "--max-path-tests", "-1"};
+    if (cmd == "codegen") args.insert(args.end(), {"-o", dir.string()});
+    r = run_cli(args);
+    EXPECT_EQ(r.status, 2) << cmd << ": " << r.err;
+    EXPECT_NE(r.err.find("--max-path-tests"), std::string::npos) << cmd << ": " << r.err;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir));
 }
 
 }  // namespace

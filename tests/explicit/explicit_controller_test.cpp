@@ -274,6 +274,7 @@ TEST(ExplicitController, PrunedChecksGiveTheSameAnswers) {
   install_mpc_limits(file, full);
   TreeSettings on, off;
   on.hoist_checks = off.hoist_checks = false;
+  on.max_path_tests = off.max_path_tests = 0;  // the same splits in both
   off.prune_checks = false;
   TreeReport rp, rf;
   pruned.set_search_tree(build_search_tree(pruned, on, &rp));
@@ -353,6 +354,52 @@ TEST(ExplicitController, PrunedChecksGiveTheSameAnswers) {
     ASSERT_NEAR(up(0), us(0), 1e-9) << "sample " << s;
   }
   EXPECT_GT(outside, 1000);
+}
+
+// Splitting the checks of the costliest law leaves (TreeSettings::max_path_tests) lowers the worst
+// case for a few nodes and changes no answer: against the tree without it and the sequential search,
+// in and around the feasible set.
+TEST(ExplicitController, CheckSplitsLowerTheWorstCaseAndKeepTheAnswers) {
+  const Case& c = fj3();
+  const SolutionFile file = fj3_mpc_limits();
+  ExplicitController split(c.solution, 1), plain(c.solution, 1);
+  install_mpc_limits(file, split);
+  install_mpc_limits(file, plain);
+  TreeSettings on, off;
+  on.max_path_tests = 36;  // below the 41 tests of the tree without it
+  off.max_path_tests = 0;
+  TreeReport rs, rp;
+  split.set_search_tree(build_search_tree(split, on, &rs));
+  plain.set_search_tree(build_search_tree(plain, off, &rp));
+  EXPECT_EQ(rp.check_splits, 0);
+  ASSERT_GT(rs.check_splits, 0);
+  EXPECT_LT(rs.nodes, rp.nodes + 20 * rs.check_splits);  // a few nodes per split
+  const long worst = split.tree_cost().max_halfspace_tests;
+  EXPECT_LT(worst, plain.tree_cost().max_halfspace_tests);
+  EXPECT_LE(worst, 36);
+  const std::vector<WorstPath> paths = costliest_paths(split, 1);
+  ASSERT_EQ(paths.size(), 1u);
+  EXPECT_EQ(paths.front().tests, worst);
+  std::mt19937_64 rng(13);
+  const Vector pad = 0.05 * (c.hi - c.lo);
+  Vector us(1), up(1), uq(1);
+  long outside = 0;
+  for (int s = 0; s < 20000; ++s) {
+    const Vector theta = sample(rng, c.lo - pad, c.hi + pad);
+    const EvalStatus a = split.evaluate_tree(theta.data(), us.data());
+    ASSERT_EQ(a, plain.evaluate_tree(theta.data(), up.data())) << "sample " << s;
+    ASSERT_EQ(a, split.evaluate(theta.data(), uq.data())) << "sample " << s;
+    if (a == EvalStatus::outside) {
+      ++outside;
+      continue;
+    }
+    ASSERT_NEAR(us(0), up(0), 1e-12) << "sample " << s;
+    ASSERT_NEAR(us(0), uq(0), 1e-9) << "sample " << s;
+  }
+  EXPECT_GT(outside, 1000);
+  TreeSettings bad;
+  bad.max_path_tests = -1;
+  EXPECT_THROW((void)build_search_tree(split, bad), Error);
 }
 
 // The points of the costliest paths reach their leaf, lie in the feasible set and make as many tests

@@ -215,6 +215,10 @@ struct TreeSettings {
   bool hoist_checks = true;
   /// A law leaf drops the checks that its cell and its other checks imply (one LP each).
   bool prune_checks = true;
+  /// A law leaf whose tests on the path plus checks exceed this (and whose path alone does not) splits
+  /// its checks between two children, by the bisector of two of them, while that is judged to leave
+  /// each side two checks fewer: a smaller worst case for a few more nodes. 0: off.
+  int max_path_tests = 48;
 };
 
 struct TreeReport {
@@ -230,6 +234,7 @@ struct TreeReport {
   long hoisted_tests = 0;      ///< nodes that test a hoisted boundary check (TreeSettings::hoist_checks)
   long checks_removed = 0;     ///< leaf check entries those nodes replace
   long checks_pruned = 0;      ///< leaf checks dropped as implied by the cell and the other checks
+  long check_splits = 0;       ///< nodes that split a law leaf's checks (TreeSettings::max_path_tests)
   int depth = 0;
   double seconds = 0.0;
 };
