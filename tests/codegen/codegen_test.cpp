@@ -579,12 +579,17 @@ explicit_::ExplicitController with_mpc_limits(const Problem& pr, int horizon) {
 }
 
 // The FJ-3 tree with the MPC clamps (saturated regions left to the clamp): the generated code applies
-// the rate limits as the library does, in double and float.
+// the rate limits as the library does, in double and float. The path budget is below FJ-3's 41
+// tests, so the tree also has nodes on bisectors of two checks (TreeSettings::max_path_tests).
 TEST_F(Compiled, Fj3TreeWithMpcLimitsDoubleAndFloat) {
   const Problem& pr = fj(3);
   const explicit_::ExplicitController law = with_mpc_limits(pr, 3);
   ASSERT_EQ(law.output_limits().size(), 2u);
-  const auto tree = explicit_::build_search_tree(law);
+  explicit_::TreeSettings ts;
+  ts.max_path_tests = 36;
+  explicit_::TreeReport rep;
+  const auto tree = explicit_::build_search_tree(law, ts, &rep);
+  EXPECT_GT(rep.check_splits, 0);
   const auto d =
       compare(law, tree, samples(pr.solution, kSamples / 2, 28), RealType::float64, "fj3_lim_d", 1e-9, false, 0);
   EXPECT_GT(d.found, 5000);
