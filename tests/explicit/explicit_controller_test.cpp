@@ -223,6 +223,28 @@ TEST(ExplicitController, Fj3TreeWithoutClampsHasOnlyLawLeaves) {
 
 // Hoisting the boundary checks that all law leaves of a subtree share (TreeSettings::hoist_checks)
 // changes where they are tested, not the answers, and never the worst case.
+// Two trees of the same law give the same status and output as each other and as the sequential
+// search, on 20000 parameters in and just around the feasible set and the box.
+void expect_same_answers(const Case& c, const ExplicitController& a, const ExplicitController& b, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  const Vector pad = 0.05 * (c.hi - c.lo);
+  Vector ua(1), ub(1), us(1);
+  long outside = 0;
+  for (int s = 0; s < 20000; ++s) {
+    const Vector theta = sample(rng, c.lo - pad, c.hi + pad);
+    const EvalStatus st = a.evaluate_tree(theta.data(), ua.data());
+    ASSERT_EQ(st, b.evaluate_tree(theta.data(), ub.data())) << "sample " << s;
+    ASSERT_EQ(st, a.evaluate(theta.data(), us.data())) << "sample " << s;
+    if (st == EvalStatus::outside) {
+      ++outside;
+      continue;
+    }
+    ASSERT_NEAR(ua(0), ub(0), 1e-12) << "sample " << s;
+    ASSERT_NEAR(ua(0), us(0), 1e-9) << "sample " << s;
+  }
+  EXPECT_GT(outside, 1000);
+}
+
 long check_entries(const SearchTree& t) {
   long n = 0;
   for (const auto& l : t.leaf_checks) n += static_cast<long>(l.size());
@@ -247,21 +269,7 @@ TEST(ExplicitController, HoistedChecksGiveTheSameAnswersAndWorstCase) {
   EXPECT_GT(rh.checks_removed, rh.hoisted_tests);  // each hoisted test replaces several checks
   EXPECT_LE(hoisted.tree_cost().max_halfspace_tests, flat.tree_cost().max_halfspace_tests);
   // Same status and law everywhere, also just outside the feasible set and the box.
-  std::mt19937_64 rng(5);
-  const Vector pad = 0.05 * (c.hi - c.lo);
-  Vector uh(1), uf(1);
-  long outside = 0;
-  for (int s = 0; s < 20000; ++s) {
-    const Vector theta = sample(rng, c.lo - pad, c.hi + pad);
-    const EvalStatus a = hoisted.evaluate_tree(theta.data(), uh.data());
-    ASSERT_EQ(a, flat.evaluate_tree(theta.data(), uf.data())) << "sample " << s;
-    if (a == EvalStatus::outside) {
-      ++outside;
-      continue;
-    }
-    ASSERT_NEAR(uh(0), uf(0), 1e-12) << "sample " << s;
-  }
-  EXPECT_GT(outside, 1000);
+  expect_same_answers(c, hoisted, flat, 5);
 }
 
 // Dropping the checks that a leaf's cell and its other checks imply changes no answer: the pruned
@@ -337,23 +345,7 @@ TEST(ExplicitController, PrunedChecksGiveTheSameAnswers) {
           << "leaf " << l;
   }
   EXPECT_EQ(dropped, rp.checks_pruned);
-  std::mt19937_64 rng(11);
-  const Vector pad = 0.05 * (c.hi - c.lo);
-  Vector up(1), uf(1), us(1);
-  long outside = 0;
-  for (int s = 0; s < 20000; ++s) {
-    const Vector theta = sample(rng, c.lo - pad, c.hi + pad);
-    const EvalStatus a = pruned.evaluate_tree(theta.data(), up.data());
-    ASSERT_EQ(a, full.evaluate_tree(theta.data(), uf.data())) << "sample " << s;
-    ASSERT_EQ(a, pruned.evaluate(theta.data(), us.data())) << "sample " << s;
-    if (a == EvalStatus::outside) {
-      ++outside;
-      continue;
-    }
-    ASSERT_NEAR(up(0), uf(0), 1e-12) << "sample " << s;
-    ASSERT_NEAR(up(0), us(0), 1e-9) << "sample " << s;
-  }
-  EXPECT_GT(outside, 1000);
+  expect_same_answers(c, pruned, full, 11);
 }
 
 // Splitting the checks of the costliest law leaves (TreeSettings::max_path_tests) lowers the worst
@@ -380,23 +372,7 @@ TEST(ExplicitController, CheckSplitsLowerTheWorstCaseAndKeepTheAnswers) {
   const std::vector<WorstPath> paths = costliest_paths(split, 1);
   ASSERT_EQ(paths.size(), 1u);
   EXPECT_EQ(paths.front().tests, worst);
-  std::mt19937_64 rng(13);
-  const Vector pad = 0.05 * (c.hi - c.lo);
-  Vector us(1), up(1), uq(1);
-  long outside = 0;
-  for (int s = 0; s < 20000; ++s) {
-    const Vector theta = sample(rng, c.lo - pad, c.hi + pad);
-    const EvalStatus a = split.evaluate_tree(theta.data(), us.data());
-    ASSERT_EQ(a, plain.evaluate_tree(theta.data(), up.data())) << "sample " << s;
-    ASSERT_EQ(a, split.evaluate(theta.data(), uq.data())) << "sample " << s;
-    if (a == EvalStatus::outside) {
-      ++outside;
-      continue;
-    }
-    ASSERT_NEAR(us(0), up(0), 1e-12) << "sample " << s;
-    ASSERT_NEAR(us(0), uq(0), 1e-9) << "sample " << s;
-  }
-  EXPECT_GT(outside, 1000);
+  expect_same_answers(c, split, plain, 13);
   TreeSettings bad;
   bad.max_path_tests = -1;
   EXPECT_THROW((void)build_search_tree(split, bad), Error);
