@@ -1,6 +1,7 @@
 // Point location of the explicit law against the online QP, side by side on the same parameters.
 //
 //   empc_explicit_bench [--samples N] [--trajectories T] [--json FILE] [--merge] [--horizon N]... [--no-clamps]
+//                       [--max-path-tests N]
 //
 // For FJ-4 and FJ-5 (or the horizons given, solved at startup; the controller gets the first move's
 // input and move-rate bounds as exact clamps unless --no-clamps): sequential search, the search tree, the neighbour
@@ -91,7 +92,8 @@ struct Row {
   TimingStats stats;
 };
 
-json run_problem(int N, long samples, int trajectories, bool merge, bool clamps, std::vector<Row>& rows) {
+json run_problem(int N, long samples, int trajectories, bool merge, bool clamps, int max_path_tests,
+                 std::vector<Row>& rows) {
   const empc::mpc::MpcProblem problem = empc::mpc::flexible_joint_benchmark(N);
   const empc::mpc::CondensedMpc cm = empc::mpc::condense(problem);
   const auto t0 = std::chrono::steady_clock::now();
@@ -106,7 +108,9 @@ json run_problem(int N, long samples, int trajectories, bool merge, bool clamps,
     law.set_output_limits({{0, e_uprev, problem.du_max(0), true}, {0, e_uprev, problem.du_min(0), false}});
   }
   empc::explicit_::TreeReport tree_report;
-  law.set_search_tree(empc::explicit_::build_search_tree(law, {}, &tree_report));
+  empc::explicit_::TreeSettings tree_settings;
+  tree_settings.max_path_tests = max_path_tests;
+  law.set_search_tree(empc::explicit_::build_search_tree(law, tree_settings, &tree_report));
   const auto t2 = std::chrono::steady_clock::now();
   const std::string name = fmt::format("FJ-{}", N);
   json j;
@@ -241,6 +245,7 @@ int main(int argc, char** argv) {
   long samples = 20000;
   int trajectories = 60;
   bool merge = false, clamps = true;
+  int max_path_tests = empc::explicit_::TreeSettings{}.max_path_tests;
   std::vector<int> horizons;
   std::string json_path;
   for (int i = 1; i < argc; ++i) {
@@ -253,6 +258,8 @@ int main(int argc, char** argv) {
       json_path = argv[++i];
     else if (a == "--merge")
       merge = true;
+    else if (a == "--max-path-tests" && i + 1 < argc && std::atoi(argv[i + 1]) >= 0)
+      max_path_tests = std::atoi(argv[++i]);
     else if (a == "--no-clamps")
       clamps = false;
     else if (a == "--horizon" && i + 1 < argc && std::atoi(argv[i + 1]) >= 1)
@@ -260,7 +267,7 @@ int main(int argc, char** argv) {
     else {
       std::fprintf(stderr,
                    "usage: %s [--samples N] [--trajectories T] [--json FILE] [--merge] [--horizon N]... "
-                   "[--no-clamps]\n",
+                   "[--no-clamps] [--max-path-tests N]\n",
                    argv[0]);
       return 2;
     }
@@ -269,7 +276,7 @@ int main(int argc, char** argv) {
   std::vector<Row> rows;
   json problems = json::array();
   if (horizons.empty()) horizons = {4, 5};
-  for (int N : horizons) problems.push_back(run_problem(N, samples, trajectories, merge, clamps, rows));
+  for (int N : horizons) problems.push_back(run_problem(N, samples, trajectories, merge, clamps, max_path_tests, rows));
   std::printf("timer overhead (two steady_clock reads, median): %.0f ns, included below\n", overhead);
   for (const auto& p : problems) {
     std::printf(
