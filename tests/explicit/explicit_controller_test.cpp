@@ -152,14 +152,19 @@ SolutionFile fj3_mpc_limits() {
   return file;
 }
 
+// FJ-3's law with its first move's constraints installed as clamps (no tree yet).
+ExplicitController fj3_limited() {
+  ExplicitController law(fj3().solution, 1);
+  install_mpc_limits(fj3_mpc_limits(), law);
+  return law;
+}
+
 // FJ-3 with its first move's constraints as clamps (install_mpc_limits): the tree leaves saturated
 // regions to the clamp, is much smaller, and still gives the exact law (the sequential search of the
 // unclamped controller) and says outside exactly where it does.
 TEST(ExplicitController, Fj3TreeWithMpcLimitsIsExactAndSmaller) {
   const Case& c = fj3();
-  const SolutionFile file = fj3_mpc_limits();
-  ExplicitController law(c.solution, 1);
-  install_mpc_limits(file, law);
+  ExplicitController law = fj3_limited();
   ASSERT_TRUE(law.clamps_output());
   ASSERT_EQ(law.output_limits().size(), 2u);
   TreeReport with, without;
@@ -253,10 +258,7 @@ long check_entries(const SearchTree& t) {
 
 TEST(ExplicitController, HoistedChecksGiveTheSameAnswersAndWorstCase) {
   const Case& c = fj3();
-  const SolutionFile file = fj3_mpc_limits();
-  ExplicitController hoisted(c.solution, 1), flat(c.solution, 1);
-  install_mpc_limits(file, hoisted);
-  install_mpc_limits(file, flat);
+  ExplicitController hoisted = fj3_limited(), flat = fj3_limited();
   TreeSettings off;
   off.hoist_checks = false;
   TreeReport rh, rf;
@@ -276,10 +278,7 @@ TEST(ExplicitController, HoistedChecksGiveTheSameAnswersAndWorstCase) {
 // and the unpruned tree agree with each other and with the sequential search, inside and outside.
 TEST(ExplicitController, PrunedChecksGiveTheSameAnswers) {
   const Case& c = fj3();
-  const SolutionFile file = fj3_mpc_limits();
-  ExplicitController pruned(c.solution, 1), full(c.solution, 1);
-  install_mpc_limits(file, pruned);
-  install_mpc_limits(file, full);
+  ExplicitController pruned = fj3_limited(), full = fj3_limited();
   TreeSettings on, off;
   on.hoist_checks = off.hoist_checks = false;
   on.max_path_tests = off.max_path_tests = 0;  // the same splits in both
@@ -353,10 +352,7 @@ TEST(ExplicitController, PrunedChecksGiveTheSameAnswers) {
 // in and around the feasible set.
 TEST(ExplicitController, CheckSplitsLowerTheWorstCaseAndKeepTheAnswers) {
   const Case& c = fj3();
-  const SolutionFile file = fj3_mpc_limits();
-  ExplicitController split(c.solution, 1), plain(c.solution, 1);
-  install_mpc_limits(file, split);
-  install_mpc_limits(file, plain);
+  ExplicitController split = fj3_limited(), plain = fj3_limited();
   TreeSettings on, off;
   on.max_path_tests = 36;  // below the 41 tests of the tree without it
   off.max_path_tests = 0;
@@ -381,10 +377,7 @@ TEST(ExplicitController, CheckSplitsLowerTheWorstCaseAndKeepTheAnswers) {
 // The points of the costliest paths reach their leaf, lie in the feasible set and make as many tests
 // as stated (counted here by walking the tree's own arrays), costliest first.
 TEST(ExplicitController, CostliestPathsMakeTheirTests) {
-  const Case& c = fj3();
-  const SolutionFile file = fj3_mpc_limits();
-  ExplicitController law(c.solution, 1);
-  install_mpc_limits(file, law);
+  ExplicitController law = fj3_limited();
   law.build_tree();
   const std::vector<WorstPath> worst = costliest_paths(law, 8);
   ASSERT_EQ(worst.size(), 8u);
