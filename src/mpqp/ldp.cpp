@@ -30,6 +30,18 @@ double dot(const double* a, const double* b, int n) {
   return s;
 }
 
+// The same sum with the length known at compile time (P > 0), in the same order.
+template <int P>
+double dot_n(const double* a, const double* b, int n) {
+  if constexpr (P > 0) {
+    double s = 0.0;
+    for (int i = 0; i < P; ++i) s += a[i] * b[i];
+    return s;
+  } else {
+    return dot(a, b, n);
+  }
+}
+
 }  // namespace
 
 // Working rows N = [g_a1 .. g_ak] (p x k); L (row-major, p x p buffer) is the Cholesky factor of
@@ -37,16 +49,17 @@ double dot(const double* a, const double* b, int n) {
 // part of g_q orthogonal to the working rows; dropping a row refactors (k <= p is small).
 bool LeastDistance::refactor(int k) {
   for (int a = 0; a < k; ++a) {
-    const double* ga = &rows_[static_cast<std::size_t>(active_[static_cast<std::size_t>(a)]) * p_];
+    const double* ga = &base_[static_cast<std::size_t>(active_[static_cast<std::size_t>(a)]) * p_];
     for (int b = 0; b <= a; ++b) {
-      const double* gb = &rows_[static_cast<std::size_t>(active_[static_cast<std::size_t>(b)]) * p_];
+      const double* gb = &base_[static_cast<std::size_t>(active_[static_cast<std::size_t>(b)]) * p_];
       double v = dot(ga, gb, p_);
       for (int s = 0; s < b; ++s) v -= L_[a * p_ + s] * L_[b * p_ + s];
       if (a == b) {
         if (!(v > 1e-14)) return false;
         L_[a * p_ + a] = std::sqrt(v);
+        dinv_[a] = 1.0 / L_[a * p_ + a];
       } else {
-        L_[a * p_ + b] = v / L_[b * p_ + b];
+        L_[a * p_ + b] = v * dinv_[b];
       }
     }
   }
@@ -62,49 +75,85 @@ bool LeastDistance::feasible(const Eigen::Ref<const Matrix>& G, const Eigen::Ref
   rows_.resize(static_cast<std::size_t>(m) * pp);
   for (int j = 0; j < p; ++j)
     for (Index i = 0; i < m; ++i) rows_[static_cast<std::size_t>(i) * pp + static_cast<std::size_t>(j)] = G(i, j);
+  return feasible_rows(rows_.data(), m, p, h.data(), tol, -1);
+}
+
+bool LeastDistance::feasible_rows(const double* rows, Index m, int p, const double* h, double tol, int only_violated) {
+  p_ = p;
+  first_ = only_violated;
+  base_ = rows;
+  h_ = h;
+  const std::size_t pp = static_cast<std::size_t>(p);
   t_.setZero(p);
-  lam_.assign(pp + 1, 0.0);
-  r_.assign(pp + 1, 0.0);
-  y_.assign(pp + 1, 0.0);
-  z_.assign(pp, 0.0);
-  L_.assign(pp * pp, 0.0);
+  // (every entry below is written before it is read)
+  if (lam_.size() < pp + 1) {
+    lam_.resize(pp + 1);
+    r_.resize(pp + 1);
+    y_.resize(pp + 1);
+    z_.resize(pp);
+    L_.resize(pp * pp);
+    dinv_.resize(pp);
+  }
   active_.clear();
   iterations_ = 0;
   undecided_ = false;
+  switch (p) {
+    case 1: return solve<1>(m, tol);
+    case 2: return solve<2>(m, tol);
+    case 3: return solve<3>(m, tol);
+    case 4: return solve<4>(m, tol);
+    case 5: return solve<5>(m, tol);
+    case 6: return solve<6>(m, tol);
+    case 7: return solve<7>(m, tol);
+    case 8: return solve<8>(m, tol);
+    default: return solve<0>(m, tol);
+  }
+}
+
+template <int P>
+bool LeastDistance::solve(Index m, double tol) {
+  const int p = P > 0 ? P : p_;
+  const std::size_t pp = static_cast<std::size_t>(p);
+  const double* rows = base_;
+  const double* h = h_;
   double* t = t_.data();
   const int max_iterations = static_cast<int>(10 * (m + p) + 50);
-  for (;;) {
-    // Most violated row.
+  for (int round = 0;; ++round) {
+    // Most violated row (at t = 0 the only violated one, when the caller says which).
     int q = -1;
     double worst = tol;
-    for (Index i = 0; i < m; ++i) {
-      const double v = dot(&rows_[static_cast<std::size_t>(i) * pp], t, p) - h(i);
-      if (v > worst) worst = v, q = static_cast<int>(i);
+    if (round == 0 && first_ >= 0) {
+      q = -h[first_] > tol ? first_ : -1;
+    } else {
+      for (Index i = 0; i < m; ++i) {
+        const double v = dot_n<P>(&rows[static_cast<std::size_t>(i) * pp], t, p) - h[i];
+        if (v > worst) worst = v, q = static_cast<int>(i);
+      }
     }
     if (q < 0) return true;
-    const double* gq = &rows_[static_cast<std::size_t>(q) * pp];
+    const double* gq = &rows[static_cast<std::size_t>(q) * pp];
     double lam_q = 0.0;
     for (;;) {
       if (++iterations_ > max_iterations) return give_up();
       const int k = static_cast<int>(active_.size());
       // y = L^{-1} N' g_q, r = L^{-T} y = (N'N)^{-1} N' g_q, z = g_q - N r.
       for (int a = 0; a < k; ++a) {
-        double v = dot(&rows_[static_cast<std::size_t>(active_[static_cast<std::size_t>(a)]) * pp], gq, p);
+        double v = dot_n<P>(&rows[static_cast<std::size_t>(active_[static_cast<std::size_t>(a)]) * pp], gq, p);
         for (int s = 0; s < a; ++s) v -= L_[a * p + s] * y_[s];
-        y_[a] = v / L_[a * p + a];
+        y_[a] = v * dinv_[a];
       }
       for (int a = k - 1; a >= 0; --a) {
         double v = y_[a];
         for (int s = a + 1; s < k; ++s) v -= L_[s * p + a] * r_[s];
-        r_[a] = v / L_[a * p + a];
+        r_[a] = v * dinv_[a];
       }
       for (int j = 0; j < p; ++j) z_[j] = gq[j];
       for (int a = 0; a < k; ++a) {
-        const double* ga = &rows_[static_cast<std::size_t>(active_[static_cast<std::size_t>(a)]) * pp];
+        const double* ga = &rows[static_cast<std::size_t>(active_[static_cast<std::size_t>(a)]) * pp];
         const double ra = r_[a];
         for (int j = 0; j < p; ++j) z_[j] -= ra * ga[j];
       }
-      const double zz = dot(z_.data(), z_.data(), p);
+      const double zz = dot_n<P>(z_.data(), z_.data(), p);
       // Dual step: the first working multiplier to reach zero.
       double tau1 = std::numeric_limits<double>::infinity();
       int drop = -1;
@@ -113,7 +162,7 @@ bool LeastDistance::feasible(const Eigen::Ref<const Matrix>& G, const Eigen::Ref
           const double s = lam_[a] / r_[a];
           if (s < tau1) tau1 = s, drop = a;
         }
-      const double viol = dot(gq, t, p) - h(q);
+      const double viol = dot_n<P>(gq, t, p) - h[q];
       // |z| below 1e-7 (unit rows): g_q is numerically a combination of the working rows.
       const bool primal = zz > 1e-14;
       if (!primal && drop < 0) return false;  // g_q in the cone of the working rows: empty
@@ -127,6 +176,7 @@ bool LeastDistance::feasible(const Eigen::Ref<const Matrix>& G, const Eigen::Ref
         if (k >= p) return give_up();  // cannot happen in exact arithmetic (z would be 0)
         for (int s = 0; s < k; ++s) L_[k * p + s] = y_[s];
         L_[k * p + k] = std::sqrt(zz);
+        dinv_[k] = 1.0 / L_[k * p + k];
         lam_[k] = lam_q;
         active_.push_back(q);
         break;

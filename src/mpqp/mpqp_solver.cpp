@@ -375,6 +375,9 @@ private:
 struct Worker {
   LeastDistance ldp, clarkson_ldp;
   Matrix clarkson_g;
+  std::vector<double> rows_g, clarkson_rows, clarkson_rhs;
+  std::vector<std::pair<Index, Index>> same_pairs;
+  std::vector<Index> row_order;
   Vector clarkson_h;
   Candidate cand;
   std::vector<int> as, keep, adjacent;
@@ -577,6 +580,36 @@ void Explorer::evaluate(Worker& w) const {
   }
 }
 
+// out_i = g_i d for the n rows of p entries stored one after the other; the sums in the order of
+// the entries, with p known at compile time for small p.
+template <int P>
+void row_products_fixed(const double* g, Index n, const double* d, double* out) {
+  for (Index i = 0; i < n; ++i, g += P) {
+    double v = 0.0;
+    for (int c = 0; c < P; ++c) v += g[c] * d[c];
+    out[i] = v;
+  }
+}
+
+void row_products(const double* g, Index n, Index p, const double* d, double* out) {
+  switch (p) {
+    case 1: return row_products_fixed<1>(g, n, d, out);
+    case 2: return row_products_fixed<2>(g, n, d, out);
+    case 3: return row_products_fixed<3>(g, n, d, out);
+    case 4: return row_products_fixed<4>(g, n, d, out);
+    case 5: return row_products_fixed<5>(g, n, d, out);
+    case 6: return row_products_fixed<6>(g, n, d, out);
+    case 7: return row_products_fixed<7>(g, n, d, out);
+    case 8: return row_products_fixed<8>(g, n, d, out);
+    default:
+      for (Index i = 0; i < n; ++i, g += p) {
+        double v = 0.0;
+        for (Index c = 0; c < p; ++c) v += g[c] * d[c];
+        out[i] = v;
+      }
+  }
+}
+
 // Keeps the rows of the candidate's description that are facets (non-redundant), deduplicated, in
 // `keep`; `adjacent` receives the facets and the rows that coincide with one (duplicates): the rows
 // across which the exploration looks for neighbours.
@@ -603,9 +636,24 @@ void Explorer::minimal_rows(Worker& w) const {
     }
     return d2 <= 1e-20;
   };
-  for (Index i = 0; i < rows; ++i)
-    for (Index j = 0; j < i && alive[static_cast<std::size_t>(i)]; ++j)
-      if (alive[static_cast<std::size_t>(j)] && same_normal(i, j)) {
+  // Only rows whose first entries agree within 1e-10 can have the same normal: those pairs are found
+  // by sorting on the first entry, then taken in the order (i, j < i) of the full comparison.
+  std::vector<std::pair<Index, Index>>& pairs = w.same_pairs;
+  std::vector<Index>& order = w.row_order;
+  pairs.clear();
+  order.resize(static_cast<std::size_t>(rows));
+  for (Index i = 0; i < rows; ++i) order[static_cast<std::size_t>(i)] = i;
+  auto first = [&](Index i) { return p > 0 ? cand.g(i, 0) : 0.0; };
+  std::sort(order.begin(), order.end(), [&](Index a, Index b) { return first(a) < first(b); });
+  for (std::size_t u = 0; u < order.size(); ++u)
+    for (std::size_t v = u + 1; v < order.size() && first(order[v]) - first(order[u]) <= 1e-10; ++v) {
+      const Index i = std::max(order[u], order[v]), j = std::min(order[u], order[v]);
+      if (same_normal(i, j)) pairs.emplace_back(i, j);
+    }
+  std::sort(pairs.begin(), pairs.end());
+  for (const auto& [i, j] : pairs)
+    if (alive[static_cast<std::size_t>(i)])
+      if (alive[static_cast<std::size_t>(j)]) {
         const Index drop = cand.h(i) >= cand.h(j) ? i : j, stay = drop == i ? j : i;
         alive[static_cast<std::size_t>(drop)] = 0;
         if (std::abs(cand.h(i) - cand.h(j)) <= 1e-9 * std::max(1.0, std::abs(cand.h(stay))))
@@ -632,53 +680,69 @@ void Explorer::minimal_rows(Worker& w) const {
     }
     if (sup <= cand.h(i) - 1e-9) state[static_cast<std::size_t>(i)] = -1;
   }
-  // Work relative to the centre: s = t - c, rows g_i s <= slack_i.
+  // Work relative to the centre: s = t - c, rows g_i s <= slack_i; the rows also one after the other
+  // (row-major), for the products below and the least-distance problems.
   const Vector slack = cand.h - cand.g * cand.center;
-  Vector d(p), gd(rows);
+  Vector gd(rows);
+  std::vector<double>& gr = w.rows_g;
+  gr.resize(static_cast<std::size_t>(rows * p));
+  for (Index i = 0; i < rows; ++i)
+    for (Index c = 0; c < p; ++c) gr[static_cast<std::size_t>(i * p + c)] = cand.g(i, c);
+  auto row_of = [&](Index i) { return &gr[static_cast<std::size_t>(i * p)]; };
+  auto products = [&](const double* dir, double* out) { row_products(gr.data(), rows, p, dir, out); };
   // The row that the ray {lambda d, lambda > 0} leaves through first, when it does so by a clear margin.
-  auto first_exit = [&](const Vector& dir) -> Index {
-    gd.noalias() = cand.g * dir;
-    double best = std::numeric_limits<double>::infinity(), second = best;
+  // (gd: the rows' products with the direction)
+  // The step to row i is slack_i / gd_i; the two smallest are kept as fractions (no division in the loop).
+  auto exit_of = [&](const double* gd) -> Index {
+    double best_num = 1.0, best_den = 0.0, second_num = 1.0, second_den = 0.0;  // 1/0: no row yet
     Index hit = -1;
     for (Index i = 0; i < rows; ++i) {
-      if (state[static_cast<std::size_t>(i)] < 0 || gd(i) <= 1e-12) continue;
-      const double tau = slack(i) / gd(i);
-      if (tau < best) {
-        second = best, best = tau, hit = i;
-      } else if (tau < second) {
-        second = tau;
+      if (state[static_cast<std::size_t>(i)] < 0 || gd[i] <= 1e-12) continue;
+      const double num = slack(i), den = gd[i];
+      if (num * best_den < best_num * den) {
+        second_num = best_num, second_den = best_den;
+        best_num = num, best_den = den, hit = i;
+      } else if (num * second_den < second_num * den) {
+        second_num = num, second_den = den;
       }
     }
-    return hit >= 0 && second - best > 1e-7 * std::max(1.0, best) ? hit : -1;
+    if (hit < 0) return -1;
+    const double best = best_num / best_den;
+    const double second = second_den > 0.0 ? second_num / second_den : std::numeric_limits<double>::infinity();
+    return second - best > 1e-7 * std::max(1.0, best) ? hit : -1;
+  };
+  auto first_exit = [&](const Vector& dir) -> Index {
+    products(dir.data(), gd.data());
+    return exit_of(gd.data());
   };
   std::uint64_t seed = 0x9E3779B97F4A7C15ULL;
   auto next_uniform = [&] {
     seed ^= seed << 13, seed ^= seed >> 7, seed ^= seed << 17;
     return static_cast<double>(seed >> 11) * (1.0 / 9007199254740992.0) * 2.0 - 1.0;
   };
-  const int rays = static_cast<int>(6 * p);
-  for (int ray = 0; ray < rays; ++ray) {
+  // Rays along the axes (the products are the columns of the rows, negated for -e_j) and random directions.
+  const Index rays = 2 * p;
+  Vector d(p);
+  for (Index ray = 0; ray < rays; ++ray) {
     if (ray < 2 * p) {
-      d.setZero();
-      d(ray / 2) = ray % 2 ? -1.0 : 1.0;
+      const Index j = ray / 2;
+      const double sign = ray % 2 ? -1.0 : 1.0;
+      for (Index i = 0; i < rows; ++i) gd(i) = sign * cand.g(i, j);
     } else {
       for (Index j = 0; j < p; ++j) d(j) = next_uniform();
+      products(d.data(), gd.data());
     }
-    if (const Index hit = first_exit(d); hit >= 0) state[static_cast<std::size_t>(hit)] = 1;
+    if (const Index hit = exit_of(gd.data()); hit >= 0) state[static_cast<std::size_t>(hit)] = 1;
   }
-  // A row's own direction: a facet whenever it is the first exit.
-  for (Index i = 0; i < rows; ++i)
-    if (state[static_cast<std::size_t>(i)] == 0 && first_exit(cand.g.row(i).transpose()) == i)
-      state[static_cast<std::size_t>(i)] = 1;
 
   // A facet is a row that some point of the region without it exceeds by kMargin; such a witness is
   // found (and checked) with every other row satisfied within kTol, so a row that the others bound
   // exactly (it touches the region in a lower-dimensional face only) is redundant.
   constexpr double kMargin = 2e-9, kTol = 1e-12;
-  Matrix& Gs = w.clarkson_g;
-  Vector& hs = w.clarkson_h;
-  Gs.resize(rows + 1, p);
-  hs.resize(rows + 1);
+  std::vector<double>& Gs = w.clarkson_rows;  // row-major
+  std::vector<double>& hs = w.clarkson_rhs;
+  Gs.resize(static_cast<std::size_t>((rows + 1) * p));
+  hs.resize(static_cast<std::size_t>(rows + 1));
   // Least-distance test of row i against the rows with state >= `level` (1: the facets found so far,
   // 0: every row not known redundant): 1 when a point of theirs exceeds row i (w.clarkson_ldp.t(),
   // checked), -1 when none does, 0 when the solver could not tell.
@@ -686,22 +750,31 @@ void Explorer::minimal_rows(Worker& w) const {
     Index q = 0;
     for (Index j = 0; j < rows; ++j) {
       if (j == i || state[static_cast<std::size_t>(j)] < level) continue;
-      Gs.row(q) = cand.g.row(j);
-      hs(q) = slack(j);
+      std::copy_n(row_of(j), p, &Gs[static_cast<std::size_t>(q * p)]);
+      hs[static_cast<std::size_t>(q)] = slack(j);
       ++q;
     }
-    Gs.row(q) = -cand.g.row(i);
-    hs(q) = -slack(i) - kMargin;
+    for (Index c = 0; c < p; ++c) Gs[static_cast<std::size_t>(q * p + c)] = -row_of(i)[c];
+    hs[static_cast<std::size_t>(q)] = -slack(i) - kMargin;
     ++q;
     ++w.diag.ldps_solved;
-    if (!w.clarkson_ldp.feasible(Gs.topRows(q), hs.head(q), kTol)) return -1;
+    // (the other rows hold at the centre, s = 0: their slacks are positive)
+    if (!w.clarkson_ldp.feasible_rows(Gs.data(), q, static_cast<int>(p), hs.data(), kTol, static_cast<int>(q - 1))) return -1;
     if (w.clarkson_ldp.undecided()) return 0;
-    const double worst = (Gs.topRows(q) * w.clarkson_ldp.t() - hs.head(q)).maxCoeff();
+    const double* t = w.clarkson_ldp.t().data();
+    double worst = -std::numeric_limits<double>::infinity();
+    for (Index r = 0; r < q; ++r) {
+      double v = -hs[static_cast<std::size_t>(r)];
+      for (Index c = 0; c < p; ++c) v += Gs[static_cast<std::size_t>(r * p + c)] * t[c];
+      worst = std::max(worst, v);
+    }
     return worst <= 10 * kTol ? 1 : 0;  // (the solver stops within kTol)
   };
   // The reference when the least-distance test cannot tell: the LP  max g_i s  over the other rows.
   Matrix& A = w.clarkson_g;
   Vector& b = w.clarkson_h;
+  A.resize(rows, p);
+  b.resize(rows);
   auto lp_exceeds = [&](Index i) {
     Index q = 0;
     for (Index j = 0; j < rows; ++j) {
@@ -727,7 +800,7 @@ void Explorer::minimal_rows(Worker& w) const {
         break;
       }
       const Vector& wit = w.clarkson_ldp.t();
-      gd.noalias() = cand.g * wit;
+      products(wit.data(), gd.data());
       bool witness = true;
       for (Index j = 0; j < rows && witness; ++j)
         witness = j == i || state[static_cast<std::size_t>(j)] < 0 || gd(j) <= slack(j) + 10 * kTol;
