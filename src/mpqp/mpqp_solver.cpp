@@ -138,9 +138,10 @@ Normalised normalise(const mpc::ParametricQp& qp) {
   // (no rows are added; the constraints themselves bound the regions).
   Vector implicit_lo = Vector::Constant(p, -std::numeric_limits<double>::infinity());
   Vector implicit_hi = Vector::Constant(p, std::numeric_limits<double>::infinity());
-  bool any_unbounded = false;
-  for (Index j = 0; j < p; ++j) any_unbounded |= !(std::isfinite(qp.theta_lb(j)) && std::isfinite(qp.theta_ub(j)));
-  if (any_unbounded) {
+  // The extent of every parameter over the feasible set: it scales the parameters without a box, and
+  // for all of them it gives the box of the redundancy test of step 5 (often much smaller than the
+  // parameters' box).
+  {
     const Index n = qp.n();
     std::vector<Index> bound_rows;
     for (Index j = 0; j < p; ++j) {
@@ -166,7 +167,6 @@ Normalised normalise(const mpc::ParametricQp& qp) {
       h.tail(k) = qp.theta_b;
     }
     for (Index j = 0; j < p; ++j) {
-      if (std::isfinite(qp.theta_lb(j)) && std::isfinite(qp.theta_ub(j))) continue;
       Vector cost = Vector::Zero(n + p);
       cost(n + j) = 1;
       const auto lo = qp::solve_lp(cost, J, h);
@@ -191,8 +191,9 @@ Normalised normalise(const mpc::ParametricQp& qp) {
       e(j) = 1;
       add_row(e, 1.0);
       add_row(-e, 1.0);
-      N.t_lo(j) = -1.0;
-      N.t_hi(j) = 1.0;
+      const double pad = 1e-6 * (1.0 + std::abs(ilo) + std::abs(ihi));
+      N.t_lo(j) = std::isfinite(ilo) ? std::max(-1.0, (ilo - pad - N.c(j)) / N.r(j)) : -1.0;
+      N.t_hi(j) = std::isfinite(ihi) ? std::min(1.0, (ihi + pad - N.c(j)) / N.r(j)) : 1.0;
     } else {
       // theta_j = c_j + r_j t_j
       Vector e = Vector::Zero(p);
