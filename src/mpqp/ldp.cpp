@@ -46,11 +46,15 @@ double dot_n(const double* a, const double* b, int n) {
 
 // Working rows N = [g_a1 .. g_ak] (p x k); L (row-major, p x p buffer) is the Cholesky factor of
 // N'N. Adding row q extends L by the row y = L^{-1} N' g_q and the diagonal |z|, z = g_q - N r the
-// part of g_q orthogonal to the working rows; dropping a row refactors (k <= p is small).
-bool LeastDistance::refactor(int k) {
-  for (int a = 0; a < k; ++a) {
+// part of g_q orthogonal to the working rows; dropping working row `from` refactors the rows after
+// it (k <= p is small). Their entries in the columns before `from` do not involve the dropped row:
+// they move up one row unchanged, and only the rest is recomputed (the same numbers as a full
+// factorisation).
+bool LeastDistance::refactor(int k, int from) {
+  for (int a = from; a < k; ++a) {
     const double* ga = &base_[static_cast<std::size_t>(active_[static_cast<std::size_t>(a)]) * p_];
-    for (int b = 0; b <= a; ++b) {
+    for (int b = 0; b < from; ++b) L_[a * p_ + b] = L_[(a + 1) * p_ + b];
+    for (int b = from; b <= a; ++b) {
       const double* gb = &base_[static_cast<std::size_t>(active_[static_cast<std::size_t>(b)]) * p_];
       double v = dot(ga, gb, p_);
       for (int s = 0; s < b; ++s) v -= L_[a * p_ + s] * L_[b * p_ + s];
@@ -184,7 +188,7 @@ bool LeastDistance::solve(Index m, double tol) {
       // Partial step: drop the blocking row and try again.
       for (int a = drop; a + 1 < k; ++a) lam_[a] = lam_[a + 1];
       active_.erase(active_.begin() + drop);
-      if (!refactor(k - 1)) return give_up();
+      if (!refactor(k - 1, drop)) return give_up();
     }
   }
 }

@@ -32,7 +32,7 @@ public:
   int iterations() const { return iterations_; }
 
 private:
-  bool refactor(int k);
+  bool refactor(int k, int from);
   template <int P>  // P > 0: the number of columns, known at compile time; 0: p_
   bool solve(Index m, double tol);
   bool give_up() {
