@@ -560,32 +560,6 @@ void Explorer::evaluate(Worker& w) const {
   // Cheap emptiness test first (most candidates are empty), then the Chebyshev ball of the rest.
   ++w.diag.ldps_solved;
   if (!w.ldp.feasible(gb.topRows(r), hb.head(r), 1e-8)) return;
-  if (s_.remove_redundant) {
-    // The set is not empty, so it lies in the feasible set and in the box holding every region: a
-    // row that holds on that box by a clear margin never touches it, so it is redundant (the
-    // segment from a point of the set to a point beyond the row would cross the row inside the
-    // set). Such rows are left out of the Chebyshev ball and of the description. (Not before the
-    // emptiness test: for an empty set the argument fails.)
-    Index kept = 0;
-    for (Index i = 0; i < r; ++i) {
-      double sup = 0;
-      for (Index j = 0; j < p; ++j) {
-        const double gij = gb(i, j);
-        sup += gij > 0 ? gij * N_.t_hi(j) : gij < 0 ? gij * N_.t_lo(j) : 0.0;
-      }
-      if (sup <= hb(i) - 1e-9) continue;
-      if (kept != i) {
-        gb.row(kept) = gb.row(i);
-        hb(kept) = hb(i);
-        cand.kind[static_cast<std::size_t>(kept)] = cand.kind[static_cast<std::size_t>(i)];
-        cand.index[static_cast<std::size_t>(kept)] = cand.index[static_cast<std::size_t>(i)];
-      }
-      ++kept;
-    }
-    r = kept;
-    cand.kind.resize(static_cast<std::size_t>(r));
-    cand.index.resize(static_cast<std::size_t>(r));
-  }
   cand.g = gb.topRows(r);
   cand.h = hb.head(r);
   cand.lam_t = lam_t;
@@ -697,7 +671,16 @@ void Explorer::minimal_rows(Worker& w) const {
   std::vector<signed char> state(static_cast<std::size_t>(rows), 0);
   for (Index i = 0; i < rows; ++i)
     if (!alive[static_cast<std::size_t>(i)]) state[static_cast<std::size_t>(i)] = -1;
-  // (Rows that hold on the box holding every region never get here: evaluate() leaves them out.)
+  // A row that holds with a clear margin on a box holding every region is redundant: no problem to solve.
+  for (Index i = 0; i < rows; ++i) {
+    if (state[static_cast<std::size_t>(i)] != 0) continue;
+    double sup = 0;
+    for (Index j = 0; j < p; ++j) {
+      const double gij = cand.g(i, j);
+      sup += gij > 0 ? gij * N_.t_hi(j) : gij < 0 ? gij * N_.t_lo(j) : 0.0;
+    }
+    if (sup <= cand.h(i) - 1e-9) state[static_cast<std::size_t>(i)] = -1;
+  }
   // Work relative to the centre: s = t - c, rows g_i s <= slack_i; the rows also one after the other
   // (row-major), for the products below and the least-distance problems.
   const Vector slack = cand.h - cand.g * cand.center;
