@@ -760,7 +760,8 @@ void Explorer::minimal_rows(Worker& w) const {
     ++q;
     ++w.diag.ldps_solved;
     // (the other rows hold at the centre, s = 0: their slacks are positive)
-    if (!w.clarkson_ldp.feasible_rows(Gs.data(), q, static_cast<int>(p), hs.data(), kTol, static_cast<int>(q - 1))) return -1;
+    if (!w.clarkson_ldp.feasible_rows(Gs.data(), q, static_cast<int>(p), hs.data(), kTol, static_cast<int>(q - 1)))
+      return -1;
     if (w.clarkson_ldp.undecided()) return 0;
     const double* t = w.clarkson_ldp.t().data();
     double worst = -std::numeric_limits<double>::infinity();

@@ -330,6 +330,46 @@ void expect_minimal(const ExplicitSolution& sol, const std::string& what) {
   EXPECT_GT(rows, 0) << what;
 }
 
+// Every stored region is a piece of the solution: its Chebyshev centre lies in the region of
+// interest and in the region itself, the online QP there is feasible, and the region's law is its
+// solution. Sampling the box finds a missing region; this finds a spurious one, however small or
+// far outside the sampled box it is.
+TEST(Mpqp, EveryRegionsCentreIsSolvedByItsLaw) {
+  std::vector<mpc::ParametricQp> problems;
+  for (unsigned seed = 1; seed <= 12; ++seed) problems.push_back(testing::random_mpqp(seed, mixed_options(seed)));
+  for (unsigned seed = 300; seed < 304; ++seed)
+    problems.push_back(testing::random_mpqp(seed, {.n = 8, .m = 40, .p = 3, .degenerate = true, .margin = 0.1}));
+  for (unsigned seed = 200; seed < 203; ++seed)
+    problems.push_back(testing::random_mpqp(seed, {.n = 5, .m = 20, .p = 4, .degenerate = true, .margin = 0.1}));
+  long regions = 0;
+  for (std::size_t k = 0; k < problems.size(); ++k) {
+    const auto& qp = problems[k];
+    const auto sol = solve_mpqp(qp);
+    ASSERT_EQ(sol.status, MpqpStatus::solved) << "problem " << k;
+    qp::DualActiveSetSolver solver(qp.H, qp.A);
+    qp::QpResult res;
+    for (std::size_t r = 0; r < sol.regions.size(); ++r) {
+      const auto& reg = sol.regions[r];
+      const Vector& c = reg.center;
+      ASSERT_TRUE(((c - qp.theta_lb).array() >= -1e-9).all() && ((qp.theta_ub - c).array() >= -1e-9).all())
+          << "problem " << k << ", region " << r << ": centre outside the region of interest: " << c.transpose();
+      if (qp.theta_A.rows() > 0) {
+        ASSERT_LE((qp.theta_A * c - qp.theta_b).maxCoeff(), 1e-9) << "problem " << k;
+      }
+      ASSERT_LE((reg.E * c - reg.e).maxCoeff(), 0.0) << "problem " << k << ", region " << r;
+      solver.solve(qp.f + qp.F * c, qp.b + qp.B * c, res);
+      ASSERT_EQ(res.status, qp::QpStatus::optimal) << "problem " << k << ", region " << r << ": infeasible centre";
+      // (1e-6, not the 1e-7 of the sampled tests: one region of the degenerate n = 8 family, with an
+      // ill-conditioned active set, differs by 1.4e-7 at its centre; a spurious region is far off.)
+      const Vector z = reg.K * c + reg.k;
+      ASSERT_LE((z - res.z).cwiseAbs().maxCoeff(), 1e-6 * std::max(1.0, res.z.cwiseAbs().maxCoeff()))
+          << "problem " << k << ", region " << r;
+      ++regions;
+    }
+  }
+  EXPECT_GT(regions, 500);
+}
+
 TEST(Mpqp, RegionsAreMinimal) {
   for (unsigned seed = 100; seed < 106; ++seed) {
     const auto qp =
