@@ -653,13 +653,12 @@ void Explorer::minimal_rows(Worker& w) const {
     }
   std::sort(pairs.begin(), pairs.end());
   for (const auto& [i, j] : pairs)
-    if (alive[static_cast<std::size_t>(i)])
-      if (alive[static_cast<std::size_t>(j)]) {
-        const Index drop = cand.h(i) >= cand.h(j) ? i : j, stay = drop == i ? j : i;
-        alive[static_cast<std::size_t>(drop)] = 0;
-        if (std::abs(cand.h(i) - cand.h(j)) <= 1e-9 * std::max(1.0, std::abs(cand.h(stay))))
-          same_as[static_cast<std::size_t>(drop)] = static_cast<int>(stay);
-      }
+    if (alive[static_cast<std::size_t>(i)] && alive[static_cast<std::size_t>(j)]) {
+      const Index drop = cand.h(i) >= cand.h(j) ? i : j, stay = drop == i ? j : i;
+      alive[static_cast<std::size_t>(drop)] = 0;
+      if (std::abs(cand.h(i) - cand.h(j)) <= 1e-9 * std::max(1.0, std::abs(cand.h(stay))))
+        same_as[static_cast<std::size_t>(drop)] = static_cast<int>(stay);
+    }
   keep.clear();
   adjacent.clear();
   if (!s_.remove_redundant) {
@@ -692,8 +691,8 @@ void Explorer::minimal_rows(Worker& w) const {
   auto row_of = [&](Index i) { return &gr[static_cast<std::size_t>(i * p)]; };
   auto products = [&](const double* dir, double* out) { row_products(gr.data(), rows, p, dir, out); };
   // The row that the ray {lambda d, lambda > 0} leaves through first, when it does so by a clear margin.
-  // (gd: the rows' products with the direction)
-  // The step to row i is slack_i / gd_i; the two smallest are kept as fractions (no division in the loop).
+  // (gd: the rows' products with the direction; the step to row i is slack_i / gd_i, and the two
+  // smallest steps are kept as fractions, so the loop has no division.)
   auto exit_of = [&](const double* gd) -> Index {
     double best_num = 1.0, best_den = 0.0, second_num = 1.0, second_den = 0.0;  // 1/0: no row yet
     Index hit = -1;
