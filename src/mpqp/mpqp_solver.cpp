@@ -715,23 +715,12 @@ void Explorer::minimal_rows(Worker& w) const {
     products(dir.data(), gd.data());
     return exit_of(gd.data());
   };
-  std::uint64_t seed = 0x9E3779B97F4A7C15ULL;
-  auto next_uniform = [&] {
-    seed ^= seed << 13, seed ^= seed >> 7, seed ^= seed << 17;
-    return static_cast<double>(seed >> 11) * (1.0 / 9007199254740992.0) * 2.0 - 1.0;
-  };
-  // Rays along the axes (the products are the columns of the rows, negated for -e_j) and random directions.
-  const Index rays = 2 * p;
-  Vector d(p);
-  for (Index ray = 0; ray < rays; ++ray) {
-    if (ray < 2 * p) {
-      const Index j = ray / 2;
-      const double sign = ray % 2 ? -1.0 : 1.0;
-      for (Index i = 0; i < rows; ++i) gd(i) = sign * cand.g(i, j);
-    } else {
-      for (Index j = 0; j < p; ++j) d(j) = next_uniform();
-      products(d.data(), gd.data());
-    }
+  // Rays along the axes +-e_j: their products with the rows are the rows' columns, negated for -e_j
+  // (random directions found few more facets than they cost).
+  for (Index ray = 0; ray < 2 * p; ++ray) {
+    const Index j = ray / 2;
+    const double sign = ray % 2 ? -1.0 : 1.0;
+    for (Index i = 0; i < rows; ++i) gd(i) = sign * cand.g(i, j);
     if (const Index hit = exit_of(gd.data()); hit >= 0) state[static_cast<std::size_t>(hit)] = 1;
   }
 
