@@ -415,6 +415,7 @@ private:
   void process(Worker& w, const std::uint64_t* key, Outcome& out) const;
   void evaluate(Worker& w) const;
   void make_region(Worker& w, Outcome& out) const;
+  void primal_law(const Matrix& Aa, const std::vector<int>& as, Matrix& K, Vector& k) const;
   std::vector<int> initial_active_set(bool& feasible);
   void minimal_rows(Worker& w) const;
 
@@ -856,8 +857,7 @@ void Explorer::make_region(Worker& w, Outcome& out) const {
     kl(a) /= N_.nu(i);
     Aa.row(a) = qp_.A.row(i);
   }
-  reg.K = -llt_.solve(qp_.F + Aa.transpose() * Kl);
-  reg.k = -llt_.solve(qp_.f + Aa.transpose() * kl);
+  primal_law(Aa, as, reg.K, reg.k);
   if (s_.compute_duals) {
     reg.K_dual = Kl;
     reg.k_dual = kl;
@@ -874,6 +874,42 @@ void Explorer::make_region(Worker& w, Outcome& out) const {
     reg.center = N_.c + N_.r.cwiseProduct(cand.center);
     reg.radius = 0;
   }
+}
+
+// The primal law z(theta) = K theta + k of active set A from the KKT system
+//   H z + A_A' lambda = -(F theta + f),   A_A z = b_A + B_A theta,
+// by the null-space method with orthogonal bases (Nocedal and Wright, section 16.2) in y = L' z,
+// H = L L': with M = A_A L^-T and M' = Q1 U (thin QR), y = -(I - Q1 Q1') g + Q1 U^-T w for
+// g = L^-1 (F theta + f) and w = b_A + B_A theta. Its error grows with cond(M), where
+// z = -H^-1 (F theta + f + A_A' lambda) from the multipliers grows with cond(M M') = cond(M)^2
+// (an active set of n nearly dependent rows: 1e-7 instead of 1e-12).
+void Explorer::primal_law(const Matrix& Aa, const std::vector<int>& as, Matrix& K, Vector& k) const {
+  const Index n = N_.n, p = N_.p, na = Aa.rows();
+  const auto L = llt_.matrixL();
+  Matrix Y(n, p + 1);  // g's coefficients, then y's
+  Y.leftCols(p) = qp_.F;
+  Y.col(p) = qp_.f;
+  L.solveInPlace(Y);
+  if (na > 0) {
+    Matrix Mt = Aa.transpose();  // n x na
+    L.solveInPlace(Mt);
+    const Eigen::HouseholderQR<Matrix> qr(Mt);
+    const Matrix Q1 = qr.householderQ() * Matrix::Identity(n, na);
+    Matrix W(na, p + 1);
+    for (Index a = 0; a < na; ++a) {
+      const int i = as[static_cast<std::size_t>(a)];
+      W.row(a).head(p) = qp_.B.row(i);
+      W(a, p) = qp_.b(i);
+    }
+    // U^-T w, with U the upper triangle of the factor.
+    qr.matrixQR().topLeftCorner(na, na).triangularView<Eigen::Upper>().transpose().solveInPlace(W);
+    Y = -Y + Q1 * (Q1.transpose() * Y + W);
+  } else {
+    Y = -Y;
+  }
+  L.transpose().solveInPlace(Y);
+  K = Y.leftCols(p);
+  k = Y.col(p);
 }
 
 std::vector<int> Explorer::initial_active_set(bool& feasible) {

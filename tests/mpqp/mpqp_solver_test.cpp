@@ -334,6 +334,32 @@ void expect_minimal(const ExplicitSolution& sol, const std::string& what) {
 // interest and in the region itself, the online QP there is feasible, and the region's law is its
 // solution. Sampling the box finds a missing region; this finds a spurious one, however small or
 // far outside the sampled box it is.
+// The optimiser of the QP at theta for the active set the online solver ended with, from the KKT
+// system [H A_A'; A_A 0] [z; lambda] = [-(F theta + f); b_A + B_A theta] in long double by LU with
+// full pivoting: a reference whose error does not grow with cond(A_A)^2 as the double solvers' may.
+Vector kkt_solution(const mpc::ParametricQp& qp, const Vector& theta, const std::vector<int>& active) {
+  using LMatrix = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+  using LVector = Eigen::Matrix<long double, Eigen::Dynamic, 1>;
+  const Index n = qp.n(), k = static_cast<Index>(active.size());
+  LMatrix kkt = LMatrix::Zero(n + k, n + k);
+  LVector rhs(n + k);
+  kkt.topLeftCorner(n, n) = qp.H.cast<long double>();
+  for (Index i = 0; i < n; ++i) {
+    long double v = qp.f(i);
+    for (Index j = 0; j < qp.p(); ++j) v += static_cast<long double>(qp.F(i, j)) * theta(j);
+    rhs(i) = -v;
+  }
+  for (Index a = 0; a < k; ++a) {
+    const Index i = active[static_cast<std::size_t>(a)];
+    for (Index j = 0; j < n; ++j) kkt(n + a, j) = kkt(j, n + a) = qp.A(i, j);
+    long double v = qp.b(i);
+    for (Index j = 0; j < qp.p(); ++j) v += static_cast<long double>(qp.B(i, j)) * theta(j);
+    rhs(n + a) = v;
+  }
+  const LVector x = kkt.fullPivLu().solve(rhs);
+  return x.head(n).cast<double>();
+}
+
 TEST(Mpqp, EveryRegionsCentreIsSolvedByItsLaw) {
   std::vector<mpc::ParametricQp> problems;
   for (unsigned seed = 1; seed <= 12; ++seed) problems.push_back(testing::random_mpqp(seed, mixed_options(seed)));
@@ -359,10 +385,15 @@ TEST(Mpqp, EveryRegionsCentreIsSolvedByItsLaw) {
       ASSERT_LE((reg.E * c - reg.e).maxCoeff(), 0.0) << "problem " << k << ", region " << r;
       solver.solve(qp.f + qp.F * c, qp.b + qp.B * c, res);
       ASSERT_EQ(res.status, qp::QpStatus::optimal) << "problem " << k << ", region " << r << ": infeasible centre";
-      // (1e-6, not the 1e-7 of the sampled tests: one region of the degenerate n = 8 family, with an
-      // ill-conditioned active set, differs by 1.4e-7 at its centre; a spurious region is far off.)
+      // Against the QP's optimiser recomputed exactly on its active set: the online solver's own z
+      // (multipliers first, then z) is off by 1.4e-7 on one region of the degenerate n = 8 family
+      // (8 active rows, cond(A_A) 7e4), as the law was before it was computed from an orthogonal
+      // factor (Explorer::primal_law). A spurious region is far off.
       const Vector z = reg.K * c + reg.k;
-      ASSERT_LE((z - res.z).cwiseAbs().maxCoeff(), 1e-6 * std::max(1.0, res.z.cwiseAbs().maxCoeff()))
+      const Vector exact = kkt_solution(qp, c, res.active_set);
+      ASSERT_LE((exact - res.z).cwiseAbs().maxCoeff(), 1e-6 * std::max(1.0, exact.cwiseAbs().maxCoeff()))
+          << "problem " << k << ", region " << r << ": the QP's active set does not give its optimiser";
+      ASSERT_LE((z - exact).cwiseAbs().maxCoeff(), 1e-9 * std::max(1.0, exact.cwiseAbs().maxCoeff()))
           << "problem " << k << ", region " << r;
       ++regions;
     }
