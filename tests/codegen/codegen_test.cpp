@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 #include <iostream>
@@ -712,6 +715,183 @@ TEST(CortexM4, FlexibleJointFloatControllersFitInFlash) {
         EXPECT_LE(s.flash(), limit) << "FJ-5 float does not fit in 128 KiB, by " << s.flash() - limit << " B";
       }
     }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The cross-compiled controller run on an emulated Cortex-M4F (QEMU's mps2-an386 board, ARM
+// semihosting for output and exit; start-up and linker script in tests/codegen/cortex_m4/).
+
+struct EmulatedRun {
+  bool ok = false;
+  std::vector<int> status;
+  std::vector<std::vector<float>> u;
+};
+
+// Writes the controller, a main() that evaluates it on `thetas` (embedded as float literals) and prints
+// "status bits..." per parameter (the outputs' IEEE bits in hex), builds it bare-metal for the
+// Cortex-M4F and runs it under qemu-system-arm.
+EmulatedRun run_emulated(const GeneratedCode& code, const std::string& dir, const std::vector<Vector>& thetas, Index p,
+                         Index q) {
+  EmulatedRun out;
+  write_generated(dir, code);
+  std::string P = code.prefix;
+  for (char& c : P) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  std::string src = "#include <stdint.h>\n#include \"" + code.prefix + ".h\"\n";
+  src += "void semihost_write0(const char* text);\n";
+  src += fmt::format("static const {}_real params[{}][{}_N_PARAMETER] = {{\n", code.prefix, thetas.size(), P);
+  for (const Vector& t : thetas) {
+    src += "  {";
+    for (Index j = 0; j < p; ++j) src += (j ? ", " : "") + c_literal(t(j), true);
+    src += "},\n";
+  }
+  src += "};\n";
+  src += fmt::format(R"(static void hex(char* at, uint32_t v) {{
+  int i;
+  for (i = 0; i < 8; ++i) at[i] = "0123456789abcdef"[(v >> (28 - 4 * i)) & 15u];
+}}
+int main(void) {{
+  char line[2 + 9 * {1}_N_OUTPUT + 1];
+  unsigned long k;
+  int i;
+  for (k = 0; k < sizeof params / sizeof params[0]; ++k) {{
+    {0}_real u[{1}_N_OUTPUT];
+    const int status = {0}_evaluate(params[k], u);
+    line[0] = (char)('0' + status);
+    for (i = 0; i < {1}_N_OUTPUT; ++i) {{
+      union {{
+        float f;
+        uint32_t bits;
+      }} b;
+      b.f = status == {1}_FOUND ? u[i] : 0.0f;
+      line[1 + 9 * i] = ' ';
+      hex(line + 2 + 9 * i, b.bits);
+    }}
+    line[1 + 9 * {1}_N_OUTPUT] = '\n';
+    line[2 + 9 * {1}_N_OUTPUT] = 0;
+    semihost_write0(line);
+  }}
+  return 0;
+}}
+)",
+                     code.prefix, P);
+  write_file_atomic(dir + "/emulated_main.c", src);
+  const std::string harness = std::string(EMPC_SOURCE_DIR) + "/tests/codegen/cortex_m4";
+  const std::string cpu = "-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -Os -ffreestanding";
+  const std::string elf = dir + "/controller.elf";
+  const std::string cc = "arm-none-eabi-gcc " + cpu + " -std=c99 -Wall -Wextra -Werror -pedantic -c " + dir + "/" +
+                         code.prefix + ".c -o " + dir + "/controller.o && arm-none-eabi-gcc " + cpu +
+                         " -std=c99 -Wall -Wextra -Werror -I" + dir + " -c " + dir + "/emulated_main.c -o " + dir +
+                         "/main.o && arm-none-eabi-gcc " + cpu + " -std=gnu99 -Wall -Wextra -Werror -c " + harness +
+                         "/startup.c -o " + dir + "/startup.o && arm-none-eabi-gcc " + cpu + " -nostdlib -T " +
+                         harness + "/mps2_an386.ld " + dir + "/startup.o " + dir + "/main.o " + dir +
+                         "/controller.o -lgcc -o " + elf;
+  if (testing::run_logged(cc, dir + "/cc.log") != 0) {
+    ADD_FAILURE() << "building for the Cortex-M4F failed:\n" << read_file(dir + "/cc.log");
+    return out;
+  }
+  const std::string result = dir + "/semihosting.txt";
+  const std::string qemu =
+      "timeout 300 qemu-system-arm -M mps2-an386 -display none -monitor none -serial none -semihosting-config "
+      "enable=on,target=native,chardev=sh -chardev file,id=sh,path=" +
+      result + " -kernel " + elf;
+  const int rc = testing::run_logged(qemu, dir + "/qemu.log");
+  if (rc != 0) {
+    ADD_FAILURE() << "qemu-system-arm failed (" << rc << "):\n" << read_file(dir + "/qemu.log");
+    return out;
+  }
+  std::istringstream in(read_file(result));
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream ls(line);
+    int status = -1;
+    ls >> status;
+    std::vector<float> u;
+    std::string h;
+    while (ls >> h) {
+      const auto bits = static_cast<std::uint32_t>(std::stoul(h, nullptr, 16));
+      float f;
+      std::memcpy(&f, &bits, sizeof f);
+      u.push_back(f);
+    }
+    if (static_cast<Index>(u.size()) != q) break;
+    out.status.push_back(status);
+    out.u.push_back(std::move(u));
+  }
+  EXPECT_EQ(out.status.size(), thetas.size()) << "lines in " << result;
+  out.ok = out.status.size() == thetas.size();
+  return out;
+}
+
+// The FJ-3 tree with the MPC clamps (what `empc codegen` emits) and FJ-4 / FJ-5 by sequential search,
+// float: under emulation the controller gives the hosted build's float answers bit for bit (both
+// IEEE single precision, no contraction in ISO C), and the library's within the float tolerance.
+TEST(CortexM4, EmulatedControllerAgreesWithTheLibrary) {
+  if (!testing::have_program("arm-none-eabi-gcc") || !testing::have_program("qemu-system-arm"))
+    GTEST_SKIP() << "arm-none-eabi-gcc or qemu-system-arm not installed";
+  struct Case {
+    std::string name;
+    int horizon;
+    bool tree;
+    std::size_t count;
+  };
+  const Case cases[] = {{"fj3_tree", 3, true, 10000}, {"fj4_seq", 4, false, 3000}, {"fj5_seq", 5, false, 1500}};
+  for (const Case& k : cases) {
+    const Problem& pr = fj(k.horizon);
+    const explicit_::ExplicitController law =
+        k.tree ? with_mpc_limits(pr, k.horizon) : explicit_::ExplicitController(pr.solution, pr.n_output);
+    const auto tree = k.tree ? explicit_::build_search_tree(law) : sequential_tree(law.n_regions(), law.n_parameter());
+    // Parameters as floats, so that every build sees the same numbers.
+    std::vector<Vector> thetas = samples(pr.solution, k.count, 40 + static_cast<unsigned>(k.horizon));
+    for (Vector& t : thetas)
+      for (Index j = 0; j < t.size(); ++j) t(j) = static_cast<double>(static_cast<float>(t(j)));
+    CodegenOptions o;
+    o.prefix = "m4e_" + k.name;
+    o.real = RealType::float32;
+    o.index = IndexType::automatic;
+    o.source = k.name;
+    const GeneratedCode code = generate_c(law, tree, o);
+    const EmulatedRun em =
+        run_emulated(code, testing::temp_folder("qemu_" + k.name), thetas, law.n_parameter(), law.n_output());
+    ASSERT_TRUE(em.ok) << k.name;
+    const auto hosted = testing::compile_and_run(code, testing::temp_folder("hosted_" + k.name), thetas);
+    ASSERT_EQ(hosted.size(), thetas.size()) << k.name;
+    long found = 0, excused = 0, reported = 0;
+    double max_du = 0;
+    Vector u(law.n_output());
+    for (std::size_t i = 0; i < thetas.size(); ++i) {
+      // The hosted float build, bit for bit.
+      EXPECT_EQ(em.status[i], hosted[i].status) << k.name << " sample " << i;
+      if (em.status[i] == 0 && hosted[i].status == 0) {
+        for (Index c = 0; c < law.n_output(); ++c) {
+          EXPECT_EQ(em.u[i][static_cast<std::size_t>(c)], static_cast<float>(hosted[i].u(c)))
+              << k.name << " sample " << i;
+        }
+      }
+      // The library (double), within the float tolerance except next to a facet.
+      const bool in = law.evaluate(thetas[i], u) == explicit_::EvalStatus::found;
+      bool ok = em.status[i] == (in ? 0 : 1);
+      double du = 0;
+      if (ok && in) {
+        for (Index c = 0; c < law.n_output(); ++c)
+          du = std::max(du, std::abs(static_cast<double>(em.u[i][static_cast<std::size_t>(c)]) - u(c)));
+        ok = du <= 1e-4 * std::max(1.0, u.cwiseAbs().maxCoeff());
+        max_du = std::max(max_du, du);
+      }
+      found += in && em.status[i] == 0 ? 1 : 0;
+      if (!ok && testing::facet_distance(law, thetas[i]) < 1e-4) {
+        ++excused;
+        continue;
+      }
+      if (!ok && reported++ < 5)
+        ADD_FAILURE() << k.name << " sample " << i << ": library " << (in ? "found" : "outside") << ", emulated status "
+                      << em.status[i] << ", |du| " << du;
+    }
+    EXPECT_GT(found, static_cast<long>(k.count / 10)) << k.name;
+    EXPECT_LT(excused, static_cast<long>(k.count / 100)) << k.name;
+    std::cout << "[ Cortex-M4F emulated ] " << k.name << ": " << thetas.size() << " parameters, " << found
+              << " in the feasible set, max |du| " << max_du << " against the library, " << excused
+              << " excused next to a facet; bit for bit the hosted float build\n";
   }
 }
 
