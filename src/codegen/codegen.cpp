@@ -359,6 +359,10 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
     max_leaf = std::max(max_leaf, static_cast<Index>(list.size()));
   }
   const auto n_tables_regions = static_cast<Index>(emitted.size());
+  // Direct leaves: when no stored leaf lists more than one region (a tree with law leaves, or one
+  // region per leaf), a leaf child names its region itself (N_NODES + region, N_NODES + N_REGIONS for a
+  // leaf with no region: outside) and the leaf tables are not emitted.
+  const bool direct = n_nodes > 0 && max_leaf <= 1;
   Index n_law_leaves = 0, n_pseudo = 0;
   for (Index l = 0; l < n_leaves; ++l) n_law_leaves += tree.is_law_leaf(l) ? 1 : 0;
   for (const Emitted& em : emitted) n_pseudo += em.region < 0 ? 1 : 0;
@@ -459,8 +463,15 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
     row[static_cast<std::size_t>(p)] = lit.rounded(tree.offsets(h), what);
     node_test.push_back(hyperplanes.add(std::move(row)));
     // Children in one index space: internal nodes 0 .. n_nodes-1, then the leaves.
-    for (auto [c, dst] : {std::pair{tree.node_true[iu], &node_true}, std::pair{tree.node_false[iu], &node_false}})
-      dst->push_back(c >= 0 ? c : n_nodes + leaf_id[static_cast<std::size_t>(-(static_cast<std::int64_t>(c) + 1))]);
+    for (auto [c, dst] : {std::pair{tree.node_true[iu], &node_true}, std::pair{tree.node_false[iu], &node_false}}) {
+      if (c >= 0) {
+        dst->push_back(c);
+        continue;
+      }
+      const std::int64_t leaf = leaf_id[static_cast<std::size_t>(-(static_cast<std::int64_t>(c) + 1))];
+      const auto& list = leaf_lists[static_cast<std::size_t>(leaf)];
+      dst->push_back(n_nodes + (!direct ? leaf : list.empty() ? n_tables_regions : list.front()));
+    }
   }
   std::vector<std::int64_t> leaf_start{0}, leaf_regions;
   for (const auto& list : leaf_lists) {
@@ -474,11 +485,17 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
   std::vector<IndexTable> tables;
   if (n_nodes > 0) {
     tables.push_back({"node_test", "hyperplane code (2 h + negated) tested by each node", node_test});
-    tables.push_back({"node_true", "child when the test holds (< N_NODES: node, else leaf - N_NODES)", node_true});
+    tables.push_back({"node_true",
+                      direct ? "child when the test holds (< N_NODES: node, else the region child - N_NODES; "
+                               "N_NODES + N_REGIONS: outside)"
+                             : "child when the test holds (< N_NODES: node, else leaf - N_NODES)",
+                      node_true});
     tables.push_back({"node_false", "child when the test fails", node_false});
   }
-  tables.push_back({"leaf_start", "leaf l lists leaf_regions[leaf_start[l] .. leaf_start[l + 1] - 1]", leaf_start});
-  tables.push_back({"leaf_regions", "candidate regions of the leaves, checked in order", leaf_regions});
+  if (!direct) {
+    tables.push_back({"leaf_start", "leaf l lists leaf_regions[leaf_start[l] .. leaf_start[l + 1] - 1]", leaf_start});
+    tables.push_back({"leaf_regions", "candidate regions of the leaves, checked in order", leaf_regions});
+  }
   tables.push_back(
       {"region_start", "region r has the rows region_rows[region_start[r] .. region_start[r + 1] - 1]", region_start});
   tables.push_back({"region_rows", "hyperplane code (2 h + negated) of each region row", region_rows});
@@ -669,9 +686,22 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
       "  return 1;\n"
       "}}\n\n"
       "long {0}_locate(const {1} theta[{2}_N_PARAMETER]) {{\n"
-      "  unsigned long leaf, i, end;\n",
-      prefix, real_t, P);
-  if (n_nodes > 0) {
+      "{3}",
+      prefix, real_t, P, direct ? "" : "  unsigned long leaf, i, end;\n");
+  if (direct) {
+    c += fmt::format(
+        "  unsigned long node = 0, step;\n"
+        "  /* Walk the tree: node < {1}_N_NODES is internal, otherwise the leaf of region node - {1}_N_NODES\n"
+        "     (none: outside). */\n"
+        "  for (step = 0; step < {1}_TREE_DEPTH && node < {1}_N_NODES; ++step)\n"
+        "    node = {0}_holds((unsigned long){0}_node_test[node], theta, ({2})0) ? (unsigned long){0}_node_true[node]\n"
+        "                                                                     : (unsigned long){0}_node_false[node];\n"
+        "  if (node < {1}_N_NODES) return -1; /* not reached: the tree has no longer path */\n"
+        "  node -= {1}_N_NODES;\n"
+        "  return node < {1}_N_REGIONS && {0}_contains(node, theta) ? (long)node : -1;\n"
+        "}}\n\n",
+        prefix, P, real_t);
+  } else if (n_nodes > 0) {
     c += fmt::format(
         "  unsigned long node = 0, step;\n"
         "  /* Walk the tree: node < {1}_N_NODES is internal, otherwise the leaf node - {1}_N_NODES. */\n"
@@ -684,14 +714,17 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
   } else {
     c += fmt::format("  leaf = {}; /* no internal node: one leaf */\n", leaf_id[static_cast<std::size_t>(root_leaf)]);
   }
+  if (!direct)
+    c += fmt::format(
+        "  end = (unsigned long){0}_leaf_start[leaf + 1];\n"
+        "  for (i = (unsigned long){0}_leaf_start[leaf]; i < end; ++i) {{\n"
+        "    const unsigned long region = (unsigned long){0}_leaf_regions[i];\n"
+        "    if ({0}_contains(region, theta)) return (long)region;\n"
+        "  }}\n"
+        "  return -1;\n"
+        "}}\n\n",
+        prefix);
   c += fmt::format(
-      "  end = (unsigned long){0}_leaf_start[leaf + 1];\n"
-      "  for (i = (unsigned long){0}_leaf_start[leaf]; i < end; ++i) {{\n"
-      "    const unsigned long region = (unsigned long){0}_leaf_regions[i];\n"
-      "    if ({0}_contains(region, theta)) return (long)region;\n"
-      "  }}\n"
-      "  return -1;\n"
-      "}}\n\n"
       "int {0}_evaluate(const {1} theta[{2}_N_PARAMETER], {1} u[{2}_N_OUTPUT]) {{\n"
       "  const long region = {0}_locate(theta);\n"
       "  const {1}(*law)[{2}_N_PARAMETER + 1];\n"

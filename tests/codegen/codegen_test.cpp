@@ -562,6 +562,12 @@ TEST_F(Compiled, Fj3DoubleBuiltTree) {
       compare(law, tree_r, samples(pr.solution, kSamples / 4, 27), RealType::float64, "fj3_bst_r", 1e-9, false, 0);
   EXPECT_LE(r.max_du, 1e-9);
   EXPECT_GT(r.outside, 1000);
+  // With law leaves every leaf has at most one (pseudo-)region: the leaf children name it, and the
+  // leaf tables are not emitted; region leaves list several and keep them.
+  CodegenOptions o;
+  EXPECT_EQ(generate_c(law, tree, o).source.find("_leaf_start"), std::string::npos);
+  ASSERT_GT(r.stats.max_leaf_regions, 1);
+  EXPECT_NE(generate_c(law, tree_r, o).source.find("_leaf_start"), std::string::npos);
 }
 
 // FJ-N's first-move constraints as clamps (what empc codegen installs): input bounds and move-rate
