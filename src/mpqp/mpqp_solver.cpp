@@ -407,7 +407,12 @@ public:
         s_(s),
         N_(normalise(qp)),
         llt_(qp.H),
-        by_facets_(s.adjacency == Adjacency::facets && s.remove_redundant) {}
+        by_facets_(s.adjacency == Adjacency::facets && s.remove_redundant) {
+    g_.resize(qp.n(), qp.p() + 1);
+    g_.leftCols(qp.p()) = qp.F;
+    g_.col(qp.p()) = qp.f;
+    llt_.matrixL().solveInPlace(g_);
+  }
 
   ExplicitSolution run();
 
@@ -423,6 +428,7 @@ private:
   const MpqpSettings& s_;
   Normalised N_;
   Eigen::LLT<Matrix> llt_;
+  Matrix g_;  // L^-1 [F f] (H = L L'): the linear term in y = L' z, for primal_law
   bool by_facets_;
   ExplicitSolution sol_;
 };
@@ -886,10 +892,7 @@ void Explorer::make_region(Worker& w, Outcome& out) const {
 void Explorer::primal_law(const Matrix& Aa, const std::vector<int>& as, Matrix& K, Vector& k) const {
   const Index n = N_.n, p = N_.p, na = Aa.rows();
   const auto L = llt_.matrixL();
-  Matrix Y(n, p + 1);  // g's coefficients, then y's
-  Y.leftCols(p) = qp_.F;
-  Y.col(p) = qp_.f;
-  L.solveInPlace(Y);
+  Matrix Y = g_;  // g's coefficients, then y's
   if (na > 0) {
     Matrix Mt = Aa.transpose();  // n x na
     L.solveInPlace(Mt);
