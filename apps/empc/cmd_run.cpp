@@ -48,7 +48,7 @@ using json = nlohmann::ordered_json;
 constexpr long kTraceByDefault = 1'000'000;
 
 struct RunOptions {
-  std::string spec, controller = "lqr", solution, reference, plant, sensor, output;
+  std::string spec, controller = "lqr", solution, reference, plant, sensor, output, locate;
   std::string period, duration, priority = "80", cpu;
   bool no_mlock = false, json = false;
   std::vector<std::string> sets;
@@ -126,6 +126,12 @@ int run_run(const RunOptions& o) {
   if (!o.sensor.empty()) check_member("--sensor", o.sensor, {"ideal", "encoder"});
   if (!o.solution.empty() && o.controller != "explicit")
     throw Error(fmt::format("--solution: only used with --controller explicit (got --controller {})", o.controller));
+  if (!o.locate.empty()) {
+    check_member("--locate", o.locate, {"walk", "sequential"});
+    if (o.controller != "explicit")
+      throw Error(fmt::format("--locate: only used with --controller explicit (got --controller {})", o.controller));
+  }
+  const std::string locate = o.locate.empty() ? "walk" : o.locate;
   const double period_option = o.period.empty() ? 0.0 : parse_positive("--period", o.period, "s");
   const double duration_option = o.duration.empty() ? 0.0 : parse_positive("--duration", o.duration, "s");
   const int priority = parse_int("--priority", o.priority, 0, 99, "a SCHED_FIFO priority between 0 (none) and 99");
@@ -165,7 +171,9 @@ int run_run(const RunOptions& o) {
   if (o.controller == "explicit") {
     const explicit_::SolutionFile file = explicit_solution(spec, o.solution);
     regions = static_cast<long>(file.solution.regions.size());
-    controller = io::make_explicit_mpc(file);
+    auto explicit_mpc = io::make_explicit_mpc(file);
+    if (locate == "sequential") explicit_mpc->set_point_location(sim::ExplicitMpcController::PointLocation::sequential);
+    controller = std::move(explicit_mpc);
   } else {
     controller = make_controller(spec, o.controller, "");
   }
@@ -191,6 +199,7 @@ int run_run(const RunOptions& o) {
     json j{{"spec", o.spec},
            {"controller", controller->name()},
            {"regions", regions >= 0 ? json(regions) : json(nullptr)},
+           {"point_location", regions >= 0 ? json(locate) : json(nullptr)},
            {"plant", plant_kind},
            {"sensor", sensor_kind},
            {"reference", ref.to_string()},
@@ -214,7 +223,9 @@ int run_run(const RunOptions& o) {
     std::cout << j.dump(2) << "\n";
     return 0;
   }
-  const std::string name = regions >= 0 ? fmt::format("explicit ({} regions)", regions) : controller->name();
+  const std::string name = regions >= 0 ? fmt::format("explicit ({} regions, {})", regions,
+                                                      locate == "walk" ? "neighbour walk" : "sequential search")
+                                        : controller->name();
   fmt::print("{} on the {} plant ({} sensor), reference {}, horizon {}\n", name, plant_kind, sensor_kind,
              ref.to_string(), spec.mpc.horizon);
   fmt::print(
@@ -252,6 +263,8 @@ const Command run_command(15, [](CLI::App& app, CLI::App*& sub) -> Runner {
   sub->add_option("spec", o->spec, "Problem spec (TOML)")->required();
   sub->add_option("--controller", o->controller, "lqr, mpc (online QP) or explicit (default lqr)");
   sub->add_option("--solution", o->solution, "Solution file for --controller explicit (default: solve now)");
+  sub->add_option("--locate", o->locate,
+                  "Point location of --controller explicit: walk (from the previous region, default) or sequential");
   sub->add_option("--period", o->period, "Control period [s] (default: the spec's model.dt; resamples the model)");
   sub->add_option("--duration", o->duration, "Run time [s] (default: the spec's simulation.duration)");
   sub->add_option("--reference", o->reference, "step:A[:T0], ramp:SLOPE[:T0[:LIMIT]] or sine:A:FREQ[:T0]");

@@ -57,7 +57,10 @@ ExplicitMpcController::ExplicitMpcController(explicit_::ExplicitController law, 
 ControlStatus ExplicitMpcController::compute(const Vector& x, const Vector& u_prev, const Vector& r, Vector& u) {
   fill_parameter(layout_, x, u_prev, r, theta_);
   if (u.size() != law_.n_output()) u.resize(law_.n_output());
-  if (law_.evaluate(theta_.data(), u.data()) == explicit_::EvalStatus::found) return ControlStatus::ok;
+  const explicit_::EvalStatus st = how_ == PointLocation::walk ? law_.evaluate_walk(theta_.data(), u.data(), region_)
+                                                               : law_.evaluate(theta_.data(), u.data());
+  if (st == explicit_::EvalStatus::found) return ControlStatus::ok;
+  region_ = -1;
   hold_input(u_prev, u_min_, u_max_, u);
   return ControlStatus::infeasible;
 }

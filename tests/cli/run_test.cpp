@@ -47,6 +47,7 @@ TEST(Run, JsonReportHasTheFields) {
   EXPECT_EQ(j["metrics"].value("constraint_violations", -1), 0);
   EXPECT_TRUE(j["metrics"].contains("tracking_rms"));
   EXPECT_TRUE(j["regions"].is_null());
+  EXPECT_TRUE(j["point_location"].is_null());
   // The trace: header, one row per served tick, the final state.
   const std::string text = slurp(csv);
   EXPECT_EQ(text.rfind("t,theta,alpha,dtheta,dalpha,xhat_theta", 0), 0u) << text.substr(0, 200);
@@ -64,7 +65,16 @@ TEST(Run, ExplicitFromASolutionFileAtItsPeriod) {
   const auto j = parse_json(r);
   EXPECT_EQ(j.value("controller", ""), "explicit");
   EXPECT_GT(j.value("regions", 0), 1);
+  EXPECT_EQ(j.value("point_location", ""), "walk");
   EXPECT_EQ(j.value("periods", -1), 5);
+  // The paper's sequential search on request (the same closed loop: ExplicitMpc tests; a real-time run
+  // may skip a period on a loaded machine, so the metrics are not compared here).
+  const CliResult q = run_cli({"run", kFlexibleJoint, "--set", "mpc.horizon=2", "--controller", "explicit",
+                               "--solution", sol.string(), "--duration", "0.1", "--json", "--locate", "sequential"});
+  ASSERT_EQ(q.status, 0) << q.err;
+  const auto jq = parse_json(q);
+  EXPECT_EQ(jq.value("point_location", ""), "sequential");
+  EXPECT_EQ(jq.value("regions", -1), j.value("regions", -2));
   // The human-readable summary names the figures.
   const CliResult h = run_cli({"run", kFlexibleJoint, "--set", "mpc.horizon=2", "--controller", "explicit",
                                "--solution", sol.string(), "--duration", "0.1"});
@@ -119,6 +129,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadRun{"priority_range", {"--priority", "100"}, "--priority: expected a SCHED_FIFO priority"},
         BadRun{"cpu_text", {"--cpu", "first"}, "--cpu: expected a CPU number"},
         BadRun{"solution_without_explicit", {"--solution", "x.solution"}, "only used with --controller explicit"},
+        BadRun{"locate_without_explicit", {"--locate", "walk"}, "--locate: only used with --controller explicit"},
+        BadRun{"locate_unknown", {"--controller", "explicit", "--locate", "tree"}, "--locate: 'tree' is not one of"},
         BadRun{"bad_reference", {"--reference", "stairs:1"}, "unknown kind"},
         BadRun{"missing_solution", {"--controller", "explicit", "--solution", "/nonexistent.solution"}, "cannot read"}),
     [](const ::testing::TestParamInfo<BadRun>& info) { return std::string(info.param.name); });

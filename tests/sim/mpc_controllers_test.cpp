@@ -72,5 +72,37 @@ TEST(ExplicitMpc, ClosedLoopEqualsOnlineMpc) {
   EXPECT_LT(m.overshoot_percent, 0.5);
 }
 
+// The neighbour walk (the default) and the sequential search give the same closed loop; the walk
+// starts again from the fallback after reset().
+TEST(ExplicitMpc, WalkAndSequentialSearchGiveTheSameClosedLoop) {
+  const auto problem = fj(3);
+  const auto cm = mpc::condense(problem);
+  const auto sol = mpqp::solve_mpqp(cm.qp);
+  ExplicitMpcController walk(explicit_::ExplicitController(sol, cm.nu), cm.layout, problem.u_min, problem.u_max);
+  ExplicitMpcController seq(explicit_::ExplicitController(sol, cm.nu), cm.layout, problem.u_min, problem.u_max);
+  ASSERT_EQ(walk.point_location(), ExplicitMpcController::PointLocation::walk);
+  seq.set_point_location(ExplicitMpcController::PointLocation::sequential);
+  SimulationSettings s;
+  s.duration = 4.0;
+  s.dt = problem.model.dt;
+  s.x0 = Vector::Zero(4);
+  s.u_min = problem.u_min;
+  s.u_max = problem.u_max;
+  s.C = problem.model.C;
+  for (const char* spec : {"step:0.8", "sine:0.5:0.5", "ramp:0.4"}) {
+    const Reference ref = Reference::parse(spec);
+    LinearPlant p1(problem.model), p2(problem.model);
+    IdealSensor s1, s2;
+    walk.reset();
+    const Trace a = simulate(p1, s1, walk, ref, 1, s);
+    const Trace b = simulate(p2, s2, seq, ref, 1, s);
+    ASSERT_EQ(a.steps(), b.steps());
+    for (std::size_t k = 0; k < a.steps(); ++k) {
+      ASSERT_EQ(a.status[k], b.status[k]) << spec << " step " << k;
+      ASSERT_NEAR(a.u[k](0), b.u[k](0), 1e-9) << spec << " step " << k;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace empc::sim

@@ -45,13 +45,25 @@ public:
                         Vector u_max = {});
   std::string name() const override { return "explicit"; }
   Index nu() const override { return law_.n_output(); }
+  /// Forgets the previous sample's region (the walk starts over from the fallback).
+  void reset() override { region_ = -1; }
   ControlStatus compute(const Vector& x, const Vector& u_prev, const Vector& r, Vector& u) override;
   const explicit_::ExplicitController& law() const { return law_; }
+
+  /// How compute() finds the region: the neighbour walk from the previous sample's region (the
+  /// default: along a closed loop it rarely moves more than a region or two; it falls back to the
+  /// law's search tree when one is installed, else to the sequential search), or the sequential
+  /// search alone (the method of the paper).
+  enum class PointLocation { walk, sequential };
+  void set_point_location(PointLocation how) { how_ = how; }
+  PointLocation point_location() const { return how_; }
 
 private:
   explicit_::ExplicitController law_;
   mpc::ParameterLayout layout_;
   Vector u_min_, u_max_, theta_;
+  PointLocation how_ = PointLocation::walk;
+  int region_ = -1;  // the previous sample's region (walk), -1: none
 };
 
 }  // namespace empc::sim
