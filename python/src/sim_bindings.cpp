@@ -29,9 +29,7 @@ struct PyTrace {
   Vector y_min, y_max, u_min, u_max;
 };
 
-py::object metrics_or_none(const PyTrace& t) {
-  return t.metrics ? py::cast(*t.metrics) : py::none();
-}
+py::object metrics_or_none(const PyTrace& t) { return t.metrics ? py::cast(*t.metrics) : py::none(); }
 
 py::dict metrics_dict(const sim::Metrics& m) {
   py::dict d;
@@ -178,7 +176,8 @@ void bind_sim(py::module_& m) {
             const ControlStatus s = c.compute(x, u_prev, r, u);
             return py::make_tuple(std::string(to_string(s)), u);
           },
-          py::arg("x"), py::arg("u_prev"), py::arg("r"), "(status, u) with status \"ok\", \"infeasible\" or \"failed\".");
+          py::arg("x"), py::arg("u_prev"), py::arg("r"),
+          "(status, u) with status \"ok\", \"infeasible\" or \"failed\".");
   py::class_<LqrController, Controller>(m, "LqrController", "u = u_ref - K (x - x_ref), (x_ref, u_ref) = (Mx r, Mu r).")
       .def(py::init<Matrix, Matrix, Matrix>(), py::arg("K"), py::arg("Mx"), py::arg("Mu"));
   py::class_<OnlineMpcController, Controller>(m, "OnlineMpcController", "Online MPC: one QP per step.")
@@ -187,9 +186,24 @@ void bind_sim(py::module_& m) {
       .def_property_readonly("last_result", &OnlineMpcController::last_result);
   py::class_<ExplicitMpcController, Controller>(m, "ExplicitMpcController", "Explicit MPC: the law's table.")
       .def(py::init<explicit_::ExplicitController, mpc::ParameterLayout, Vector, Vector>(), py::arg("law"),
-           py::arg("layout"), py::arg("u_min") = Vector{}, py::arg("u_max") = Vector{});
+           py::arg("layout"), py::arg("u_min") = Vector{}, py::arg("u_max") = Vector{})
+      .def_property(
+          "point_location",
+          [](const ExplicitMpcController& c) {
+            return c.point_location() == ExplicitMpcController::PointLocation::walk ? "walk" : "sequential";
+          },
+          [](ExplicitMpcController& c, const std::string& how) {
+            if (how == "walk")
+              c.set_point_location(ExplicitMpcController::PointLocation::walk);
+            else if (how == "sequential")
+              c.set_point_location(ExplicitMpcController::PointLocation::sequential);
+            else
+              throw Error("point_location: '" + how + "' is not one of walk, sequential");
+          },
+          "\"walk\" (from the previous region, the default) or \"sequential\" (the paper's method)");
 
-  py::class_<Reference>(m, "Reference", "Reference signal: \"step:A[:T0]\", \"ramp:SLOPE[:T0[:LIMIT]]\", \"sine:A:FREQ[:T0]\".")
+  py::class_<Reference>(m, "Reference",
+                        "Reference signal: \"step:A[:T0]\", \"ramp:SLOPE[:T0[:LIMIT]]\", \"sine:A:FREQ[:T0]\".")
       .def(py::init([](const std::string& text) { return Reference::parse(text); }), py::arg("text"))
       .def_static("parse", &Reference::parse, py::arg("text"))
       .def("value", &Reference::value, py::arg("t"))
@@ -234,19 +248,33 @@ void bind_sim(py::module_& m) {
       .def_readonly("tracking_rms", &Metrics::tracking_rms)
       .def_readonly("controller_failures", &Metrics::controller_failures)
       .def("as_dict", &metrics_dict)
-      .def("__repr__", [](const Metrics& mt) { return "<empc.Metrics " + py::str(metrics_dict(mt)).cast<std::string>() + ">"; });
+      .def("__repr__",
+           [](const Metrics& mt) { return "<empc.Metrics " + py::str(metrics_dict(mt)).cast<std::string>() + ">"; });
 
   // ---- traces ------------------------------------------------------------------------------------
   py::class_<PyTrace>(m, "Trace",
                       "A closed-loop trace: t, x, x_hat, y, r have K + 1 rows, u, status, compute_ns K rows.")
-      .def_property_readonly("t", [](const PyTrace& p) { return Eigen::Map<const Vector>(p.trace.t.data(), static_cast<Index>(p.trace.t.size())).eval(); })
+      .def_property_readonly(
+          "t",
+          [](const PyTrace& p) {
+            return Eigen::Map<const Vector>(p.trace.t.data(), static_cast<Index>(p.trace.t.size())).eval();
+          })
       .def_property_readonly("x", [](const PyTrace& p) { return stack_rows(p.trace.x, 0); })
       .def_property_readonly("x_hat", [](const PyTrace& p) { return stack_rows(p.trace.x_hat, 0); })
       .def_property_readonly("y", [](const PyTrace& p) { return stack_rows(p.trace.y, 0); })
       .def_property_readonly("u", [](const PyTrace& p) { return stack_rows(p.trace.u, 0); })
-      .def_property_readonly("r", [](const PyTrace& p) { return Eigen::Map<const Vector>(p.trace.r.data(), static_cast<Index>(p.trace.r.size())).eval(); })
+      .def_property_readonly(
+          "r",
+          [](const PyTrace& p) {
+            return Eigen::Map<const Vector>(p.trace.r.data(), static_cast<Index>(p.trace.r.size())).eval();
+          })
       .def_property_readonly("status", [](const PyTrace& p) { return p.trace.status; })
-      .def_property_readonly("compute_ns", [](const PyTrace& p) { return Eigen::Map<const Vector>(p.trace.compute_ns.data(), static_cast<Index>(p.trace.compute_ns.size())).eval(); })
+      .def_property_readonly("compute_ns",
+                             [](const PyTrace& p) {
+                               return Eigen::Map<const Vector>(p.trace.compute_ns.data(),
+                                                               static_cast<Index>(p.trace.compute_ns.size()))
+                                   .eval();
+                             })
       .def_property_readonly("u0", [](const PyTrace& p) { return p.trace.u0; })
       .def_property_readonly("steps", [](const PyTrace& p) { return p.trace.steps(); })
       .def_property_readonly("metrics", &metrics_or_none, "Metrics of the run (None when not computed)")
@@ -266,7 +294,8 @@ void bind_sim(py::module_& m) {
       .def_readonly("u_min", &PyTrace::u_min)
       .def_readonly("u_max", &PyTrace::u_max)
       .def(
-          "write_csv", [](const PyTrace& p, const std::string& path) { p.trace.write_csv(path, p.state_names, p.output_names); },
+          "write_csv",
+          [](const PyTrace& p, const std::string& path) { p.trace.write_csv(path, p.state_names, p.output_names); },
           py::arg("path"), "Writes the trace as CSV (atomically).")
       .def("__len__", [](const PyTrace& p) { return p.trace.t.size(); })
       .def("__repr__", [](const PyTrace& p) {

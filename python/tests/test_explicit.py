@@ -136,6 +136,14 @@ def test_closed_loop_explicit_equals_online_mpc(fj_spec_path):
     c = empc.simulate_loop(empc.make_plant(spec, "linear"), empc.IdealSensor(), law,
                            empc.Reference("step:0.5"), 1, empc.simulation_settings(spec))
     np.testing.assert_allclose(c.u[: len(b.u)], b.u, atol=1e-12)
+    # The paper's sequential search gives the same loop as the neighbour walk (the default).
+    assert law.point_location == "walk"
+    law.point_location = "sequential"
+    d = empc.simulate_loop(empc.make_plant(spec, "linear"), empc.IdealSensor(), law,
+                           empc.Reference("step:0.5"), 1, empc.simulation_settings(spec))
+    np.testing.assert_allclose(d.u, c.u, atol=1e-9)
+    with pytest.raises(empc.Error, match="point_location"):
+        law.point_location = "tree"
 
 
 @pytest.mark.skipif(not empc.has_codegen(), reason="this build has no code generator")
