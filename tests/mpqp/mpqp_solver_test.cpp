@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <iostream>
 #include <random>
 
 #include "empc/core/error.hpp"
@@ -368,6 +369,7 @@ TEST(Mpqp, EveryRegionsCentreIsSolvedByItsLaw) {
   for (unsigned seed = 200; seed < 203; ++seed)
     problems.push_back(testing::random_mpqp(seed, {.n = 5, .m = 20, .p = 4, .degenerate = true, .margin = 0.1}));
   long regions = 0;
+  double worst = 0;
   for (std::size_t k = 0; k < problems.size(); ++k) {
     const auto& qp = problems[k];
     const auto sol = solve_mpqp(qp);
@@ -393,12 +395,14 @@ TEST(Mpqp, EveryRegionsCentreIsSolvedByItsLaw) {
       const Vector exact = kkt_solution(qp, c, res.active_set);
       ASSERT_LE((exact - res.z).cwiseAbs().maxCoeff(), 1e-6 * std::max(1.0, exact.cwiseAbs().maxCoeff()))
           << "problem " << k << ", region " << r << ": the QP's active set does not give its optimiser";
-      ASSERT_LE((z - exact).cwiseAbs().maxCoeff(), 1e-9 * std::max(1.0, exact.cwiseAbs().maxCoeff()))
-          << "problem " << k << ", region " << r;
+      const double dz = (z - exact).cwiseAbs().maxCoeff() / std::max(1.0, exact.cwiseAbs().maxCoeff());
+      ASSERT_LE(dz, 1e-9) << "problem " << k << ", region " << r;
+      worst = std::max(worst, dz);
       ++regions;
     }
   }
   EXPECT_GT(regions, 500);
+  std::cout << "[ centres ] " << regions << " regions, largest relative |z - z_KKT| " << worst << "\n";
 }
 
 TEST(Mpqp, RegionsAreMinimal) {
