@@ -11,6 +11,18 @@ namespace {
 
 mpc::MpcProblem fj(int N) { return mpc::flexible_joint_benchmark(N); }
 
+// A closed loop of the problem's model from rest, with its input bounds and outputs.
+SimulationSettings loop_settings(const mpc::MpcProblem& problem, double duration) {
+  SimulationSettings s;
+  s.duration = duration;
+  s.dt = problem.model.dt;
+  s.x0 = Vector::Zero(problem.model.A.rows());
+  s.u_min = problem.u_min;
+  s.u_max = problem.u_max;
+  s.C = problem.model.C;
+  return s;
+}
+
 // With the DARE terminal weight and inactive constraints, MPC's first move is the LQR law.
 TEST(OnlineMpc, EqualsLqrWhenNoConstraintIsActive) {
   auto problem = fj(5);
@@ -42,13 +54,7 @@ TEST(ExplicitMpc, ClosedLoopEqualsOnlineMpc) {
   ASSERT_EQ(sol.status, mpqp::MpqpStatus::solved);
   ExplicitMpcController xmpc(explicit_::ExplicitController(sol, cm.nu), cm.layout, problem.u_min, problem.u_max);
   OnlineMpcController mpc(cm, problem.u_min, problem.u_max);
-  SimulationSettings s;
-  s.duration = 3.0;
-  s.dt = problem.model.dt;
-  s.x0 = Vector::Zero(4);
-  s.u_min = problem.u_min;
-  s.u_max = problem.u_max;
-  s.C = problem.model.C;
+  const SimulationSettings s = loop_settings(problem, 3.0);
   const Reference ref = Reference::parse("step:0.8");
   LinearPlant p1(problem.model), p2(problem.model);
   IdealSensor s1, s2;
@@ -82,13 +88,7 @@ TEST(ExplicitMpc, WalkAndSequentialSearchGiveTheSameClosedLoop) {
   ExplicitMpcController seq(explicit_::ExplicitController(sol, cm.nu), cm.layout, problem.u_min, problem.u_max);
   ASSERT_EQ(walk.point_location(), ExplicitMpcController::PointLocation::walk);
   seq.set_point_location(ExplicitMpcController::PointLocation::sequential);
-  SimulationSettings s;
-  s.duration = 4.0;
-  s.dt = problem.model.dt;
-  s.x0 = Vector::Zero(4);
-  s.u_min = problem.u_min;
-  s.u_max = problem.u_max;
-  s.C = problem.model.C;
+  const SimulationSettings s = loop_settings(problem, 4.0);
   for (const char* spec : {"step:0.8", "sine:0.5:0.5", "ramp:0.4"}) {
     const Reference ref = Reference::parse(spec);
     LinearPlant p1(problem.model), p2(problem.model);
