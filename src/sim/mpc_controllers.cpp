@@ -59,8 +59,7 @@ ControlStatus ExplicitMpcController::compute(const Vector& x, const Vector& u_pr
   if (u.size() != law_.n_output()) u.resize(law_.n_output());
   const explicit_::EvalStatus st = how_ == PointLocation::walk ? law_.evaluate_walk(theta_.data(), u.data(), region_)
                                                                : law_.evaluate(theta_.data(), u.data());
-  if (st == explicit_::EvalStatus::found) return ControlStatus::ok;
-  region_ = -1;
+  if (st == explicit_::EvalStatus::found) return ControlStatus::ok;  // (outside: the walk's region is -1)
   hold_input(u_prev, u_min_, u_max_, u);
   return ControlStatus::infeasible;
 }
