@@ -107,6 +107,10 @@ struct Comparison {
   CodegenStats stats;
 };
 
+void check_with_library(const explicit_::ExplicitController& law, const std::vector<Vector>& thetas,
+                        const std::vector<testing::CResult>& got, const std::string& name, double tol_u, bool rel,
+                        double skip, Comparison& c);
+
 // Runs the code generated for (law, tree) on `count` samples of the box and compares with the
 // library's sequential evaluation of `law`. tol_u: |du| <= tol_u * (rel ? max(1, |u|) : 1).
 // Mismatches (status or u) are excused only when theta lies within `skip` of a facet (skip = 0: none).
@@ -122,6 +126,15 @@ Comparison compare(const explicit_::ExplicitController& law, const explicit_::Se
   Comparison c;
   c.stats = code.stats;
   if (got.size() != thetas.size()) return c;
+  check_with_library(law, thetas, got, name, tol_u, rel, skip, c);
+  return c;
+}
+
+// The answers `got` of generated code on `thetas` against the library's sequential evaluation of
+// `law` (the counts and max |du| into c), as compare() describes.
+void check_with_library(const explicit_::ExplicitController& law, const std::vector<Vector>& thetas,
+                        const std::vector<testing::CResult>& got, const std::string& name, double tol_u, bool rel,
+                        double skip, Comparison& c) {
   Vector u(law.n_output());
   long reported = 0;
   for (std::size_t i = 0; i < thetas.size(); ++i) {
@@ -144,7 +157,6 @@ Comparison compare(const explicit_::ExplicitController& law, const explicit_::Se
                     << got[i].status << ", |du| " << du;
   }
   EXPECT_EQ(reported, 0) << name;
-  return c;
 }
 
 Comparison compare(const Problem& pr, const explicit_::SearchTree& tree, RealType real, const std::string& name,
@@ -728,18 +740,12 @@ TEST(CortexM4, FlexibleJointFloatControllersFitInFlash) {
 // The cross-compiled controller run on an emulated Cortex-M4F (QEMU's mps2-an386 board, ARM
 // semihosting for output and exit; start-up and linker script in tests/codegen/cortex_m4/).
 
-struct EmulatedRun {
-  bool ok = false;
-  std::vector<int> status;
-  std::vector<std::vector<float>> u;
-};
-
 // Writes the controller, a main() that evaluates it on `thetas` (embedded as float literals) and prints
 // "status bits..." per parameter (the outputs' IEEE bits in hex), builds it bare-metal for the
 // Cortex-M4F and runs it under qemu-system-arm.
-EmulatedRun run_emulated(const GeneratedCode& code, const std::string& dir, const std::vector<Vector>& thetas, Index p,
-                         Index q) {
-  EmulatedRun out;
+std::vector<testing::CResult> run_emulated(const GeneratedCode& code, const std::string& dir,
+                                           const std::vector<Vector>& thetas, Index p, Index q) {
+  std::vector<testing::CResult> out;
   write_generated(dir, code);
   std::string P = code.prefix;
   for (char& c : P) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
@@ -812,20 +818,21 @@ int main(void) {{
     std::istringstream ls(line);
     int status = -1;
     ls >> status;
-    std::vector<float> u;
+    testing::CResult r;
+    r.status = status;
+    r.u.resize(q);
+    Index c = 0;
     std::string h;
-    while (ls >> h) {
+    for (; c < q && ls >> h; ++c) {
       const auto bits = static_cast<std::uint32_t>(std::stoul(h, nullptr, 16));
       float f;
       std::memcpy(&f, &bits, sizeof f);
-      u.push_back(f);
+      r.u(c) = f;
     }
-    if (static_cast<Index>(u.size()) != q) break;
-    out.status.push_back(status);
-    out.u.push_back(std::move(u));
+    if (c != q || ls >> h) break;
+    out.push_back(std::move(r));
   }
-  EXPECT_EQ(out.status.size(), thetas.size()) << "lines in " << result;
-  out.ok = out.status.size() == thetas.size();
+  EXPECT_EQ(out.size(), thetas.size()) << "lines in " << result;
   return out;
 }
 
@@ -857,42 +864,23 @@ TEST(CortexM4, EmulatedControllerAgreesWithTheLibrary) {
     o.index = IndexType::automatic;
     o.source = k.name;
     const GeneratedCode code = generate_c(law, tree, o);
-    const EmulatedRun em =
+    const auto em =
         run_emulated(code, testing::temp_folder("qemu_" + k.name), thetas, law.n_parameter(), law.n_output());
-    ASSERT_TRUE(em.ok) << k.name;
+    ASSERT_EQ(em.size(), thetas.size()) << k.name;
     const auto hosted = testing::compile_and_run(code, testing::temp_folder("hosted_" + k.name), thetas);
     ASSERT_EQ(hosted.size(), thetas.size()) << k.name;
-    long found = 0, excused = 0, reported = 0;
-    double max_du = 0;
-    Vector u(law.n_output());
+    // The hosted float build, bit for bit (both give the float outputs exactly).
     for (std::size_t i = 0; i < thetas.size(); ++i) {
-      // The hosted float build, bit for bit.
-      EXPECT_EQ(em.status[i], hosted[i].status) << k.name << " sample " << i;
-      if (em.status[i] == 0 && hosted[i].status == 0) {
-        for (Index c = 0; c < law.n_output(); ++c) {
-          EXPECT_EQ(em.u[i][static_cast<std::size_t>(c)], static_cast<float>(hosted[i].u(c)))
-              << k.name << " sample " << i;
-        }
+      EXPECT_EQ(em[i].status, hosted[i].status) << k.name << " sample " << i;
+      if (em[i].status == 0 && hosted[i].status == 0) {
+        for (Index c = 0; c < law.n_output(); ++c) EXPECT_EQ(em[i].u(c), hosted[i].u(c)) << k.name << " sample " << i;
       }
-      // The library (double), within the float tolerance except next to a facet.
-      const bool in = law.evaluate(thetas[i], u) == explicit_::EvalStatus::found;
-      bool ok = em.status[i] == (in ? 0 : 1);
-      double du = 0;
-      if (ok && in) {
-        for (Index c = 0; c < law.n_output(); ++c)
-          du = std::max(du, std::abs(static_cast<double>(em.u[i][static_cast<std::size_t>(c)]) - u(c)));
-        ok = du <= 1e-4 * std::max(1.0, u.cwiseAbs().maxCoeff());
-        max_du = std::max(max_du, du);
-      }
-      found += in && em.status[i] == 0 ? 1 : 0;
-      if (!ok && testing::facet_distance(law, thetas[i]) < 1e-4) {
-        ++excused;
-        continue;
-      }
-      if (!ok && reported++ < 5)
-        ADD_FAILURE() << k.name << " sample " << i << ": library " << (in ? "found" : "outside") << ", emulated status "
-                      << em.status[i] << ", |du| " << du;
     }
+    // The library (double), within the float tolerance except next to a facet.
+    Comparison cmp;
+    check_with_library(law, thetas, em, k.name + " emulated", 1e-4, true, 1e-4, cmp);
+    const long found = cmp.found, excused = cmp.near_boundary;
+    const double max_du = cmp.max_du;
     EXPECT_GT(found, static_cast<long>(k.count / 10)) << k.name;
     EXPECT_LT(excused, static_cast<long>(k.count / 100)) << k.name;
     std::cout << "[ Cortex-M4F emulated ] " << k.name << ": " << thetas.size() << " parameters, " << found
