@@ -87,45 +87,97 @@ bool ExplicitController::same_law(int a, int b) const {
   return true;
 }
 
-bool ExplicitController::contains(int r, const double* theta) const {
+double ExplicitController::mirror_sign(const double* theta) const {
+  if (mirror_.size() == 0) return 1.0;
+  double s = 0;
+  for (Index j = 0; j < p_; ++j) s += mirror_(j) * theta[j];
+  return s > 0 ? -1.0 : 1.0;  // NaN: not mirrored (and then in no region)
+}
+
+void ExplicitController::set_mirror(const Vector& normal) {
+  if (normal.size() == 0) {
+    mirror_.resize(0);
+    return;
+  }
+  check_size(normal, p_, "set_mirror: normal");
+  require(normal.allFinite() && std::abs(normal.norm() - 1.0) <= 1e-12, "set_mirror: the normal must have unit length");
+  require_odd_clamps(clamp_, out_min_, out_max_, limits_);
+  mirror_ = normal;
+}
+
+// The clamps of a point-symmetric controller are applied at the mirrored parameter, so they must be
+// odd themselves: out_min = -out_max, and each affine limit u <= a'theta + b comes with its mirror
+// image u >= a'theta - b (and the other way round).
+void ExplicitController::require_odd_clamps(bool clamp, const Vector& lo, const Vector& hi,
+                                            const std::vector<OutputLimit>& limits) {
+  if (clamp)
+    for (Index i = 0; i < lo.size(); ++i)
+      require(lo(i) == -hi(i), "point symmetry: the output bounds must be symmetric (out_min = -out_max)");
+  for (const OutputLimit& lim : limits) {
+    bool paired = false;
+    for (const OutputLimit& other : limits)
+      paired =
+          paired || (other.output == lim.output && other.upper != lim.upper && other.b == -lim.b && other.a == lim.a);
+    require(paired, "point symmetry: every output limit needs its mirror image (the same a, -b, the other side)");
+  }
+}
+
+bool ExplicitController::contains_signed(int r, const double* theta, double sg) const {
   const auto ru = static_cast<std::size_t>(r);
   for (Index i = start_[ru]; i < start_[ru + 1]; ++i) {
     const double* row = E_.data() + i * p_;
     double s = 0;
     for (Index j = 0; j < p_; ++j) s += row[j] * theta[j];
-    if (!(s <= e_[static_cast<std::size_t>(i)] + tol_)) return false;  // NaN: not inside
+    if (!(sg * s <= e_[static_cast<std::size_t>(i)] + tol_)) return false;  // NaN: not inside
   }
   return true;
 }
 
-int ExplicitController::locate_sequential(const double* theta) const {
+bool ExplicitController::contains(int r, const double* theta) const {
+  return contains_signed(r, theta, mirror_sign(theta));
+}
+
+int ExplicitController::locate_sequential_signed(const double* theta, double sg) const {
   const Index regions = n_regions();
   for (Index r = 0; r < regions; ++r)
-    if (contains(static_cast<int>(r), theta)) return static_cast<int>(r);
+    if (contains_signed(static_cast<int>(r), theta, sg)) return static_cast<int>(r);
   return -1;
 }
 
-void ExplicitController::apply_law(int r, const double* theta, double* out) const {
+int ExplicitController::locate_sequential(const double* theta) const {
+  return locate_sequential_signed(theta, mirror_sign(theta));
+}
+
+// The law at sg theta, clamped and limited there, times sg: for sg = -1 the odd law's value at theta.
+// The sums run in the same order as without the sign (and as the generated C code).
+void ExplicitController::apply_law_signed(int r, const double* theta, double sg, double* out) const {
   const double* law = law_.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(q_ * (p_ + 1));
   for (Index i = 0; i < q_; ++i) {
     const double* row = law + i * (p_ + 1);
     double s = row[p_];
-    for (Index j = 0; j < p_; ++j) s += row[j] * theta[j];
+    for (Index j = 0; j < p_; ++j) s += row[j] * (sg * theta[j]);  // sg * theta is exact
     if (clamp_) s = std::clamp(s, out_min_(i), out_max_(i));
     out[i] = s;
   }
   for (const OutputLimit& lim : limits_) {
     double v = lim.b;
-    for (Index j = 0; j < p_; ++j) v += lim.a(j) * theta[j];
+    for (Index j = 0; j < p_; ++j) v += lim.a(j) * (sg * theta[j]);
     double& s = out[lim.output];
     if (lim.upper ? s > v : s < v) s = v;
   }
+  if (sg < 0)
+    for (Index i = 0; i < q_; ++i) out[i] = -out[i];
+}
+
+void ExplicitController::apply_law(int r, const double* theta, double* out) const {
+  apply_law_signed(r, theta, mirror_sign(theta), out);
 }
 
 EvalStatus ExplicitController::evaluate(const double* theta, double* out) const {
-  const int r = locate_sequential(theta);
+  const double sg = mirror_sign(theta);
+  const int r = locate_sequential_signed(theta, sg);
   if (r < 0) return EvalStatus::outside;
-  apply_law(r, theta, out);
+  apply_law_signed(r, theta, sg, out);
   return EvalStatus::found;
 }
 
@@ -216,7 +268,7 @@ void ExplicitController::build_tree(const TreeSettings& settings) {
 // The tree walk with the number of parameters a compile-time constant (P > 0: unrolled dot
 // products, the same sums in the same order) or read at run time (P = 0).
 template <int P>
-int ExplicitController::locate_tree_fixed(const double* theta) const {
+int ExplicitController::locate_tree_fixed(const double* theta, double sg) const {
   const Index p = P > 0 ? P : p_;
   const auto w = static_cast<std::size_t>(p + 1);
   int leaf = tree_.single_leaf;
@@ -227,7 +279,7 @@ int ExplicitController::locate_tree_fixed(const double* theta) const {
       const double* plane = tree_planes_.data() + static_cast<std::size_t>(nd[0]) * w;
       double s = 0;
       for (Index j = 0; j < p; ++j) s += plane[j] * theta[j];
-      const int child = s <= plane[p] ? nd[1] : nd[2];
+      const int child = sg * s <= plane[p] ? nd[1] : nd[2];  // sg * s: the sum at sg * theta, exactly
       if (child < 0) {
         leaf = -(child + 1);
         break;
@@ -242,37 +294,45 @@ int ExplicitController::locate_tree_fixed(const double* theta) const {
       const double* plane = tree_planes_.data() + static_cast<std::size_t>(code >> 1) * w;
       double s = 0;
       for (Index j = 0; j < p; ++j) s += plane[j] * theta[j];
+      s *= sg;
       const bool holds = (code & 1) ? s >= plane[p] - tol_ : s <= plane[p] + tol_;
       if (!holds) return -1;  // NaN: not inside
     }
+    // A NaN or infinite parameter fails every node test the same way and may reach a leaf without
+    // checks: it lies in no region.
+    for (Index j = 0; j < p; ++j)
+      if (!(theta[j] - theta[j] == 0)) return -1;
     return leaf_law_[lu];
   }
   for (int i = leaf_start_[lu]; i < leaf_start_[lu + 1]; ++i) {
     const int r = leaf_list_[static_cast<std::size_t>(i)];
-    if (contains(r, theta)) return r;
+    if (contains_signed(r, theta, sg)) return r;
   }
   return -1;
 }
 
-int ExplicitController::locate_tree(const double* theta) const {
-  if (!has_tree_) return locate_sequential(theta);
+int ExplicitController::locate_tree(const double* theta) const { return locate_tree_signed(theta, mirror_sign(theta)); }
+
+int ExplicitController::locate_tree_signed(const double* theta, double sg) const {
+  if (!has_tree_) return locate_sequential_signed(theta, sg);
   switch (p_) {
-    case 1: return locate_tree_fixed<1>(theta);
-    case 2: return locate_tree_fixed<2>(theta);
-    case 3: return locate_tree_fixed<3>(theta);
-    case 4: return locate_tree_fixed<4>(theta);
-    case 5: return locate_tree_fixed<5>(theta);
-    case 6: return locate_tree_fixed<6>(theta);
-    case 7: return locate_tree_fixed<7>(theta);
-    case 8: return locate_tree_fixed<8>(theta);
-    default: return locate_tree_fixed<0>(theta);
+    case 1: return locate_tree_fixed<1>(theta, sg);
+    case 2: return locate_tree_fixed<2>(theta, sg);
+    case 3: return locate_tree_fixed<3>(theta, sg);
+    case 4: return locate_tree_fixed<4>(theta, sg);
+    case 5: return locate_tree_fixed<5>(theta, sg);
+    case 6: return locate_tree_fixed<6>(theta, sg);
+    case 7: return locate_tree_fixed<7>(theta, sg);
+    case 8: return locate_tree_fixed<8>(theta, sg);
+    default: return locate_tree_fixed<0>(theta, sg);
   }
 }
 
 EvalStatus ExplicitController::evaluate_tree(const double* theta, double* out) const {
-  const int r = locate_tree(theta);
+  const double sg = mirror_sign(theta);
+  const int r = locate_tree_signed(theta, sg);
   if (r < 0) return EvalStatus::outside;
-  apply_law(r, theta, out);
+  apply_law_signed(r, theta, sg, out);
   return EvalStatus::found;
 }
 
@@ -288,13 +348,15 @@ int ExplicitController::neighbour(int r, Index row) const {
   return neigh_[static_cast<std::size_t>(start_[static_cast<std::size_t>(r)] + row)];
 }
 
-int ExplicitController::walk_fallback(const double* theta) const {
-  return has_tree_ ? locate_tree(theta) : locate_sequential(theta);
-}
+int ExplicitController::walk_fallback(const double* theta, double sg) const { return locate_tree_signed(theta, sg); }
 
 int ExplicitController::locate_walk(const double* theta, int start, int* steps) const {
+  return locate_walk_signed(theta, mirror_sign(theta), start, steps);
+}
+
+int ExplicitController::locate_walk_signed(const double* theta, double sg, int start, int* steps) const {
   if (steps) *steps = -1;
-  if (start < 0 || start >= n_regions()) return walk_fallback(theta);
+  if (start < 0 || start >= n_regions()) return walk_fallback(theta, sg);
   int r = start, prev = -1;
   for (int step = 0; step <= max_walk_steps_; ++step) {
     const auto ru = static_cast<std::size_t>(r);
@@ -303,7 +365,7 @@ int ExplicitController::locate_walk(const double* theta, int start, int* steps) 
     for (Index i = start_[ru]; i < start_[ru + 1]; ++i) {
       const double* row = E_.data() + i * p_;
       double s = -e_[static_cast<std::size_t>(i)];
-      for (Index j = 0; j < p_; ++j) s += row[j] * theta[j];
+      for (Index j = 0; j < p_; ++j) s += row[j] * (sg * theta[j]);
       if (s > worst) {
         worst = s;
         worst_row = i;
@@ -318,13 +380,14 @@ int ExplicitController::locate_walk(const double* theta, int start, int* steps) 
     prev = r;
     r = next;
   }
-  return walk_fallback(theta);
+  return walk_fallback(theta, sg);
 }
 
 EvalStatus ExplicitController::evaluate_walk(const double* theta, double* out, int& region) const {
-  region = locate_walk(theta, region);
+  const double sg = mirror_sign(theta);
+  region = locate_walk_signed(theta, sg, region);
   if (region < 0) return EvalStatus::outside;
-  apply_law(region, theta, out);
+  apply_law_signed(region, theta, sg, out);
   return EvalStatus::found;
 }
 
@@ -340,6 +403,7 @@ void ExplicitController::set_output_bounds(const Vector& out_min, const Vector& 
   check_size(out_min, q_, "output bounds: out_min");
   check_size(out_max, q_, "output bounds: out_max");
   for (Index i = 0; i < q_; ++i) require(!(out_min(i) > out_max(i)), "output bounds: out_min must not exceed out_max");
+  if (mirrored()) require_odd_clamps(true, out_min, out_max, {});
   out_min_ = out_min;
   out_max_ = out_max;
   clamp_ = true;
@@ -351,6 +415,7 @@ void ExplicitController::set_output_limits(std::vector<OutputLimit> limits) {
     check_size(lim.a, p_, "output limits: a");
     require(lim.a.allFinite() && std::isfinite(lim.b), "output limits: non-finite coefficients");
   }
+  if (mirrored()) require_odd_clamps(false, out_min_, out_max_, limits);
   limits_ = std::move(limits);
 }
 
@@ -359,7 +424,7 @@ void ExplicitController::set_output_limits(std::vector<OutputLimit> limits) {
 EvaluationCost ExplicitController::sequential_cost() const {
   EvaluationCost c;
   c.law_multiply_adds = static_cast<long>((q_ + static_cast<Index>(limits_.size())) * p_);
-  c.max_halfspace_tests = static_cast<long>(n_rows());
+  c.max_halfspace_tests = static_cast<long>(n_rows()) + (mirrored() ? 1 : 0);
   c.max_multiply_adds = c.max_halfspace_tests * static_cast<long>(p_) + c.law_multiply_adds;
   return c;
 }
@@ -387,6 +452,7 @@ EvaluationCost ExplicitController::tree_cost() const {
       }
     }
   }
+  if (mirrored()) ++c.max_halfspace_tests;
   c.max_multiply_adds = c.max_halfspace_tests * static_cast<long>(p_) + c.law_multiply_adds;
   return c;
 }
@@ -402,7 +468,7 @@ EvaluationCost ExplicitController::walk_cost() const {
 
 Footprint ExplicitController::footprint() const {
   Footprint f;
-  f.reals = static_cast<long>(E_.size() + e_.size() + law_.size());
+  f.reals = static_cast<long>(E_.size() + e_.size() + law_.size() + static_cast<std::size_t>(mirror_.size()));
   f.indices = static_cast<long>(start_.size());
   return f;
 }

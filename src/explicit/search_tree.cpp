@@ -354,6 +354,9 @@ private:
       rd.law_change.assign(rd.plane.size(), 0);
       for (std::size_t i = 0; i < rd.plane.size(); ++i) {
         if (rd.plane[i] < 0 || rd.boundary[i]) continue;
+        if (on_mirror(planes_[static_cast<std::size_t>(rd.plane[i])].a,
+                      planes_[static_cast<std::size_t>(rd.plane[i])].b))
+          continue;  // no parameter lies beyond it
         const int n = law_.neighbour(static_cast<int>(r), static_cast<Index>(i));
         if (n >= 0 && regions_[static_cast<std::size_t>(n)].law == rd.law) continue;
         const bool saturated = rd.limit >= 0 || (n >= 0 && regions_[static_cast<std::size_t>(n)].limit >= 0);
@@ -390,6 +393,17 @@ private:
         }
       }
     }
+  }
+
+  // Whether a'theta <= b (either orientation) is the boundary of a point-symmetric controller's half,
+  // which a mirrored parameter always satisfies.
+  bool on_mirror(const Vector& a, double b) const {
+    if (!law_.mirrored()) return false;
+    const double n = a.norm();
+    if (!(n > 0) || std::abs(b) > 1e-9 * n) return false;
+    const Vector u = a / n;
+    return (u - law_.mirror()).lpNorm<Eigen::Infinity>() <= 1e-9 ||
+           (u + law_.mirror()).lpNorm<Eigen::Infinity>() <= 1e-9;
   }
 
   bool soft(const Part& part) const { return !part.hard && regions_[static_cast<std::size_t>(part.region)].limit >= 0; }
@@ -460,7 +474,7 @@ private:
       const auto& rd = regions_[static_cast<std::size_t>(r)];
       bool in_box = true;
       for (Index j = 0; j < p_ && in_box; ++j) in_box = x(j) >= rd.lo(j) - 1e-7 && x(j) <= rd.hi(j) + 1e-7;
-      if (in_box && law_.contains(r, x.data())) return true;
+      if (in_box && law_.contains_stored(r, x.data())) return true;
     }
     return false;
   }
@@ -474,6 +488,7 @@ private:
       const Index rows = reg.E.rows();
       for (Index i = 0; i < rows; ++i) {
         if (law_.neighbour(r, i) >= 0 || rd.plane[static_cast<std::size_t>(i)] < 0) continue;
+        if (on_mirror(reg.E.row(i).transpose(), reg.e(i))) continue;  // always holds: theta is mirrored first
         // An interior point of facet i: maximise t with a_j'x + |a_j| t <= b_j (j != i), a_i'x = b_i.
         Matrix A = Matrix::Zero(rows + 2, p_ + 1);
         Vector b(rows + 2);

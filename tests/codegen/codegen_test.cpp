@@ -19,6 +19,7 @@
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/merge.hpp"
 #include "empc/explicit/solution_file.hpp"
+#include "empc/explicit/symmetry.hpp"
 #include "empc/mpc/mpc_problem.hpp"
 #include "support/random_mpqp.hpp"
 
@@ -602,6 +603,44 @@ explicit_::ExplicitController with_mpc_limits(const Problem& pr, int horizon) {
 // The FJ-3 tree with the MPC clamps (saturated regions left to the clamp): the generated code applies
 // the rate limits as the library does, in double and float. The path budget is below FJ-3's 41
 // tests, so the tree also has nodes on bisectors of two checks (TreeSettings::max_path_tests).
+// FJ-3 with the MPC clamps, halved by its point symmetry (explicit_::symmetric_half): the generated
+// code mirrors theta into the stored half, and agrees with the whole law (the original regions, not
+// the half) on 10^5 samples, double within 1e-9 and float within 1e-4; its tables are smaller.
+TEST_F(Compiled, Fj3PointSymmetricHalfDoubleAndFloat) {
+  const Problem& pr = fj(3);
+  const explicit_::ExplicitController whole = with_mpc_limits(pr, 3);
+  const explicit_::ExplicitController half = explicit_::symmetric_half(whole);
+  ASSERT_TRUE(half.mirrored());
+  const auto tree = explicit_::build_search_tree(half);
+  for (RealType real : {RealType::float64, RealType::float32}) {
+    const bool f = real == RealType::float32;
+    const std::string name = f ? "fj3_sym_f" : "fj3_sym_d";
+    CodegenOptions o;
+    o.prefix = "ctl_" + name;
+    o.real = real;
+    o.source = name;
+    const GeneratedCode code = generate_c(half, tree, o);
+    EXPECT_NE(code.header.find("_POINT_SYMMETRIC 1"), std::string::npos);
+    EXPECT_NE(code.source.find("_to_half(theta, half)"), std::string::npos);
+    const GeneratedCode plain = generate_c(whole, explicit_::build_search_tree(whole), o);
+    EXPECT_NE(plain.header.find("_POINT_SYMMETRIC 0"), std::string::npos);
+    EXPECT_LT(static_cast<double>(code.stats.table_bytes), 0.75 * static_cast<double>(plain.stats.table_bytes));
+    const auto thetas = samples(pr.solution, kSamples / 2, f ? 31 : 30);
+    const auto got = testing::compile_and_run(code, testing::temp_folder(name), thetas);
+    ASSERT_EQ(got.size(), thetas.size());
+    Comparison c;
+    check_with_library(whole, thetas, got, name, f ? 1e-4 : 1e-9, f, f ? 1e-4 : 0.0, c);
+    EXPECT_GT(c.found, 5000) << name;
+    EXPECT_GT(c.outside, 5000) << name;
+    if (f) {
+      EXPECT_LT(c.near_boundary, static_cast<long>(kSamples / 100));
+    }
+    std::cout << "[ symmetric ] " << name << ": " << code.stats.table_bytes << " B (whole law "
+              << plain.stats.table_bytes << " B), found " << c.found << ", outside " << c.outside << ", max |du| "
+              << c.max_du << "\n";
+  }
+}
+
 TEST_F(Compiled, Fj3TreeWithMpcLimitsDoubleAndFloat) {
   const Problem& pr = fj(3);
   const explicit_::ExplicitController law = with_mpc_limits(pr, 3);

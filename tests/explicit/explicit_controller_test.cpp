@@ -4,6 +4,7 @@
 // paths allocate nothing.
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/solution_file.hpp"
+#include "empc/explicit/symmetry.hpp"
 #include "empc/explicit/timing.hpp"
 
 #include <gtest/gtest.h>
@@ -553,12 +554,15 @@ TEST(ExplicitController, CostBoundsTheWork) {
 TEST(ExplicitController, OnlinePathsAllocateNothing) {
   if (!empc::testing::kAllocationCounting) GTEST_SKIP() << "allocation counting needs the plain allocator (not ASan's)";
   const Case& c = fj3();
+  // Also the half of the point-symmetric law with the MPC clamps (symmetry.hpp), which mirrors theta.
+  ExplicitController half = symmetric_half(fj3_limited());
+  half.build_tree();
   std::mt19937_64 rng(9);
   std::vector<Vector> thetas;
   for (int s = 0; s < 500; ++s) thetas.push_back(sample(rng, c.lo, c.hi));
   Vector u(1);
-  int region = -1;
-  long found = 0;
+  int region = -1, half_region = -1;
+  long found = 0, half_found = 0;
   g_allocations = 0;
   g_count_allocations = true;
   for (const auto& th : thetas) {
@@ -566,10 +570,14 @@ TEST(ExplicitController, OnlinePathsAllocateNothing) {
     found += c.law.evaluate_tree(th.data(), u.data()) == EvalStatus::found;
     found += c.law.evaluate_walk(th.data(), u.data(), region) == EvalStatus::found;
     found += c.law.evaluate(th, u) == EvalStatus::found;
+    half_found += half.evaluate(th.data(), u.data()) == EvalStatus::found;
+    half_found += half.evaluate_tree(th.data(), u.data()) == EvalStatus::found;
+    half_found += half.evaluate_walk(th.data(), u.data(), half_region) == EvalStatus::found;
   }
   g_count_allocations = false;
   EXPECT_EQ(g_allocations.load(), 0);
   EXPECT_GT(found, 0);
+  EXPECT_EQ(4 * half_found, 3 * found);  // the same parameters found
   // The counter works.
   g_count_allocations = true;
   void* volatile p = std::malloc(64);

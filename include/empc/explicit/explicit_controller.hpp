@@ -11,6 +11,11 @@
 // Optionally the law's output is clamped to [out_min, out_max] online (set_output_bounds). That is
 // exact for an MPC law whenever each region's stored law equals the original one after clamping,
 // which the merging with clipping (merge.hpp) guarantees.
+//
+// Optionally the controller is point symmetric (set_mirror, made by symmetric_half in symmetry.hpp):
+// its regions cover only the half c'theta <= 0 of an odd law u(-theta) = -u(theta), and every
+// function that takes a parameter first maps theta to -theta when c'theta > 0 (and negates the
+// output). Region indices then refer to the stored half.
 #include <functional>
 #include <vector>
 
@@ -81,9 +86,12 @@ public:
   /// Region holding theta by sequential search (first region whose rows hold within `tol_`), or -1.
   /// Allocates nothing.
   int locate_sequential(const double* theta) const;
-  /// Whether region r holds theta.
+  /// Whether region r holds theta (mirrored first when the controller is point symmetric).
   bool contains(int r, const double* theta) const;
-  /// Writes the law of region r at theta into out (n_output entries), clamped when output bounds are set.
+  /// Whether the stored rows of region r hold at theta, never mirrored (offline geometry).
+  bool contains_stored(int r, const double* theta) const { return contains_signed(r, theta, 1.0); }
+  /// Writes the law of region r at theta into out (n_output entries), clamped when output bounds are
+  /// set; for a point-symmetric controller, at -theta and negated when c'theta > 0.
   void apply_law(int r, const double* theta, double* out) const;
   /// locate_sequential + apply_law.
   EvalStatus evaluate(const double* theta, double* out) const;
@@ -129,15 +137,27 @@ public:
   const Vector& output_min() const { return out_min_; }
   const Vector& output_max() const { return out_max_; }
 
+  // ---- Point symmetry (see the file comment)
+  /// Declares the stored regions to be the half normal'theta <= 0 of an odd law (normal: p entries,
+  /// unit length); an empty vector removes it. Offline: does not check the regions (symmetric_half does).
+  void set_mirror(const Vector& normal);
+  bool mirrored() const { return mirror_.size() > 0; }
+  /// The mirror's unit normal c (empty when not point symmetric).
+  const Vector& mirror() const { return mirror_; }
+  /// -1 when theta is mirrored (c'theta > 0), else +1 (also when not point symmetric).
+  double mirror_sign(const double* theta) const;
+
   // ---- Cost and size
-  /// Worst case of the sequential search: all rows of all regions, plus the law.
+  /// Worst case of the sequential search: all rows of all regions, plus the law (a point-symmetric
+  /// controller adds its mirror test, one half-space test, to every cost).
   EvaluationCost sequential_cost() const;
   /// Worst case of the tree: max over root-leaf paths of its depth plus its leaf-check rows, plus the law.
   /// Without a tree: the sequential cost.
   EvaluationCost tree_cost() const;
   /// Worst case of the walk: max_walk_steps() steps over the largest region, then the tree's worst case.
   EvaluationCost walk_cost() const;
-  /// Region tables (E, e, laws, row starts; the neighbour table of the walk counts as indices).
+  /// Region tables (E, e, laws, row starts, the mirror's normal; the neighbour table of the walk counts
+  /// as indices).
   Footprint footprint() const;
   /// The tree tables (hyperplanes, offsets, nodes, leaf lists); empty without a tree.
   Footprint tree_footprint() const;
@@ -158,9 +178,17 @@ public:
   bool same_law(int a, int b) const;
 
 private:
-  int walk_fallback(const double* theta) const;
+  // The operations at sg * theta (sg = +-1: exact), the output of apply_law_signed negated with sg.
+  bool contains_signed(int r, const double* theta, double sg) const;
+  int locate_sequential_signed(const double* theta, double sg) const;
+  void apply_law_signed(int r, const double* theta, double sg, double* out) const;
+  int locate_tree_signed(const double* theta, double sg) const;
+  int locate_walk_signed(const double* theta, double sg, int start, int* steps = nullptr) const;
+  static void require_odd_clamps(bool clamp, const Vector& lo, const Vector& hi,
+                                 const std::vector<OutputLimit>& limits);
+  int walk_fallback(const double* theta, double sg) const;
   template <int P>
-  int locate_tree_fixed(const double* theta) const;
+  int locate_tree_fixed(const double* theta, double sg) const;
 
   Index p_ = 0, q_ = 0;
   double tol_ = 1e-9;
@@ -175,6 +203,8 @@ private:
   bool clamp_ = false;
   Vector out_min_, out_max_;
   std::vector<OutputLimit> limits_;
+
+  Vector mirror_;  // point symmetry: unit normal of the stored half's boundary (empty: none)
 
   bool has_tree_ = false;
   SearchTree tree_;
