@@ -13,12 +13,14 @@
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/merge.hpp"
 #include "empc/explicit/solution_file.hpp"
+#include "empc/explicit/symmetry.hpp"
 
 namespace empc::cli {
 namespace {
 
 struct CodegenCliOptions {
-  std::string solution, output, prefix = "empc_controller", real = "float", index = "auto", tree = "bst";
+  std::string solution, output, prefix = "empc_controller", real = "float", index = "auto", tree = "bst",
+                                symmetry = "auto";
   double tolerance = -1.0;
   int max_path_tests = explicit_::TreeSettings{}.max_path_tests;
   bool merge = false;
@@ -33,6 +35,8 @@ int run_codegen(const CodegenCliOptions& o) {
   opt.source = o.solution;
   require(o.tree == "bst" || o.tree == "sequential",
           fmt::format("--tree: expected bst or sequential, got '{}'", o.tree));
+  require(o.symmetry == "auto" || o.symmetry == "on" || o.symmetry == "off",
+          fmt::format("--symmetry: expected auto, on or off, got '{}'", o.symmetry));
   require(o.max_path_tests >= 0,
           fmt::format("--max-path-tests: expected 0 (off) or a positive count, got {}", o.max_path_tests));
   const explicit_::SolutionFile file = explicit_::load_solution(o.solution);
@@ -51,6 +55,19 @@ int run_codegen(const CodegenCliOptions& o) {
     }
     law = explicit_::merge_regions(law, ms);
   }
+  // Point symmetry (an odd law): store one half, mirror theta online.
+  std::string symmetry_note;
+  if (o.symmetry != "off") {
+    std::string why;
+    if (explicit_::is_point_symmetric(law, &why)) {
+      explicit_::SymmetryReport rep;
+      law = explicit_::symmetric_half(law, {}, &rep);
+      symmetry_note =
+          fmt::format(" (point symmetric: the half of {} regions, {} cut)", rep.regions_before, rep.cut_regions);
+    } else if (o.symmetry == "on") {
+      throw InputError(o.solution, "--symmetry", "the law is not point symmetric: " + why);
+    }
+  }
   bool tree_progress = false;
   explicit_::TreeSettings tree_settings;
   tree_settings.max_path_tests = o.max_path_tests;
@@ -64,11 +81,11 @@ int run_codegen(const CodegenCliOptions& o) {
   codegen::write_generated(o.output, code);
   const auto& s = code.stats;
   fmt::print(
-      "{}/{}.h, {}.c, CMakeLists.txt, main.c: {} regions{}, {} distinct laws, {} hyperplanes, tree depth {} "
+      "{}/{}.h, {}.c, CMakeLists.txt, main.c: {} regions{}{}, {} distinct laws, {} hyperplanes, tree depth {} "
       "({} nodes, {} leaves, at most {} regions per leaf), {} {} / {} index tables: {} bytes\n",
       o.output, code.prefix, code.prefix, s.n_regions,
-      o.merge ? fmt::format(" (merged from {})", regions_before) : std::string(), s.n_laws, s.n_hyperplanes,
-      s.tree_depth, s.n_nodes, s.n_leaves, s.max_leaf_regions, codegen::to_string(opt.real), "reals",
+      o.merge ? fmt::format(" (merged from {})", regions_before) : std::string(), symmetry_note, s.n_laws,
+      s.n_hyperplanes, s.tree_depth, s.n_nodes, s.n_leaves, s.max_leaf_regions, codegen::to_string(opt.real), "reals",
       codegen::to_string(opt.index), s.table_bytes);
   return 0;
 }
@@ -90,6 +107,10 @@ const Command codegen_command(60, [](CLI::App& app, CLI::App*& sub) -> Runner {
                   "Split the checks of tree leaves whose path makes more half-space tests than this (0: off)")
       ->capture_default_str();
   sub->add_flag("--merge", o->merge, "Merge regions with equal (clamped) laws first");
+  sub->add_option("--symmetry", o->symmetry,
+                  "Point symmetry u(-theta) = -u(theta): auto (store one half when the law has it), on (required), "
+                  "off")
+      ->capture_default_str();
   return [o] { return run_codegen(*o); };
 });
 

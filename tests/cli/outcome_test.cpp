@@ -6,6 +6,8 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -121,6 +123,46 @@ TEST(Outcome, EvalOutsideTheFeasibleSetPrintsInfeasible) {
 // `empc bench --json`: the three point-location methods agree on every sample, and the figures are
 // there and consistent: the costliest timed path is at most the stated worst case, every timing has
 // its samples, medians are positive and below the maxima.
+// empc codegen stores one half of a point-symmetric law by default (the double integrator with
+// symmetric bounds is odd), the whole law with --symmetry off or when the law is not odd (an
+// asymmetric input bound), and refuses --symmetry on then, writing nothing.
+TEST(Outcome, CodegenUsesThePointSymmetryWhereTheLawHasIt) {
+  const auto sol = scratch_dir() / "codegen_sym.solution";
+  ASSERT_EQ(run_cli({"solve", bad_file("base.toml"), "-o", sol.string()}).status, 0);
+  const auto read = [](const std::filesystem::path& f) {
+    std::ifstream in(f);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const auto dir = scratch_dir() / "codegen_sym";
+  CliResult r = run_cli({"codegen", sol.string(), "-o", dir.string()});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("point symmetric"), std::string::npos) << r.out;
+  EXPECT_NE(read(dir / "empc_controller.h").find("EMPC_CONTROLLER_POINT_SYMMETRIC 1"), std::string::npos);
+  const auto off = scratch_dir() / "codegen_sym_off";
+  r = run_cli({"codegen", sol.string(), "-o", off.string(), "--symmetry", "off"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out.find("point symmetric"), std::string::npos) << r.out;
+  EXPECT_NE(read(off / "empc_controller.h").find("EMPC_CONTROLLER_POINT_SYMMETRIC 0"), std::string::npos);
+
+  const auto lop = scratch_dir() / "codegen_lopsided.solution";
+  ASSERT_EQ(run_cli({"solve", bad_file("base.toml"), "--set", "mpc.u_min=-0.5", "-o", lop.string()}).status, 0);
+  const auto dir2 = scratch_dir() / "codegen_lopsided";
+  r = run_cli({"codegen", lop.string(), "-o", dir2.string()});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(read(dir2 / "empc_controller.h").find("EMPC_CONTROLLER_POINT_SYMMETRIC 0"), std::string::npos);
+  const auto dir3 = scratch_dir() / "codegen_lopsided_on";
+  r = run_cli({"codegen", lop.string(), "-o", dir3.string(), "--symmetry", "on"});
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("--symmetry"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("not point symmetric"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(lop.string()), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir3));
+  r = run_cli({"codegen", sol.string(), "-o", dir3.string(), "--symmetry", "sideways"});
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("sideways"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir3));
+}
+
 TEST(Outcome, BenchReportsAgreementCostsAndTimings) {
   const auto sol = scratch_dir() / "bench.solution";
   ASSERT_EQ(run_cli({"solve", bad_file("base.toml"), "-o", sol.string()}).status, 0);

@@ -731,17 +731,22 @@ TEST(CortexM4, FlexibleJointFloatControllersFitInFlash) {
   };
   std::vector<Located> cases = {
       {{"fj4", &fj(4), false}, false}, {{"fj5", &fj(5), false}, false}, {{"fj3_tree", &fj(3), false}, true}};
+  cases.push_back({{"fj3_tree_sym", &fj(3), false}, true});
   if (std::getenv("EMPC_CODEGEN_ARM_TREE") != nullptr) {
     cases.push_back({{"fj4_tree", &fj(4), false}, true});
     cases.push_back({{"fj5_tree", &fj(5), false}, true});
+    cases.push_back({{"fj4_tree_sym", &fj(4), false}, true});
+    cases.push_back({{"fj5_tree_sym", &fj(5), false}, true});
   }
   for (const auto& k : cases) {
     // Trees with the MPC clamps installed, as empc codegen does.
     const int horizon = k.name[2] - '0';
-    const explicit_::ExplicitController law =
-        k.merge
-            ? merged_clipped(*k.problem)
-            : (k.tree ? with_mpc_limits(*k.problem, horizon) : explicit_::ExplicitController(k.problem->solution, 1));
+    // "_sym": halved by the point symmetry (explicit_::symmetric_half), as empc codegen does by default.
+    const bool sym = k.name.size() > 4 && k.name.compare(k.name.size() - 4, 4, "_sym") == 0;
+    explicit_::ExplicitController law = k.merge ? merged_clipped(*k.problem)
+                                                : (k.tree ? with_mpc_limits(*k.problem, horizon)
+                                                          : explicit_::ExplicitController(k.problem->solution, 1));
+    if (sym) law = explicit_::symmetric_half(law);
     const auto tree = k.tree ? explicit_::build_search_tree(law) : sequential_tree(law.n_regions(), law.n_parameter());
     CodegenOptions o;
     o.prefix = "m4_" + k.name;
