@@ -18,6 +18,7 @@
 #include "empc/core/error.hpp"
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/solution_file.hpp"
+#include "empc/explicit/symmetry.hpp"
 #include "empc/explicit/timing.hpp"
 
 namespace empc::cli {
@@ -30,6 +31,7 @@ struct BenchOptions {
   long samples = 20000;
   unsigned seed = 1;
   int max_path_tests = explicit_::TreeSettings{}.max_path_tests;
+  std::string symmetry = "off";
   bool json = false;
 };
 
@@ -46,9 +48,22 @@ int run_bench(const BenchOptions& o) {
   if (o.samples < 1) throw Error(fmt::format("--samples: expected a positive count, got {}", o.samples));
   if (o.max_path_tests < 0)
     throw Error(fmt::format("--max-path-tests: expected 0 (off) or a positive count, got {}", o.max_path_tests));
+  if (o.symmetry != "auto" && o.symmetry != "on" && o.symmetry != "off")
+    throw Error(fmt::format("--symmetry: expected auto, on or off, got '{}'", o.symmetry));
   const explicit_::SolutionFile file = explicit_::load_solution(o.path);
   explicit_::ExplicitController law(file.solution, file.n_output);
   explicit_::install_mpc_limits(file, law);  // exact clamps: smaller trees
+  // The whole law: the reference of the mismatch count when the benchmark runs on a symmetric half.
+  const explicit_::ExplicitController whole = law;
+  bool symmetric = false;
+  if (o.symmetry != "off") {
+    std::string why;
+    symmetric = explicit_::is_point_symmetric(law, &why);
+    if (symmetric)
+      law = explicit_::symmetric_half(law);
+    else if (o.symmetry == "on")
+      throw InputError(o.path, "--symmetry", "the law is not point symmetric: " + why);
+  }
   const auto t0 = std::chrono::steady_clock::now();
   bool tree_progress = false;
   explicit_::TreeSettings tree_settings;
@@ -74,7 +89,7 @@ int run_bench(const BenchOptions& o) {
   // A random walk through the feasible set (steps of 3% of the box), as a closed loop would move.
   Vector th = Vector::Zero(p);
   for (const auto& x : iid)
-    if (law.locate_sequential(x.data()) >= 0) {
+    if (whole.locate_sequential(x.data()) >= 0) {
       th = x;
       break;
     }
@@ -83,22 +98,23 @@ int run_bench(const BenchOptions& o) {
     for (Index j = 0; j < p; ++j)
       next(j) =
           std::clamp(th(j) + 0.03 * (hi(j) - lo(j)) * std::uniform_real_distribution<double>(-1, 1)(rng), lo(j), hi(j));
-    if (law.locate_sequential(next.data()) < 0) continue;
+    if (whole.locate_sequential(next.data()) < 0) continue;
     th = next;
     trajectory.push_back(th);
   }
 
   long outside = 0, mismatches = 0;
-  std::vector<double> a(static_cast<std::size_t>(law.n_output())), b(a.size()), c(a.size());
+  std::vector<double> a(static_cast<std::size_t>(law.n_output())), b(a.size()), c(a.size()), w(a.size());
   for (const auto& x : iid) {
     int region = -1;
     const auto s1 = law.evaluate(x.data(), a.data()), s2 = law.evaluate_tree(x.data(), b.data()),
-               s3 = law.evaluate_walk(x.data(), c.data(), region);
+               s3 = law.evaluate_walk(x.data(), c.data(), region), s4 = whole.evaluate(x.data(), w.data());
     outside += s1 == explicit_::EvalStatus::outside;
-    bool same = s1 == s2 && s1 == s3;
+    bool same = s1 == s2 && s1 == s3 && s1 == s4;
     if (same && s1 == explicit_::EvalStatus::found)
       for (std::size_t i = 0; i < a.size(); ++i)
-        same = same && std::abs(a[i] - b[i]) <= 1e-12 && std::abs(a[i] - c[i]) <= 1e-12;
+        same =
+            same && std::abs(a[i] - b[i]) <= 1e-12 && std::abs(a[i] - c[i]) <= 1e-12 && std::abs(a[i] - w[i]) <= 1e-9;
     mismatches += same ? 0 : 1;
   }
 
@@ -128,6 +144,8 @@ int run_bench(const BenchOptions& o) {
   const explicit_::Footprint fr = law.footprint(), ft = law.tree_footprint();
   json j{{"solution", o.path},
          {"regions", law.n_regions()},
+         {"point_symmetric", symmetric},
+         {"regions_whole", whole.n_regions()},
          {"parameters", p},
          {"outputs", law.n_output()},
          {"tree",
@@ -159,7 +177,9 @@ int run_bench(const BenchOptions& o) {
     std::cout << j.dump(2) << "\n";
     return mismatches == 0 ? 0 : 1;
   }
-  std::cout << fmt::format("{}: {} regions, {} parameters, {} outputs\n", o.path, law.n_regions(), p, law.n_output());
+  std::cout << fmt::format("{}: {} regions{}, {} parameters, {} outputs\n", o.path, law.n_regions(),
+                           symmetric ? fmt::format(" (point-symmetric half of {})", whole.n_regions()) : std::string(),
+                           p, law.n_output());
   std::cout << fmt::format("tree: depth {}, {} nodes, {} leaves, {} hyperplanes, built in {:.2f} s\n",
                            law.tree_cost().depth, t.n_nodes(), t.n_leaves(), t.hyperplanes.rows(), tree_seconds);
   for (const auto& [name, c] : {std::pair{"sequential", law.sequential_cost()}, std::pair{"tree", law.tree_cost()},
@@ -194,6 +214,10 @@ const Command bench_command(70, [](CLI::App& app, CLI::App*& sub) -> Runner {
   sub->add_option("--seed", o->seed, "Seed of the random parameters (default 1)");
   sub->add_option("--max-path-tests", o->max_path_tests,
                   "Split the checks of tree leaves whose path makes more half-space tests than this (0: off)")
+      ->capture_default_str();
+  sub->add_option("--symmetry", o->symmetry,
+                  "Benchmark one half of a point-symmetric law, as empc codegen emits it: auto (when the law is odd), "
+                  "on (required), off")
       ->capture_default_str();
   sub->add_flag("--json", o->json, "Print one JSON object");
   return [o] { return run_bench(*o); };

@@ -11,6 +11,7 @@
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/merge.hpp"
 #include "empc/explicit/solution_file.hpp"
+#include "empc/explicit/symmetry.hpp"
 #include "empc/mpc/mpc_problem.hpp"
 #include "empc/mpqp/mpqp_solver.hpp"
 
@@ -277,7 +278,44 @@ void bind_explicit(py::module_& m) {
             const Footprint f = c.footprint(), t = c.tree_footprint();
             return as_float ? f.bytes_float() + t.bytes_float() : f.bytes_double() + t.bytes_double();
           },
-          py::arg("as_float") = false, "Bytes of the region (and tree) tables.");
+          py::arg("as_float") = false, "Bytes of the region (and tree) tables.")
+      .def_property_readonly(
+          "mirror", [](const ExplicitController& c) { return c.mirror(); },
+          "Unit normal c of a point-symmetric half (regions in c'theta <= 0), empty otherwise.");
+
+  m.def(
+      "is_point_symmetric",
+      [](const ExplicitController& law) {
+        std::string why;
+        bool ok = false;
+        {
+          py::gil_scoped_release release;
+          ok = is_point_symmetric(law, &why);
+        }
+        return py::make_tuple(ok, why);
+      },
+      py::arg("law"), "Whether the law is odd, u(-theta) = -u(theta), region by region: (bool, reason if not).");
+  m.def(
+      "symmetric_half",
+      [](const ExplicitController& law) {
+        SymmetryReport rep;
+        ExplicitController half;
+        {
+          py::gil_scoped_release release;
+          half = symmetric_half(law, {}, &rep);
+        }
+        py::dict d;
+        d["regions_before"] = rep.regions_before;
+        d["regions_after"] = rep.regions_after;
+        d["cut_regions"] = rep.cut_regions;
+        d["normal"] = rep.normal;
+        d["lps"] = rep.lps;
+        d["seconds"] = rep.seconds;
+        return py::make_tuple(std::move(half), d);
+      },
+      py::arg("law"),
+      "One half of a point-symmetric law, which mirrors theta online and answers like the whole law: "
+      "(half, report). Raises empc.Error when the law is not point symmetric.");
 
   m.def(
       "merge_regions",

@@ -157,3 +157,30 @@ def test_codegen_writes_a_controller(tmp_path, fj3):
     assert len(paths) == 4 and all((tmp_path / "gen" / p).stat().st_size > 0 for p in paths)
     with pytest.raises(empc.Error, match="real|float|double"):
         empc.generate_c(law, real="quad")
+
+
+def test_point_symmetric_half_answers_like_the_whole_law(fj3):
+    cm, sol = fj3
+    law = empc.ExplicitController(sol, cm.nu)
+    ok, why = empc.is_point_symmetric(law)
+    assert ok, why
+    half, rep = empc.symmetric_half(law)
+    assert rep["regions_before"] == len(sol.regions) and rep["regions_after"] < len(sol.regions)
+    assert rep["cut_regions"] > 0 and abs(np.linalg.norm(half.mirror) - 1.0) < 1e-12
+    assert law.mirror.size == 0
+    half.build_tree()
+    bound = np.array([0.9, 0.65, 60.0, 50.0, 1.7, 0.9])
+    thetas = np.random.default_rng(4).uniform(-bound, bound, size=(5000, 6))
+    r_whole, u_whole = law.evaluate_many(thetas, "sequential")
+    for method in ("sequential", "tree"):
+        r_half, u_half = half.evaluate_many(thetas, method)
+        inside = r_whole >= 0
+        assert np.array_equal(inside, r_half >= 0)
+        assert inside.sum() > 500 and (~inside).sum() > 500
+        assert np.max(np.abs(u_half[inside] - u_whole[inside])) <= 1e-9
+    # Asymmetric clamps: not odd, and symmetric_half says so.
+    law.set_output_bounds(np.array([-1.0]), np.array([1.65]))
+    ok, why = empc.is_point_symmetric(law)
+    assert not ok and "bounds" in why
+    with pytest.raises(empc.Error, match="not point symmetric"):
+        empc.symmetric_half(law)

@@ -186,6 +186,16 @@ TEST(Outcome, BenchReportsAgreementCostsAndTimings) {
     EXPECT_GT(t["median_ns"].get<double>(), 0.0) << name;
     EXPECT_LE(t["median_ns"].get<double>(), t["max_ns"].get<double>()) << name;
   }
+  EXPECT_FALSE(j["point_symmetric"].get<bool>());
+  // The point-symmetric half (as empc codegen emits it), checked against the whole law.
+  const CliResult h = run_cli({"bench", sol.string(), "--json", "--samples", "3000", "--symmetry", "on"});
+  ASSERT_EQ(h.status, 0) << h.err;
+  const nlohmann::json k = parse_json(h);
+  EXPECT_TRUE(k["point_symmetric"].get<bool>());
+  EXPECT_EQ(k["regions_whole"], j["regions"]);
+  EXPECT_LT(k["regions"].get<long>(), j["regions"].get<long>());
+  EXPECT_EQ(k["samples"]["mismatches"], 0);
+  EXPECT_EQ(k["samples"]["iid_outside"], j["samples"]["iid_outside"]);
 }
 
 TEST(Outcome, UnboundedRegionOfInterestIsAllowed) {
