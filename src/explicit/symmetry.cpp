@@ -34,21 +34,27 @@ public:
 
   long lps() const { return lps_; }
 
-  // Fills the geometry; false (with reason_) when a region has no interior.
-  bool prepare() {
-    const int R = static_cast<int>(law_.n_regions());
-    geo_.resize(static_cast<std::size_t>(R));
-    for (int r = 0; r < R; ++r) {
+  // The rows, law and Chebyshev centre of region r (one LP, on first use); false (with reason_) when
+  // the region has no interior.
+  bool centre(int r) {
+    RegionGeometry& g = geo_[static_cast<std::size_t>(r)];
+    if (g.center.size() > 0) return true;
+    const qp::ChebyshevBall ball = qp::chebyshev_ball(g.region.E, g.region.e);
+    ++lps_;
+    if (ball.status != qp::LpStatus::optimal || !(ball.radius > 0)) {
+      reason_ = fmt::format("region {} has no interior point", r);
+      return false;
+    }
+    g.center = ball.center;
+    g.radius = ball.radius;
+    return true;
+  }
+
+  // The bounding boxes (2 p LPs per region), needed only once the law is known to be symmetric.
+  bool boxes() {
+    for (int r = 0; r < static_cast<int>(geo_.size()); ++r) {
+      if (!centre(r)) return false;
       RegionGeometry& g = geo_[static_cast<std::size_t>(r)];
-      g.region = law_.region(r);
-      const qp::ChebyshevBall ball = qp::chebyshev_ball(g.region.E, g.region.e);
-      ++lps_;
-      if (ball.status != qp::LpStatus::optimal || !(ball.radius > 0)) {
-        reason_ = fmt::format("region {} has no interior point", r);
-        return false;
-      }
-      g.center = ball.center;
-      g.radius = ball.radius;
       g.lo = g.center;
       g.hi = g.center;
       for (Index j = 0; j < p_; ++j)
@@ -85,9 +91,11 @@ public:
                             o.a == limits[k].a);
       if (!paired) return fail(fmt::format("output limit {} has no mirror image (same a, -b, other side)", k));
     }
-    if (!prepare()) return false;
-    // Candidates by the constant term of the first output, which the mirror image negates.
+    // Candidates by the constant term of the first output, which the mirror image negates (laws
+    // first: a law that is not odd fails at once, before any LP).
     const int R = static_cast<int>(law_.n_regions());
+    geo_.resize(static_cast<std::size_t>(R));
+    for (int r = 0; r < R; ++r) geo_[static_cast<std::size_t>(r)].region = law_.region(r);
     std::vector<int> order(static_cast<std::size_t>(R));
     std::iota(order.begin(), order.end(), 0);
     auto k0 = [&](int r) { return geo_[static_cast<std::size_t>(r)].region.k(0); };
@@ -99,8 +107,12 @@ public:
       const double slack = s_.tolerance * (1.0 + std::abs(target));
       auto it = std::lower_bound(keys.begin(), keys.end(), target - slack);
       bool found = false;
-      for (; it != keys.end() && *it <= target + slack && !found; ++it)
-        found = mirror_of(r, order[static_cast<std::size_t>(it - keys.begin())]);
+      for (; it != keys.end() && *it <= target + slack && !found; ++it) {
+        const int s = order[static_cast<std::size_t>(it - keys.begin())];
+        if (!same_law_mirrored(r, s)) continue;
+        if (!centre(r)) return false;
+        found = mirror_of(r, s);
+      }
       if (!found)
         return fail(
             fmt::format("region {} has no mirror image: no region holds -theta for its centre theta with "
@@ -110,16 +122,23 @@ public:
     return true;
   }
 
-  // Whether region s is the mirror image of region r.
+  // Whether region s has the mirrored law of region r: the same K, the opposite k.
+  bool same_law_mirrored(int r, int s) const {
+    const PwaRegion& a = geo_[static_cast<std::size_t>(r)].region;
+    const PwaRegion& b = geo_[static_cast<std::size_t>(s)].region;
+    for (Index i = 0; i < a.K.rows(); ++i) {
+      if (!close(a.k(i), -b.k(i), s_.tolerance)) return false;
+      for (Index j = 0; j < p_; ++j)
+        if (!close(a.K(i, j), b.K(i, j), s_.tolerance)) return false;
+    }
+    return true;
+  }
+
+  // Whether region s (with the mirrored law) is the mirror image of region r (its centre known).
   bool mirror_of(int r, int s) const {
     const RegionGeometry& a = geo_[static_cast<std::size_t>(r)];
     const RegionGeometry& b = geo_[static_cast<std::size_t>(s)];
     const double tol = s_.tolerance;
-    for (Index i = 0; i < a.region.K.rows(); ++i) {
-      if (!close(a.region.k(i), -b.region.k(i), tol)) return false;
-      for (Index j = 0; j < p_; ++j)
-        if (!close(a.region.K(i, j), b.region.K(i, j), tol)) return false;
-    }
     const Vector m = -a.center;
     if (!law_.contains_stored(s, m.data())) return false;
     if (a.region.E.rows() != b.region.E.rows()) return false;
@@ -315,6 +334,7 @@ ExplicitController symmetric_half(const ExplicitController& law, const SymmetryS
   if (!sym.check()) throw Error("symmetric_half: the law is not point symmetric: " + sym.reason());
   SymmetryReport rep;
   rep.regions_before = static_cast<long>(law.n_regions());
+  if (!sym.boxes()) throw Error("symmetric_half: " + sym.reason());
   const Vector c = sym.choose();
   if (c.size() == 0)
     throw Error("symmetric_half: every candidate boundary passes within a sliver of some region (none is used)");
