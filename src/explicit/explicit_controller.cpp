@@ -1,5 +1,7 @@
 #include "empc/explicit/explicit_controller.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <utility>
@@ -100,6 +102,7 @@ void ExplicitController::set_mirror(const Vector& normal) {
     return;
   }
   check_size(normal, p_, "set_mirror: normal");
+  require(p_ <= kMaxMirroredParameters, fmt::format("set_mirror: at most {} parameters", kMaxMirroredParameters));
   require(normal.allFinite() && std::abs(normal.norm() - 1.0) <= 1e-12, "set_mirror: the normal must have unit length");
   require_odd_clamps(clamp_, out_min_, out_max_, limits_);
   mirror_ = normal;
@@ -122,62 +125,86 @@ void ExplicitController::require_odd_clamps(bool clamp, const Vector& lo, const 
   }
 }
 
-bool ExplicitController::contains_signed(int r, const double* theta, double sg) const {
+bool ExplicitController::contains_stored(int r, const double* theta) const {
   const auto ru = static_cast<std::size_t>(r);
   for (Index i = start_[ru]; i < start_[ru + 1]; ++i) {
     const double* row = E_.data() + i * p_;
     double s = 0;
     for (Index j = 0; j < p_; ++j) s += row[j] * theta[j];
-    if (!(sg * s <= e_[static_cast<std::size_t>(i)] + tol_)) return false;  // NaN: not inside
+    if (!(s <= e_[static_cast<std::size_t>(i)] + tol_)) return false;  // NaN: not inside
   }
   return true;
 }
 
-bool ExplicitController::contains(int r, const double* theta) const {
-  return contains_signed(r, theta, mirror_sign(theta));
-}
-
-int ExplicitController::locate_sequential_signed(const double* theta, double sg) const {
+int ExplicitController::locate_sequential_raw(const double* theta) const {
   const Index regions = n_regions();
   for (Index r = 0; r < regions; ++r)
-    if (contains_signed(static_cast<int>(r), theta, sg)) return static_cast<int>(r);
+    if (contains_stored(static_cast<int>(r), theta)) return static_cast<int>(r);
   return -1;
 }
 
-int ExplicitController::locate_sequential(const double* theta) const {
-  return locate_sequential_signed(theta, mirror_sign(theta));
-}
-
-// The law at sg theta, clamped and limited there, times sg: for sg = -1 the odd law's value at theta.
-// The sums run in the same order as without the sign (and as the generated C code).
-void ExplicitController::apply_law_signed(int r, const double* theta, double sg, double* out) const {
+void ExplicitController::apply_law_raw(int r, const double* theta, double* out) const {
   const double* law = law_.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(q_ * (p_ + 1));
   for (Index i = 0; i < q_; ++i) {
     const double* row = law + i * (p_ + 1);
     double s = row[p_];
-    for (Index j = 0; j < p_; ++j) s += row[j] * (sg * theta[j]);  // sg * theta is exact
+    for (Index j = 0; j < p_; ++j) s += row[j] * theta[j];
     if (clamp_) s = std::clamp(s, out_min_(i), out_max_(i));
     out[i] = s;
   }
   for (const OutputLimit& lim : limits_) {
     double v = lim.b;
-    for (Index j = 0; j < p_; ++j) v += lim.a(j) * (sg * theta[j]);
+    for (Index j = 0; j < p_; ++j) v += lim.a(j) * theta[j];
     double& s = out[lim.output];
     if (lim.upper ? s > v : s < v) s = v;
   }
-  if (sg < 0)
+}
+
+// The parameter in the stored half: theta itself, or -theta (written into buf, flip set) when the
+// controller is point symmetric and mirror'theta > 0. The raw functions below then run unchanged.
+const double* ExplicitController::to_half(const double* theta, double* buf, bool& flip) const {
+  flip = false;
+  if (mirror_.size() == 0) return theta;
+  double s = 0;
+  for (Index j = 0; j < p_; ++j) s += mirror_(j) * theta[j];
+  if (!(s > 0)) return theta;  // NaN: not mirrored (and then in no region)
+  flip = true;
+  for (Index j = 0; j < p_; ++j) buf[j] = -theta[j];
+  return buf;
+}
+
+void ExplicitController::negate_if(bool flip, double* out) const {
+  if (flip)
     for (Index i = 0; i < q_; ++i) out[i] = -out[i];
 }
 
+bool ExplicitController::contains(int r, const double* theta) const {
+  double buf[kMaxMirroredParameters];
+  bool flip = false;
+  return contains_stored(r, to_half(theta, buf, flip));
+}
+
+int ExplicitController::locate_sequential(const double* theta) const {
+  double buf[kMaxMirroredParameters];
+  bool flip = false;
+  return locate_sequential_raw(to_half(theta, buf, flip));
+}
+
 void ExplicitController::apply_law(int r, const double* theta, double* out) const {
-  apply_law_signed(r, theta, mirror_sign(theta), out);
+  double buf[kMaxMirroredParameters];
+  bool flip = false;
+  apply_law_raw(r, to_half(theta, buf, flip), out);
+  negate_if(flip, out);
 }
 
 EvalStatus ExplicitController::evaluate(const double* theta, double* out) const {
-  const double sg = mirror_sign(theta);
-  const int r = locate_sequential_signed(theta, sg);
+  double buf[kMaxMirroredParameters];
+  bool flip = false;
+  const double* x = to_half(theta, buf, flip);
+  const int r = locate_sequential_raw(x);
   if (r < 0) return EvalStatus::outside;
-  apply_law_signed(r, theta, sg, out);
+  apply_law_raw(r, x, out);
+  negate_if(flip, out);
   return EvalStatus::found;
 }
 
@@ -268,7 +295,7 @@ void ExplicitController::build_tree(const TreeSettings& settings) {
 // The tree walk with the number of parameters a compile-time constant (P > 0: unrolled dot
 // products, the same sums in the same order) or read at run time (P = 0).
 template <int P>
-int ExplicitController::locate_tree_fixed(const double* theta, double sg) const {
+int ExplicitController::locate_tree_fixed(const double* theta) const {
   const Index p = P > 0 ? P : p_;
   const auto w = static_cast<std::size_t>(p + 1);
   int leaf = tree_.single_leaf;
@@ -279,7 +306,7 @@ int ExplicitController::locate_tree_fixed(const double* theta, double sg) const 
       const double* plane = tree_planes_.data() + static_cast<std::size_t>(nd[0]) * w;
       double s = 0;
       for (Index j = 0; j < p; ++j) s += plane[j] * theta[j];
-      const int child = sg * s <= plane[p] ? nd[1] : nd[2];  // sg * s: the sum at sg * theta, exactly
+      const int child = s <= plane[p] ? nd[1] : nd[2];
       if (child < 0) {
         leaf = -(child + 1);
         break;
@@ -294,7 +321,6 @@ int ExplicitController::locate_tree_fixed(const double* theta, double sg) const 
       const double* plane = tree_planes_.data() + static_cast<std::size_t>(code >> 1) * w;
       double s = 0;
       for (Index j = 0; j < p; ++j) s += plane[j] * theta[j];
-      s *= sg;
       const bool holds = (code & 1) ? s >= plane[p] - tol_ : s <= plane[p] + tol_;
       if (!holds) return -1;  // NaN: not inside
     }
@@ -306,33 +332,40 @@ int ExplicitController::locate_tree_fixed(const double* theta, double sg) const 
   }
   for (int i = leaf_start_[lu]; i < leaf_start_[lu + 1]; ++i) {
     const int r = leaf_list_[static_cast<std::size_t>(i)];
-    if (contains_signed(r, theta, sg)) return r;
+    if (contains_stored(r, theta)) return r;
   }
   return -1;
 }
 
-int ExplicitController::locate_tree(const double* theta) const { return locate_tree_signed(theta, mirror_sign(theta)); }
+int ExplicitController::locate_tree(const double* theta) const {
+  double buf[kMaxMirroredParameters];
+  bool flip = false;
+  return locate_tree_raw(to_half(theta, buf, flip));
+}
 
-int ExplicitController::locate_tree_signed(const double* theta, double sg) const {
-  if (!has_tree_) return locate_sequential_signed(theta, sg);
+int ExplicitController::locate_tree_raw(const double* theta) const {
+  if (!has_tree_) return locate_sequential_raw(theta);
   switch (p_) {
-    case 1: return locate_tree_fixed<1>(theta, sg);
-    case 2: return locate_tree_fixed<2>(theta, sg);
-    case 3: return locate_tree_fixed<3>(theta, sg);
-    case 4: return locate_tree_fixed<4>(theta, sg);
-    case 5: return locate_tree_fixed<5>(theta, sg);
-    case 6: return locate_tree_fixed<6>(theta, sg);
-    case 7: return locate_tree_fixed<7>(theta, sg);
-    case 8: return locate_tree_fixed<8>(theta, sg);
-    default: return locate_tree_fixed<0>(theta, sg);
+    case 1: return locate_tree_fixed<1>(theta);
+    case 2: return locate_tree_fixed<2>(theta);
+    case 3: return locate_tree_fixed<3>(theta);
+    case 4: return locate_tree_fixed<4>(theta);
+    case 5: return locate_tree_fixed<5>(theta);
+    case 6: return locate_tree_fixed<6>(theta);
+    case 7: return locate_tree_fixed<7>(theta);
+    case 8: return locate_tree_fixed<8>(theta);
+    default: return locate_tree_fixed<0>(theta);
   }
 }
 
 EvalStatus ExplicitController::evaluate_tree(const double* theta, double* out) const {
-  const double sg = mirror_sign(theta);
-  const int r = locate_tree_signed(theta, sg);
+  double buf[kMaxMirroredParameters];
+  bool flip = false;
+  const double* x = to_half(theta, buf, flip);
+  const int r = locate_tree_raw(x);
   if (r < 0) return EvalStatus::outside;
-  apply_law_signed(r, theta, sg, out);
+  apply_law_raw(r, x, out);
+  negate_if(flip, out);
   return EvalStatus::found;
 }
 
@@ -348,15 +381,19 @@ int ExplicitController::neighbour(int r, Index row) const {
   return neigh_[static_cast<std::size_t>(start_[static_cast<std::size_t>(r)] + row)];
 }
 
-int ExplicitController::walk_fallback(const double* theta, double sg) const { return locate_tree_signed(theta, sg); }
-
-int ExplicitController::locate_walk(const double* theta, int start, int* steps) const {
-  return locate_walk_signed(theta, mirror_sign(theta), start, steps);
+int ExplicitController::walk_fallback(const double* theta) const {
+  return has_tree_ ? locate_tree_raw(theta) : locate_sequential_raw(theta);
 }
 
-int ExplicitController::locate_walk_signed(const double* theta, double sg, int start, int* steps) const {
+int ExplicitController::locate_walk(const double* theta, int start, int* steps) const {
+  double buf[kMaxMirroredParameters];
+  bool flip = false;
+  return locate_walk_raw(to_half(theta, buf, flip), start, steps);
+}
+
+int ExplicitController::locate_walk_raw(const double* theta, int start, int* steps) const {
   if (steps) *steps = -1;
-  if (start < 0 || start >= n_regions()) return walk_fallback(theta, sg);
+  if (start < 0 || start >= n_regions()) return walk_fallback(theta);
   int r = start, prev = -1;
   for (int step = 0; step <= max_walk_steps_; ++step) {
     const auto ru = static_cast<std::size_t>(r);
@@ -365,7 +402,7 @@ int ExplicitController::locate_walk_signed(const double* theta, double sg, int s
     for (Index i = start_[ru]; i < start_[ru + 1]; ++i) {
       const double* row = E_.data() + i * p_;
       double s = -e_[static_cast<std::size_t>(i)];
-      for (Index j = 0; j < p_; ++j) s += row[j] * (sg * theta[j]);
+      for (Index j = 0; j < p_; ++j) s += row[j] * theta[j];
       if (s > worst) {
         worst = s;
         worst_row = i;
@@ -380,14 +417,17 @@ int ExplicitController::locate_walk_signed(const double* theta, double sg, int s
     prev = r;
     r = next;
   }
-  return walk_fallback(theta, sg);
+  return walk_fallback(theta);
 }
 
 EvalStatus ExplicitController::evaluate_walk(const double* theta, double* out, int& region) const {
-  const double sg = mirror_sign(theta);
-  region = locate_walk_signed(theta, sg, region);
+  double buf[kMaxMirroredParameters];
+  bool flip = false;
+  const double* x = to_half(theta, buf, flip);
+  region = locate_walk_raw(x, region);
   if (region < 0) return EvalStatus::outside;
-  apply_law_signed(region, theta, sg, out);
+  apply_law_raw(region, x, out);
+  negate_if(flip, out);
   return EvalStatus::found;
 }
 

@@ -89,7 +89,7 @@ public:
   /// Whether region r holds theta (mirrored first when the controller is point symmetric).
   bool contains(int r, const double* theta) const;
   /// Whether the stored rows of region r hold at theta, never mirrored (offline geometry).
-  bool contains_stored(int r, const double* theta) const { return contains_signed(r, theta, 1.0); }
+  bool contains_stored(int r, const double* theta) const;
   /// Writes the law of region r at theta into out (n_output entries), clamped when output bounds are
   /// set; for a point-symmetric controller, at -theta and negated when c'theta > 0.
   void apply_law(int r, const double* theta, double* out) const;
@@ -138,6 +138,7 @@ public:
   const Vector& output_max() const { return out_max_; }
 
   // ---- Point symmetry (see the file comment)
+  static constexpr Index kMaxMirroredParameters = 64;  ///< set_mirror refuses more parameters
   /// Declares the stored regions to be the half normal'theta <= 0 of an odd law (normal: p entries,
   /// unit length); an empty vector removes it. Offline: does not check the regions (symmetric_half does).
   void set_mirror(const Vector& normal);
@@ -178,17 +179,18 @@ public:
   bool same_law(int a, int b) const;
 
 private:
-  // The operations at sg * theta (sg = +-1: exact), the output of apply_law_signed negated with sg.
-  bool contains_signed(int r, const double* theta, double sg) const;
-  int locate_sequential_signed(const double* theta, double sg) const;
-  void apply_law_signed(int r, const double* theta, double sg, double* out) const;
-  int locate_tree_signed(const double* theta, double sg) const;
-  int locate_walk_signed(const double* theta, double sg, int start, int* steps = nullptr) const;
+  // The operations on a parameter of the stored half (never mirrored).
+  int locate_sequential_raw(const double* theta) const;
+  void apply_law_raw(int r, const double* theta, double* out) const;
+  int locate_tree_raw(const double* theta) const;
+  int locate_walk_raw(const double* theta, int start, int* steps = nullptr) const;
+  int walk_fallback(const double* theta) const;
+  template <int P>
+  int locate_tree_fixed(const double* theta) const;
+  const double* to_half(const double* theta, double* buf, bool& flip) const;
+  void negate_if(bool flip, double* out) const;
   static void require_odd_clamps(bool clamp, const Vector& lo, const Vector& hi,
                                  const std::vector<OutputLimit>& limits);
-  int walk_fallback(const double* theta, double sg) const;
-  template <int P>
-  int locate_tree_fixed(const double* theta, double sg) const;
 
   Index p_ = 0, q_ = 0;
   double tol_ = 1e-9;
