@@ -15,6 +15,10 @@
 namespace empc::explicit_ {
 namespace {
 
+// A region reaching at most kTouch x its scale beyond the mirror's plane counts as on one side: its
+// part beyond is thinner than the controller's tolerance (1e-9) for scales up to 1000.
+constexpr double kTouch = 1e-12;
+
 bool close(double a, double b, double tol) {
   return std::abs(a - b) <= tol * (1.0 + std::max(std::abs(a), std::abs(b)));
 }
@@ -187,7 +191,7 @@ public:
     for (int r = 0; r < static_cast<int>(geo_.size()); ++r) {
       double mn = 0, mx = 0;
       range(r, c, mn, mx);
-      const double s = geo_[static_cast<std::size_t>(r)].scale, thin = 1e-6 * s, touch = 1e-10 * s;
+      const double s = geo_[static_cast<std::size_t>(r)].scale, thin = 1e-6 * s, touch = kTouch * s;
       if ((mn < -touch && mn > -thin && mx > touch) || (mx > touch && mx < thin && mn < -touch)) return -1;
       if (mn < -touch && mx > touch) ++n;
       if (mins) mins->push_back(mn);
@@ -231,7 +235,7 @@ public:
     std::vector<int> origin;
     for (int r = 0; r < R; ++r) {
       const auto ru = static_cast<std::size_t>(r);
-      const double touch = 1e-10 * geo_[ru].scale;
+      const double touch = kTouch * geo_[ru].scale;
       if (mins[ru] >= -touch) continue;  // in the other half
       index[ru] = static_cast<int>(out.size());
       origin.push_back(r);
