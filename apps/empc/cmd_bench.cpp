@@ -18,7 +18,6 @@
 #include "empc/core/error.hpp"
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/solution_file.hpp"
-#include "empc/explicit/symmetry.hpp"
 #include "empc/explicit/timing.hpp"
 
 namespace empc::cli {
@@ -48,22 +47,12 @@ int run_bench(const BenchOptions& o) {
   if (o.samples < 1) throw Error(fmt::format("--samples: expected a positive count, got {}", o.samples));
   if (o.max_path_tests < 0)
     throw Error(fmt::format("--max-path-tests: expected 0 (off) or a positive count, got {}", o.max_path_tests));
-  if (o.symmetry != "auto" && o.symmetry != "on" && o.symmetry != "off")
-    throw Error(fmt::format("--symmetry: expected auto, on or off, got '{}'", o.symmetry));
   const explicit_::SolutionFile file = explicit_::load_solution(o.path);
   explicit_::ExplicitController law(file.solution, file.n_output);
   explicit_::install_mpc_limits(file, law);  // exact clamps: smaller trees
   // The whole law: the reference of the mismatch count when the benchmark runs on a symmetric half.
   const explicit_::ExplicitController whole = law;
-  bool symmetric = false;
-  if (o.symmetry != "off") {
-    std::string why;
-    symmetric = explicit_::is_point_symmetric(law, &why);
-    if (symmetric)
-      law = explicit_::symmetric_half(law);
-    else if (o.symmetry == "on")
-      throw InputError(o.path, "--symmetry", "the law is not point symmetric: " + why);
-  }
+  const bool symmetric = !apply_symmetry_option(o.symmetry, o.path, law).empty();
   const auto t0 = std::chrono::steady_clock::now();
   bool tree_progress = false;
   explicit_::TreeSettings tree_settings;

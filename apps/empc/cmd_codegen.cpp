@@ -13,7 +13,6 @@
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/merge.hpp"
 #include "empc/explicit/solution_file.hpp"
-#include "empc/explicit/symmetry.hpp"
 
 namespace empc::cli {
 namespace {
@@ -35,8 +34,6 @@ int run_codegen(const CodegenCliOptions& o) {
   opt.source = o.solution;
   require(o.tree == "bst" || o.tree == "sequential",
           fmt::format("--tree: expected bst or sequential, got '{}'", o.tree));
-  require(o.symmetry == "auto" || o.symmetry == "on" || o.symmetry == "off",
-          fmt::format("--symmetry: expected auto, on or off, got '{}'", o.symmetry));
   require(o.max_path_tests >= 0,
           fmt::format("--max-path-tests: expected 0 (off) or a positive count, got {}", o.max_path_tests));
   const explicit_::SolutionFile file = explicit_::load_solution(o.solution);
@@ -56,18 +53,8 @@ int run_codegen(const CodegenCliOptions& o) {
     law = explicit_::merge_regions(law, ms);
   }
   // Point symmetry (an odd law): store one half, mirror theta online.
-  std::string symmetry_note;
-  if (o.symmetry != "off") {
-    std::string why;
-    if (explicit_::is_point_symmetric(law, &why)) {
-      explicit_::SymmetryReport rep;
-      law = explicit_::symmetric_half(law, {}, &rep);
-      symmetry_note =
-          fmt::format(" (point symmetric: the half of {} regions, {} cut)", rep.regions_before, rep.cut_regions);
-    } else if (o.symmetry == "on") {
-      throw InputError(o.solution, "--symmetry", "the law is not point symmetric: " + why);
-    }
-  }
+  const std::string halved = apply_symmetry_option(o.symmetry, o.solution, law);
+  const std::string symmetry_note = halved.empty() ? std::string() : " (" + halved + ")";
   bool tree_progress = false;
   explicit_::TreeSettings tree_settings;
   tree_settings.max_path_tests = o.max_path_tests;

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "empc/explicit/explicit_controller.hpp"
+
 namespace empc::cli {
 
 inline constexpr int kMisuse = 2;
@@ -36,5 +38,11 @@ double parse_positive(const std::string& option, const std::string& text, const 
 void progress_line(long regions, long pending, double seconds);
 /// The same for long search-tree builds.
 void tree_progress_line(long nodes, long leaves, long pending, double seconds);
+
+/// --symmetry auto|on|off (empc codegen, empc bench): replaces `law` by its point-symmetric half
+/// (explicit_::symmetric_half) when the mode is auto or on and the law allows it, and returns what it
+/// did ("" when it kept the whole law). Throws empc::Error for an unknown mode, and an InputError
+/// naming `path` and --symmetry when the mode is on and the law cannot be halved.
+std::string apply_symmetry_option(const std::string& mode, const std::string& path, explicit_::ExplicitController& law);
 
 }  // namespace empc::cli

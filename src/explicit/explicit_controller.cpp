@@ -133,6 +133,9 @@ bool ExplicitController::contains_stored(int r, const double* theta) const {
     for (Index j = 0; j < p_; ++j) s += row[j] * theta[j];
     if (!(s <= e_[static_cast<std::size_t>(i)] + tol_)) return false;  // NaN: not inside
   }
+  // An infinite parameter can satisfy every row of an unbounded region; it lies in no region.
+  for (Index j = 0; j < p_; ++j)
+    if (!(theta[j] - theta[j] == 0)) return false;
   return true;
 }
 
@@ -409,6 +412,9 @@ int ExplicitController::locate_walk_raw(const double* theta, int start, int* ste
       }
     }
     if (worst_row < 0) {
+      // A NaN row value is no violation: a NaN (or infinite) parameter is in no region.
+      for (Index j = 0; j < p_; ++j)
+        if (!(theta[j] - theta[j] == 0)) return -1;
       if (steps) *steps = step;
       return r;
     }

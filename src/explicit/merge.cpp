@@ -261,6 +261,7 @@ ExplicitController merge_regions(const ExplicitController& law, const MergeSetti
     out.set_output_bounds(s.out_min, s.out_max);
   else if (law.clamps_output())
     out.set_output_bounds(law.output_min(), law.output_max());
+  out.set_mirror(law.mirror());  // a point-symmetric half stays one: the union of its regions is unchanged
   rep.regions_after = static_cast<long>(out.n_regions());
   rep.after = out.footprint();
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

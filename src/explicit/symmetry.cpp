@@ -108,7 +108,7 @@ public:
     for (int r : order) keys.push_back(k0(r));
     for (int r = 0; r < R; ++r) {
       const double target = -k0(r);
-      const double slack = s_.tolerance * (1.0 + std::abs(target));
+      const double slack = 2.0 * s_.tolerance * (1.0 + std::abs(target));  // wider than close(): it decides
       auto it = std::lower_bound(keys.begin(), keys.end(), target - slack);
       bool found = false;
       for (; it != keys.end() && *it <= target + slack && !found; ++it) {
@@ -250,6 +250,7 @@ public:
     h.set_complete(law_.complete());  // the half of a convex set, cut by a plane: convex
     if (law_.clamps_output()) h.set_output_bounds(law_.output_min(), law_.output_max());
     h.set_output_limits(law_.output_limits());
+    h.set_max_walk_steps(law_.max_walk_steps());
     h.set_mirror(c);
     return h;
   }
@@ -264,23 +265,28 @@ public:
     b.head(rows) = reg.e;
     b(rows) = 0.0;
     std::vector<Index> keep;
+    std::vector<char> dropped(static_cast<std::size_t>(rows), 0);
     for (Index i = 0; i < rows; ++i) {
-      // Row i stays unless the other rows and the boundary bound a'theta by b_i already.
+      // Row i stays unless the rows still kept (a row already dropped cannot vouch for another: two
+      // duplicates would drop each other) and the boundary bound a'theta by b_i already.
       Matrix Ai(rows, p_);
       Vector bi(rows);
       Index k = 0;
       for (Index j = 0; j <= rows; ++j) {
-        if (j == i) continue;
+        if (j == i || (j < rows && dropped[static_cast<std::size_t>(j)])) continue;
         Ai.row(k) = A.row(j);
         bi(k) = b(j);
         ++k;
       }
       Vector obj = -reg.E.row(i).transpose();
-      const qp::LpResult lp = qp::solve_lp(obj, Ai, bi);
+      const qp::LpResult lp = qp::solve_lp(obj, Ai.topRows(k), bi.head(k));
       ++lps_;
       const bool redundant =
           lp.status == qp::LpStatus::optimal && -lp.objective <= reg.e(i) + 1e-10 * (1.0 + std::abs(reg.e(i)));
-      if (!redundant) keep.push_back(i);
+      if (redundant)
+        dropped[static_cast<std::size_t>(i)] = 1;
+      else
+        keep.push_back(i);
     }
     PwaRegion out;
     out.K = reg.K;

@@ -70,6 +70,9 @@ std::vector<WorstPath> costliest_paths(const ExplicitController& law, int count)
       const double sg = (code & 1) ? -1.0 : 1.0;
       rows.emplace_back(sg * t.hyperplanes.row(code >> 1).transpose(), sg * t.offsets(code >> 1));
     }
+    // A point-symmetric half's tree neither tests nor checks its mirror's plane (a mirrored parameter
+    // lies on its side): the centre must lie there too, or locate_tree would time -centre's path.
+    if (law.mirrored()) rows.emplace_back(law.mirror(), 0.0);
     Matrix A(static_cast<Index>(rows.size()), p);
     Vector b(static_cast<Index>(rows.size()));
     for (std::size_t k = 0; k < rows.size(); ++k) {

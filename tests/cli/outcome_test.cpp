@@ -136,12 +136,12 @@ TEST(Outcome, CodegenUsesThePointSymmetryWhereTheLawHasIt) {
   const auto dir = scratch_dir() / "codegen_sym";
   CliResult r = run_cli({"codegen", sol.string(), "-o", dir.string()});
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find("point symmetric"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("point-symmetric half"), std::string::npos) << r.out;
   EXPECT_NE(read(dir / "empc_controller.h").find("EMPC_CONTROLLER_POINT_SYMMETRIC 1"), std::string::npos);
   const auto off = scratch_dir() / "codegen_sym_off";
   r = run_cli({"codegen", sol.string(), "-o", off.string(), "--symmetry", "off"});
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_EQ(r.out.find("point symmetric"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("point-symmetric"), std::string::npos) << r.out;
   EXPECT_NE(read(off / "empc_controller.h").find("EMPC_CONTROLLER_POINT_SYMMETRIC 0"), std::string::npos);
 
   const auto lop = scratch_dir() / "codegen_lopsided.solution";

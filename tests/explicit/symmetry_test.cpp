@@ -10,6 +10,7 @@
 #include <random>
 
 #include "empc/core/error.hpp"
+#include "empc/explicit/merge.hpp"
 #include "empc/explicit/solution_file.hpp"
 #include "empc/mpc/mpc_problem.hpp"
 #include "support/random_mpqp.hpp"
@@ -125,6 +126,31 @@ TEST(Symmetry, Fj3HalfAnswersLikeTheWholeLaw) {
   EXPECT_EQ(half.sequential_cost().max_halfspace_tests, half.n_rows() + 1);
 }
 
+// Merging a half keeps it a half (the mirror carried over): it still answers like the whole law.
+TEST(Symmetry, MergedHalfStaysMirrored) {
+  const ExplicitController& full = fj3();
+  const ExplicitController merged = merge_regions(symmetric_half(full));
+  ASSERT_TRUE(merged.mirrored());
+  std::mt19937_64 rng(8);
+  std::uniform_real_distribution<double> unif(-1.0, 1.0);
+  Vector bound(6);
+  bound << 0.9, 0.65, 60.0, 50.0, 1.7, 0.9;
+  Vector theta(6), u_ref(1), u(1);
+  long found = 0, mirrored = 0;
+  for (int s = 0; s < 5000; ++s) {
+    for (Index j = 0; j < 6; ++j) theta(j) = bound(j) * unif(rng);
+    const bool in = full.evaluate(theta, u_ref) == EvalStatus::found;
+    if ((merged.evaluate(theta, u) == EvalStatus::found) != in || (in && std::abs(u(0) - u_ref(0)) > 1e-9)) {
+      EXPECT_LT(facet_distance(full, theta), 1e-7) << "sample " << s;
+      continue;
+    }
+    found += in;
+    mirrored += in && merged.mirror_sign(theta.data()) < 0;
+  }
+  EXPECT_GT(found, 1000);
+  EXPECT_GT(mirrored, 400);
+}
+
 // A law that is not odd is recognised (and symmetric_half refuses it, saying why): asymmetric input
 // bounds of the MPC problem, asymmetric clamps on an odd law, a random mpQP.
 TEST(Symmetry, AsymmetricLawsAreRecognised) {
@@ -200,11 +226,44 @@ TEST(Symmetry, HandMadeOddLawKnownAnswers) {
     ASSERT_EQ(half.evaluate_walk(&t, &u, region), EvalStatus::found) << t;
     EXPECT_EQ(u, want) << t;
   }
+  law.build_tree();
   for (double t : {-2.5, 2.5, std::nan(""), HUGE_VAL, -HUGE_VAL}) {
-    double u = 99;
-    EXPECT_EQ(half.evaluate(&t, &u), EvalStatus::outside) << t;
-    EXPECT_EQ(half.evaluate_tree(&t, &u), EvalStatus::outside) << t;
-    EXPECT_EQ(u, 99);
+    for (const ExplicitController* c : {&half, &law}) {
+      double u = 99;
+      int region = 1;
+      EXPECT_EQ(c->evaluate(&t, &u), EvalStatus::outside) << t;
+      EXPECT_EQ(c->evaluate_tree(&t, &u), EvalStatus::outside) << t;
+      EXPECT_EQ(c->evaluate_walk(&t, &u, region), EvalStatus::outside) << t;
+      EXPECT_EQ(u, 99);
+    }
+  }
+}
+
+// The middle region of the odd law above with its lower row given twice: after the cut, each copy is
+// implied by the other, but not both may go (the region would lose its lower bound and swallow
+// parameters outside the feasible set).
+TEST(Symmetry, DuplicatedRowsSurviveTheCut) {
+  std::vector<PwaRegion> regions(3);
+  const double cuts[4] = {-2, -1, 1, 2};
+  const double K[3] = {0, 1, 0}, k[3] = {-1, 0, 1};
+  for (int i = 0; i < 3; ++i) {
+    auto& r = regions[static_cast<std::size_t>(i)];
+    r.E = (Matrix(2, 1) << -1.0, 1.0).finished();
+    r.e = (Vector(2) << -cuts[i], cuts[i + 1]).finished();
+    r.K = Matrix::Constant(1, 1, K[i]);
+    r.k = Vector::Constant(1, k[i]);
+  }
+  regions[1].E = (Matrix(4, 1) << -1.0, 1.0, -1.0, 1.0).finished();  // each row twice
+  regions[1].e = (Vector(4) << 1.0, 1.0, 1.0, 1.0).finished();
+  ExplicitController law(regions, 1, 1);
+  law.set_complete(true);
+  const ExplicitController half = symmetric_half(law);
+  ASSERT_EQ(half.n_regions(), 2);
+  double u = 99;
+  for (double t : {-2.5, -1e6, 2.5}) EXPECT_EQ(half.evaluate(&t, &u), EvalStatus::outside) << t;
+  for (double t : {-1.5, -0.5, 0.5, 1.5}) {
+    ASSERT_EQ(half.evaluate(&t, &u), EvalStatus::found) << t;
+    EXPECT_EQ(u, std::clamp(t, -1.0, 1.0)) << t;
   }
 }
 
