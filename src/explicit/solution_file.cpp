@@ -301,21 +301,33 @@ void save_solution(const std::string& path, const SolutionFile& file) {
 
 SolutionFile load_solution(const std::string& path) { return parse_solution(read_file(path), path); }
 
-void install_mpc_limits(const SolutionFile& file, ExplicitController& law) {
-  if (file.kind != "mpc") return;
+namespace {
+
+void install_limits(const Vector& u_min, const Vector& u_max, const Vector& du_min, const Vector& du_max,
+                    const mpc::ParameterLayout& L, ExplicitController& law) {
   const Index q = law.n_output();
-  if (file.u_min.size() == q && file.u_max.size() == q) law.set_output_bounds(file.u_min, file.u_max);
+  if (u_min.size() == q && u_max.size() == q) law.set_output_bounds(u_min, u_max);
   std::vector<OutputLimit> limits;
-  const auto& L = file.layout;
   if (L.nu_prev == q && L.u_prev_offset >= 0) {
     for (Index i = 0; i < q; ++i) {
       Vector a = Vector::Zero(law.n_parameter());
       a(L.u_prev_offset + i) = 1.0;
-      if (file.du_max.size() == q && std::isfinite(file.du_max(i))) limits.push_back({i, a, file.du_max(i), true});
-      if (file.du_min.size() == q && std::isfinite(file.du_min(i))) limits.push_back({i, a, file.du_min(i), false});
+      if (du_max.size() == q && std::isfinite(du_max(i))) limits.push_back({i, a, du_max(i), true});
+      if (du_min.size() == q && std::isfinite(du_min(i))) limits.push_back({i, a, du_min(i), false});
     }
   }
   law.set_output_limits(std::move(limits));
+}
+
+}  // namespace
+
+void install_mpc_limits(const SolutionFile& file, ExplicitController& law) {
+  if (file.kind != "mpc") return;
+  install_limits(file.u_min, file.u_max, file.du_min, file.du_max, file.layout, law);
+}
+
+void install_mpc_limits(const mpc::MpcProblem& problem, const mpc::ParameterLayout& layout, ExplicitController& law) {
+  install_limits(problem.u_min, problem.u_max, problem.du_min, problem.du_max, layout, law);
 }
 
 }  // namespace empc::explicit_

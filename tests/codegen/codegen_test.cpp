@@ -587,16 +587,8 @@ TEST_F(Compiled, Fj3DoubleBuiltTree) {
 // limits on u_prev.
 explicit_::ExplicitController with_mpc_limits(const Problem& pr, int horizon) {
   const mpc::MpcProblem problem = mpc::flexible_joint_benchmark(horizon);
-  explicit_::SolutionFile file;
-  file.kind = "mpc";
-  file.n_output = pr.n_output;
-  file.layout = mpc::condense(problem).layout;
-  file.u_min = problem.u_min;
-  file.u_max = problem.u_max;
-  file.du_min = problem.du_min;
-  file.du_max = problem.du_max;
   explicit_::ExplicitController law(pr.solution, pr.n_output);
-  explicit_::install_mpc_limits(file, law);
+  explicit_::install_mpc_limits(problem, mpc::condense(problem).layout, law);
   return law;
 }
 

@@ -160,6 +160,25 @@ ExplicitController fj3_limited() {
   return law;
 }
 
+// The clamps from a solution file and from the MPC problem itself are the same.
+TEST(ExplicitController, MpcLimitsFromTheFileAndFromTheProblemAgree) {
+  const ExplicitController a = fj3_limited();
+  ExplicitController b(fj3().solution, 1);
+  const mpc::MpcProblem problem = mpc::flexible_joint_benchmark(3);
+  install_mpc_limits(problem, mpc::condense(problem).layout, b);
+  ASSERT_TRUE(a.clamps_output() && b.clamps_output());
+  EXPECT_EQ(a.output_min(), b.output_min());
+  EXPECT_EQ(a.output_max(), b.output_max());
+  ASSERT_EQ(a.output_limits().size(), 2u);
+  ASSERT_EQ(b.output_limits().size(), 2u);
+  for (std::size_t k = 0; k < 2; ++k) {
+    EXPECT_EQ(a.output_limits()[k].a, b.output_limits()[k].a);
+    EXPECT_EQ(a.output_limits()[k].b, b.output_limits()[k].b);
+    EXPECT_EQ(a.output_limits()[k].upper, b.output_limits()[k].upper);
+  }
+  EXPECT_EQ(b.output_limits()[0].a, Vector::Unit(6, 4));  // u_prev is the fifth parameter
+}
+
 // FJ-3 with its first move's constraints as clamps (install_mpc_limits): the tree leaves saturated
 // regions to the clamp, is much smaller, and still gives the exact law (the sequential search of the
 // unclamped controller) and says outside exactly where it does.

@@ -24,15 +24,7 @@ ExplicitController mpc_law(const mpc::MpcProblem& problem) {
   const mpqp::ExplicitSolution solution = mpqp::solve_mpqp(cm.qp);
   EXPECT_EQ(solution.status, mpqp::MpqpStatus::solved);
   ExplicitController law(solution, cm.nu);
-  SolutionFile file;
-  file.kind = "mpc";
-  file.n_output = cm.nu;
-  file.layout = cm.layout;
-  file.u_min = problem.u_min;
-  file.u_max = problem.u_max;
-  file.du_min = problem.du_min;
-  file.du_max = problem.du_max;
-  install_mpc_limits(file, law);
+  install_mpc_limits(problem, cm.layout, law);
   return law;
 }
 

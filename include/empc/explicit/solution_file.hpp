@@ -41,6 +41,8 @@ SolutionFile load_solution(const std::string& path);
 /// u_prev + du_max. They let the search tree leave saturated regions to the clamp
 /// (build_search_tree). Does nothing for an "mpqp" solution or when the bounds are absent.
 void install_mpc_limits(const SolutionFile& file, ExplicitController& law);
+/// The same from the MPC problem and the parameter layout of its condensed QP (mpc::condense).
+void install_mpc_limits(const mpc::MpcProblem& problem, const mpc::ParameterLayout& layout, ExplicitController& law);
 
 /// FNV-1a, 64 bit.
 std::uint64_t fnv1a64(std::string_view bytes);
