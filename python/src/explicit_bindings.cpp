@@ -284,6 +284,14 @@ void bind_explicit(py::module_& m) {
           "Unit normal c of a point-symmetric half (regions in c'theta <= 0), empty otherwise.");
 
   m.def(
+      "install_mpc_limits",
+      [](ExplicitController& law, const mpc::MpcProblem& problem, const mpc::ParameterLayout& layout) {
+        install_mpc_limits(problem, layout, law);
+      },
+      py::arg("law"), py::arg("problem"), py::arg("layout"),
+      "Installs the MPC first move's input and move-rate bounds as exact clamps on law (layout: "
+      "condense(problem).layout).");
+  m.def(
       "is_point_symmetric",
       [](const ExplicitController& law) {
         std::string why;

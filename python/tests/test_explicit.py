@@ -178,6 +178,11 @@ def test_point_symmetric_half_answers_like_the_whole_law(fj3):
         assert np.array_equal(inside, r_half >= 0)
         assert inside.sum() > 500 and (~inside).sum() > 500
         assert np.max(np.abs(u_half[inside] - u_whole[inside])) <= 1e-9
+    # With the MPC clamps (from the problem itself) the law is still odd.
+    clamped = empc.ExplicitController(sol, cm.nu)
+    empc.install_mpc_limits(clamped, empc.flexible_joint_benchmark(3), cm.layout)
+    assert clamped.clamps_output and clamped.n_output_limits == 2
+    assert empc.is_point_symmetric(clamped)[0]
     # Asymmetric clamps: not odd, and symmetric_half says so.
     law.set_output_bounds(np.array([-1.0]), np.array([1.65]))
     ok, why = empc.is_point_symmetric(law)
