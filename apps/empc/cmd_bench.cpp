@@ -97,7 +97,9 @@ int run_bench(const BenchOptions& o) {
   for (const auto& x : iid) {
     int region = -1;
     const auto s1 = law.evaluate(x.data(), a.data()), s2 = law.evaluate_tree(x.data(), b.data()),
-               s3 = law.evaluate_walk(x.data(), c.data(), region), s4 = whole.evaluate(x.data(), w.data());
+               s3 = law.evaluate_walk(x.data(), c.data(), region),
+               s4 = symmetric ? whole.evaluate(x.data(), w.data()) : s1;  // a half: against the whole law
+    if (!symmetric) w = a;
     outside += s1 == explicit_::EvalStatus::outside;
     bool same = s1 == s2 && s1 == s3 && s1 == s4;
     if (same && s1 == explicit_::EvalStatus::found)

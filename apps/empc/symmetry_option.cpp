@@ -12,19 +12,15 @@ std::string apply_symmetry_option(const std::string& mode, const std::string& pa
   if (mode != "auto" && mode != "on" && mode != "off")
     throw Error(fmt::format("--symmetry: expected auto, on or off, got '{}'", mode));
   if (mode == "off") return {};
-  std::string why;
-  if (explicit_::is_point_symmetric(law, &why)) {
-    try {
-      explicit_::SymmetryReport rep;
-      law = explicit_::symmetric_half(law, {}, &rep);
-      return fmt::format("the point-symmetric half of {} regions ({} cut by the mirror's plane)", rep.regions_before,
-                         rep.cut_regions);
-    } catch (const Error& e) {
-      why = e.what();  // e.g. an unbounded region: the half cannot be cut
-    }
+  try {
+    explicit_::SymmetryReport rep;
+    law = explicit_::symmetric_half(law, {}, &rep);  // checks the symmetry itself
+    return fmt::format("the point-symmetric half of {} regions ({} cut by the mirror's plane)", rep.regions_before,
+                       rep.cut_regions);
+  } catch (const Error& e) {
+    if (mode == "on") throw InputError(path, "--symmetry", e.what());
   }
-  if (mode == "on") throw InputError(path, "--symmetry", "the law is not point symmetric: " + why);
-  return {};  // auto: the whole law
+  return {};  // auto: the whole law (not odd, or no half can be made, e.g. an unbounded region)
 }
 
 }  // namespace empc::cli

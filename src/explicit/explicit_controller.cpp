@@ -111,18 +111,25 @@ void ExplicitController::set_mirror(const Vector& normal) {
 // The clamps of a point-symmetric controller are applied at the mirrored parameter, so they must be
 // odd themselves: out_min = -out_max, and each affine limit u <= a'theta + b comes with its mirror
 // image u >= a'theta - b (and the other way round).
-void ExplicitController::require_odd_clamps(bool clamp, const Vector& lo, const Vector& hi,
-                                            const std::vector<OutputLimit>& limits) {
+std::string ExplicitController::odd_clamps_fault(bool clamp, const Vector& lo, const Vector& hi,
+                                                 const std::vector<OutputLimit>& limits) {
   if (clamp)
     for (Index i = 0; i < lo.size(); ++i)
-      require(lo(i) == -hi(i), "point symmetry: the output bounds must be symmetric (out_min = -out_max)");
-  for (const OutputLimit& lim : limits) {
+      if (lo(i) != -hi(i)) return fmt::format("output {} has bounds [{}, {}], not symmetric about 0", i, lo(i), hi(i));
+  for (std::size_t k = 0; k < limits.size(); ++k) {
     bool paired = false;
-    for (const OutputLimit& other : limits)
-      paired =
-          paired || (other.output == lim.output && other.upper != lim.upper && other.b == -lim.b && other.a == lim.a);
-    require(paired, "point symmetry: every output limit needs its mirror image (the same a, -b, the other side)");
+    for (const OutputLimit& o : limits)
+      paired = paired || (o.output == limits[k].output && o.upper != limits[k].upper && o.b == -limits[k].b &&
+                          o.a == limits[k].a);
+    if (!paired) return fmt::format("output limit {} has no mirror image (same a, -b, other side)", k);
   }
+  return {};
+}
+
+void ExplicitController::require_odd_clamps(bool clamp, const Vector& lo, const Vector& hi,
+                                            const std::vector<OutputLimit>& limits) {
+  const std::string fault = odd_clamps_fault(clamp, lo, hi, limits);
+  require(fault.empty(), "point symmetry: the clamps must be odd: " + fault);
 }
 
 bool ExplicitController::contains_stored(int r, const double* theta) const {
@@ -166,12 +173,8 @@ void ExplicitController::apply_law_raw(int r, const double* theta, double* out) 
 // The parameter in the stored half: theta itself, or -theta (written into buf, flip set) when the
 // controller is point symmetric and mirror'theta > 0. The raw functions below then run unchanged.
 const double* ExplicitController::to_half(const double* theta, double* buf, bool& flip) const {
-  flip = false;
-  if (mirror_.size() == 0) return theta;
-  double s = 0;
-  for (Index j = 0; j < p_; ++j) s += mirror_(j) * theta[j];
-  if (!(s > 0)) return theta;  // NaN: not mirrored (and then in no region)
-  flip = true;
+  flip = mirror_sign(theta) < 0;
+  if (!flip) return theta;
   for (Index j = 0; j < p_; ++j) buf[j] = -theta[j];
   return buf;
 }

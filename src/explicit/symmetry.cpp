@@ -82,19 +82,9 @@ public:
   // Every region paired with its mirror image (rows and law), and odd clamps.
   bool check() {
     if (law_.mirrored()) return fail("the controller is already one half of a point-symmetric law");
-    if (law_.clamps_output())
-      for (Index i = 0; i < law_.n_output(); ++i)
-        if (law_.output_min()(i) != -law_.output_max()(i))
-          return fail(fmt::format("output {} has bounds [{}, {}], not symmetric about 0", i, law_.output_min()(i),
-                                  law_.output_max()(i)));
-    const auto& limits = law_.output_limits();
-    for (std::size_t k = 0; k < limits.size(); ++k) {
-      bool paired = false;
-      for (const OutputLimit& o : limits)
-        paired = paired || (o.output == limits[k].output && o.upper != limits[k].upper && o.b == -limits[k].b &&
-                            o.a == limits[k].a);
-      if (!paired) return fail(fmt::format("output limit {} has no mirror image (same a, -b, other side)", k));
-    }
+    const std::string fault = ExplicitController::odd_clamps_fault(law_.clamps_output(), law_.output_min(),
+                                                                   law_.output_max(), law_.output_limits());
+    if (!fault.empty()) return fail(fault);
     // Candidates by the constant term of the first output, which the mirror image negates (laws
     // first: a law that is not odd fails at once, before any LP).
     const int R = static_cast<int>(law_.n_regions());

@@ -19,6 +19,7 @@
 #include "empc/codegen/codegen.hpp"
 #include "empc/core/atomic_file.hpp"
 #include "empc/qp/lp_solver.hpp"
+#include "support/facet_distance.hpp"
 
 namespace empc::codegen::testing {
 
@@ -238,21 +239,6 @@ inline std::vector<Vector> sample_box(const Vector& lo, const Vector& hi, std::s
   return out;
 }
 
-/// Distance from theta to the nearest hyperplane of any region's rows.
-inline double facet_distance(const explicit_::ExplicitController& law, const Vector& theta) {
-  double d = std::numeric_limits<double>::infinity();
-  const auto& E = law.E_table();
-  const auto& e = law.e_table();
-  const auto p = static_cast<std::size_t>(law.n_parameter());
-  for (std::size_t i = 0; i < e.size(); ++i) {
-    double s = 0, nrm = 0;
-    for (std::size_t j = 0; j < p; ++j) {
-      s += E[i * p + j] * theta(static_cast<Index>(j));
-      nrm += E[i * p + j] * E[i * p + j];
-    }
-    if (nrm > 0) d = std::min(d, std::abs(s - e[i]) / std::sqrt(nrm));
-  }
-  return d;
-}
+using empc::testing::facet_distance;  // support/facet_distance.hpp
 
 }  // namespace empc::codegen::testing

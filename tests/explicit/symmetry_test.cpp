@@ -13,6 +13,7 @@
 #include "empc/explicit/merge.hpp"
 #include "empc/explicit/solution_file.hpp"
 #include "empc/mpc/mpc_problem.hpp"
+#include "support/facet_distance.hpp"
 #include "support/random_mpqp.hpp"
 
 namespace empc::explicit_ {
@@ -31,21 +32,6 @@ ExplicitController mpc_law(const mpc::MpcProblem& problem) {
 const ExplicitController& fj3() {
   static const ExplicitController law = mpc_law(mpc::flexible_joint_benchmark(3));
   return law;
-}
-
-// Distance from theta to the nearest hyperplane of the law's rows.
-double facet_distance(const ExplicitController& law, const Vector& theta) {
-  double d = std::numeric_limits<double>::infinity();
-  const auto p = static_cast<std::size_t>(law.n_parameter());
-  for (std::size_t i = 0; i < law.e_table().size(); ++i) {
-    double s = 0, nrm = 0;
-    for (std::size_t j = 0; j < p; ++j) {
-      s += law.E_table()[i * p + j] * theta(static_cast<Index>(j));
-      nrm += law.E_table()[i * p + j] * law.E_table()[i * p + j];
-    }
-    d = std::min(d, std::abs(s - law.e_table()[i]) / std::sqrt(nrm));
-  }
-  return d;
 }
 
 // FJ-3 (351 regions) halved: fewer regions, and on 10^5 parameters (uniform in a box a little beyond
@@ -77,7 +63,7 @@ TEST(Symmetry, Fj3HalfAnswersLikeTheWholeLaw) {
   bound << 0.9, 0.65, 60.0, 50.0, 1.7, 0.9;
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> unif(-1.0, 1.0);
-  Vector theta = Vector::Zero(6), u_ref(1), u(1);
+  Vector theta = Vector::Zero(6), u_ref(1);
   int region = -1;
   long found = 0, outside = 0, mirrored = 0, excused = 0;
   for (int s = 0; s < 100000; ++s) {
@@ -89,24 +75,19 @@ TEST(Symmetry, Fj3HalfAnswersLikeTheWholeLaw) {
     const bool in = full.evaluate(theta, u_ref) == EvalStatus::found;
     (in ? found : outside) += 1;
     mirrored += half.mirror_sign(theta.data()) < 0;
-    const EvalStatus st[3] = {half.evaluate(theta.data(), u.data()), half.evaluate_tree(theta.data(), u.data()),
-                              half.evaluate_walk(theta.data(), u.data(), region)};
     for (int k = 0; k < 3; ++k) {
       double v[1] = {0};
-      if (k == 0) half.evaluate(theta.data(), v);
-      if (k == 1) half.evaluate_tree(theta.data(), v);
-      if (k == 2) {
-        const int r = half.locate_walk(theta.data(), region);
-        if (r >= 0) half.apply_law(r, theta.data(), v);
-      }
-      const bool ok = (st[k] == EvalStatus::found) == in && (!in || std::abs(v[0] - u_ref(0)) <= 1e-9);
+      const EvalStatus st = k == 0   ? half.evaluate(theta.data(), v)
+                            : k == 1 ? half.evaluate_tree(theta.data(), v)
+                                     : half.evaluate_walk(theta.data(), v, region);
+      const bool ok = (st == EvalStatus::found) == in && (!in || std::abs(v[0] - u_ref(0)) <= 1e-9);
       if (ok) continue;
-      if (facet_distance(full, theta) < 1e-7) {
+      if (testing::facet_distance(full, theta) < 1e-7) {
         ++excused;
         continue;
       }
       ADD_FAILURE() << "locator " << k << " sample " << s << ": whole law " << (in ? "found" : "outside") << " u "
-                    << u_ref(0) << ", half " << static_cast<int>(st[k]) << " u " << v[0];
+                    << u_ref(0) << ", half " << static_cast<int>(st) << " u " << v[0];
       return;
     }
   }
@@ -133,7 +114,7 @@ TEST(Symmetry, MergedHalfStaysMirrored) {
     for (Index j = 0; j < 6; ++j) theta(j) = bound(j) * unif(rng);
     const bool in = full.evaluate(theta, u_ref) == EvalStatus::found;
     if ((merged.evaluate(theta, u) == EvalStatus::found) != in || (in && std::abs(u(0) - u_ref(0)) > 1e-9)) {
-      EXPECT_LT(facet_distance(full, theta), 1e-7) << "sample " << s;
+      EXPECT_LT(testing::facet_distance(full, theta), 1e-7) << "sample " << s;
       continue;
     }
     found += in;

@@ -17,6 +17,7 @@
 // function that takes a parameter first maps theta to -theta when c'theta > 0 (and negates the
 // output). Region indices then refer to the stored half.
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "empc/explicit/search_tree.hpp"
@@ -147,6 +148,10 @@ public:
   const Vector& mirror() const { return mirror_; }
   /// -1 when theta is mirrored (c'theta > 0), else +1 (also when not point symmetric).
   double mirror_sign(const double* theta) const;
+  /// Why clamps (constant bounds when `clamp`, affine limits) are not odd, as a point-symmetric
+  /// controller needs them; empty when they are.
+  static std::string odd_clamps_fault(bool clamp, const Vector& lo, const Vector& hi,
+                                      const std::vector<OutputLimit>& limits);
 
   // ---- Cost and size
   /// Worst case of the sequential search: all rows of all regions, plus the law (a point-symmetric
