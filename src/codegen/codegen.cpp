@@ -295,6 +295,39 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
                 fmt::format("codegen: tree leaf {} checks hyperplane code {}, the tree has {} hyperplanes", l, code,
                             n_tree_hp));
   }
+  require(tree.leaf_lattice.empty() || static_cast<Index>(tree.leaf_lattice.size()) == n_leaves,
+          "codegen: tree: leaf_lattice must be empty or have one entry per leaf");
+  require(tree.leaf_lattice_terms.size() == tree.leaf_lattice.size(),
+          "codegen: tree: leaf_lattice_terms must have one entry per leaf_lattice entry");
+  bool has_lattice = false;  // lattice leaves: the largest (smallest) of a few laws, one output only
+  for (std::size_t lu = 0; lu < tree.leaf_lattice.size(); ++lu) {
+    const auto& lat = tree.leaf_lattice[lu];
+    if (lat.empty()) continue;
+    has_lattice = true;
+    require(q == 1, "codegen: tree: lattice leaves need a law with one output");
+    require(tree.is_law_leaf(static_cast<Index>(lu)) && lat.size() >= 2 &&
+                lat.size() <= static_cast<std::size_t>(explicit_::SearchTree::kMaxLatticeLaws) &&
+                lat.front() == tree.leaf_law[lu],
+            fmt::format("codegen: tree leaf {}: a lattice leaf is a law leaf listing 2 to {} law regions, its own "
+                        "first",
+                        lu, explicit_::SearchTree::kMaxLatticeLaws));
+    for (int r : lat)
+      require(r >= 0 && r < n_regions,
+              fmt::format("codegen: tree leaf {}: lattice law region {}, the controller has {}", lu, r, n_regions));
+    require(!tree.leaf_lattice_terms[lu].empty(),
+            fmt::format("codegen: tree leaf {}: a lattice leaf without terms", lu));
+    for (unsigned m : tree.leaf_lattice_terms[lu])
+      require(m != 0 && (m >> lat.size()) == 0,
+              fmt::format("codegen: tree leaf {}: lattice term {} names laws the leaf does not have", lu, m));
+  }
+  // The law regions of a law leaf (its lattice, or its law) and whether it takes the smallest.
+  auto leaf_laws = [&](std::size_t lu) {
+    if (lu < tree.leaf_lattice.size() && !tree.leaf_lattice[lu].empty()) return tree.leaf_lattice[lu];
+    return std::vector<int>{tree.leaf_law[lu]};
+  };
+  auto leaf_terms = [&](std::size_t lu) {
+    return lu < tree.leaf_lattice_terms.size() ? tree.leaf_lattice_terms[lu] : std::vector<unsigned>();
+  };
   // The regions of the tables. Without law leaves: every region, in order. With law leaves: the
   // regions that region leaves list, and one pseudo-region per law leaf (its boundary checks as rows,
   // its law), so that the generated evaluation is the same for both kinds of leaf.
@@ -317,10 +350,16 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
   for (Index l = 0; l < n_leaves; ++l) {
     const auto lu = static_cast<std::size_t>(l);
     if (tree.is_law_leaf(l)) {
-      const auto lr = static_cast<std::size_t>(tree.leaf_law[lu]);
       const auto w = static_cast<std::size_t>(q * (p + 1));
-      std::vector<double> law_key(law.law_table().begin() + static_cast<std::ptrdiff_t>(lr * w),
-                                  law.law_table().begin() + static_cast<std::ptrdiff_t>((lr + 1) * w));
+      std::vector<double> law_key;
+      const std::vector<int> lrs = leaf_laws(lu);
+      for (int r : lrs) {
+        const auto lr = static_cast<std::size_t>(r);
+        law_key.insert(law_key.end(), law.law_table().begin() + static_cast<std::ptrdiff_t>(lr * w),
+                       law.law_table().begin() + static_cast<std::ptrdiff_t>((lr + 1) * w));
+      }
+      law_key.push_back(static_cast<double>(lrs.size()));
+      for (unsigned m : leaf_terms(lu)) law_key.push_back(static_cast<double>(m));
       std::vector<int> checks = lu < tree.leaf_checks.size() ? tree.leaf_checks[lu] : std::vector<int>();
       std::sort(checks.begin(), checks.end());
       auto [it, inserted] =
@@ -394,7 +433,7 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
   // Tables.
   const Literals lit(as_float);
   RowTable hyperplanes(true), laws(false);
-  std::vector<std::int64_t> region_start{0}, region_rows, region_law;
+  std::vector<std::int64_t> region_start{0}, region_rows, region_law, law_list, region_term, term_mask;
   const auto& E = law.E_table();
   const auto& e = law.e_table();
   const auto& start = law.start_table();
@@ -426,12 +465,28 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
         }
     }
     region_start.push_back(static_cast<std::int64_t>(region_rows.size()));
-    const auto ru =
-        static_cast<std::size_t>(em.region >= 0 ? em.region : tree.leaf_law[static_cast<std::size_t>(em.leaf)]);
-    std::vector<double> coeffs(wu);
-    const std::string what = fmt::format("region {} law", ru);
-    for (std::size_t k = 0; k < wu; ++k) coeffs[k] = lit.rounded(L[ru * wu + k], what);
-    region_law.push_back(laws.add(std::move(coeffs)));
+    const std::vector<int> lrs =
+        em.region >= 0 ? std::vector<int>{static_cast<int>(em.region)} : leaf_laws(static_cast<std::size_t>(em.leaf));
+    if (has_lattice) {
+      region_law.push_back(static_cast<std::int64_t>(law_list.size()));
+      region_term.push_back(static_cast<std::int64_t>(term_mask.size()));
+      if (em.region < 0)
+        for (unsigned m : leaf_terms(static_cast<std::size_t>(em.leaf))) term_mask.push_back(m);
+    }
+    for (int r : lrs) {
+      const auto ru = static_cast<std::size_t>(r);
+      std::vector<double> coeffs(wu);
+      const std::string what = fmt::format("region {} law", ru);
+      for (std::size_t k = 0; k < wu; ++k) coeffs[k] = lit.rounded(L[ru * wu + k], what);
+      (has_lattice ? law_list : region_law).push_back(laws.add(std::move(coeffs)));
+    }
+  }
+  Index max_lattice = 1;
+  if (has_lattice) {
+    region_law.push_back(static_cast<std::int64_t>(law_list.size()));
+    region_term.push_back(static_cast<std::int64_t>(term_mask.size()));
+    for (std::size_t r = 0; r + 1 < region_law.size(); ++r)
+      max_lattice = std::max<Index>(max_lattice, static_cast<Index>(region_law[r + 1] - region_law[r]));
   }
   const bool clamp = law.clamps_output();
   std::vector<double> out_min, out_max;
@@ -499,7 +554,20 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
   tables.push_back(
       {"region_start", "region r has the rows region_rows[region_start[r] .. region_start[r + 1] - 1]", region_start});
   tables.push_back({"region_rows", "hyperplane code (2 h + negated) of each region row", region_rows});
-  tables.push_back({"region_law", "law of each region", region_law});
+  if (has_lattice) {
+    tables.push_back(
+        {"region_law", "region r applies the laws law_list[region_law[r] .. region_law[r + 1] - 1]", region_law});
+    tables.push_back({"law_list", "laws of the regions", law_list});
+    tables.push_back({"region_term",
+                      "region r has the lattice terms term_mask[region_term[r] .. region_term[r + 1] - 1]",
+                      region_term});
+    tables.push_back({"term_mask",
+                      "lattice term: bit i stands for the region's law i; the output is the largest over the terms "
+                      "of the smallest of their laws (no term: the one law)",
+                      term_mask});
+  } else {
+    tables.push_back({"region_law", "law of each region", region_law});
+  }
   if (!limits.empty()) {
     tables.push_back({"limit_output", "output that each limit applies to", limit_output});
     tables.push_back({"limit_upper", "1: output <= a'theta + b, 0: output >= a'theta + b", limit_upper});
@@ -581,6 +649,8 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
                    n_stored_leaves);
   h += fmt::format("#define {}_TREE_DEPTH {} /* hyperplane tests on the longest path */\n", P, depth);
   h += fmt::format("#define {}_MAX_LEAF_REGIONS {} /* candidate regions of the largest leaf */\n", P, max_leaf);
+  if (has_lattice)
+    h += fmt::format("#define {}_MAX_LATTICE_LAWS {} /* laws of the largest lattice leaf */\n", P, max_lattice);
   h += fmt::format(
       "#define {}_POINT_SYMMETRIC {}{}\n\n", P, mirrored ? 1 : 0,
       mirrored ? " /* the tables hold the half mirror'theta <= 0 of an odd law u(-theta) = -u(theta) */" : "");
@@ -773,10 +843,7 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
       "  const {1}(*law)[{2}_N_PARAMETER + 1];\n"
       "  int i, j;\n"
       "  if (region < 0) return {2}_OUTSIDE;\n"
-      "  law = {0}_law[{0}_region_law[region]];\n"
-      "  for (i = 0; i < {2}_N_OUTPUT; ++i) {{\n"
-      "    {1} s = law[i][{2}_N_PARAMETER];\n"
-      "    for (j = 0; j < {2}_N_PARAMETER; ++j) s += law[i][j] * {7}[j];\n"
+      "{9}"
       "{3}"
       "    u[i] = s;\n"
       "  }}\n"
@@ -801,7 +868,40 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
                              real_t, P)
                : std::string(),
       mirrored ? "_half" : "", x,
-      mirrored ? fmt::format("  if (flip)\n    for (i = 0; i < {}_N_OUTPUT; ++i) u[i] = -u[i];\n", P) : std::string());
+      mirrored ? fmt::format("  if (flip)\n    for (i = 0; i < {}_N_OUTPUT; ++i) u[i] = -u[i];\n", P) : std::string(),
+      has_lattice
+          ? fmt::format("  /* One output. A region with several laws (a lattice leaf) applies the largest over its\n"
+                        "     terms of the smallest of the term's laws. */\n"
+                        "  for (i = 0; i < {2}_N_OUTPUT; ++i) {{\n"
+                        "    const unsigned long first = (unsigned long){0}_region_law[region];\n"
+                        "    const unsigned long n = (unsigned long){0}_region_law[region + 1] - first;\n"
+                        "    const unsigned long t1 = (unsigned long){0}_region_term[region + 1];\n"
+                        "    unsigned long a, t;\n"
+                        "    {1} v[{2}_MAX_LATTICE_LAWS];\n"
+                        "    {1} s = ({1})0;\n"
+                        "    for (a = 0; a < n; ++a) {{\n"
+                        "      law = {0}_law[{0}_law_list[first + a]];\n"
+                        "      v[a] = law[i][{2}_N_PARAMETER];\n"
+                        "      for (j = 0; j < {2}_N_PARAMETER; ++j) v[a] += law[i][j] * {3}[j];\n"
+                        "    }}\n"
+                        "    s = v[0];\n"
+                        "    for (t = (unsigned long){0}_region_term[region]; t < t1; ++t) {{\n"
+                        "      const unsigned long mask = (unsigned long){0}_term_mask[t];\n"
+                        "      {1} low = ({1})0;\n"
+                        "      int seen = 0;\n"
+                        "      for (a = 0; a < n; ++a)\n"
+                        "        if (((mask >> a) & 1u) && (!seen || v[a] < low)) {{\n"
+                        "          low = v[a];\n"
+                        "          seen = 1;\n"
+                        "        }}\n"
+                        "      if (t == (unsigned long){0}_region_term[region] || low > s) s = low;\n"
+                        "    }}\n",
+                        prefix, real_t, P, x)
+          : fmt::format("  law = {0}_law[{0}_region_law[region]];\n"
+                        "  for (i = 0; i < {2}_N_OUTPUT; ++i) {{\n"
+                        "    {1} s = law[i][{2}_N_PARAMETER];\n"
+                        "    for (j = 0; j < {2}_N_PARAMETER; ++j) s += law[i][j] * {3}[j];\n",
+                        prefix, real_t, P, x));
 
   // ---- CMakeLists.txt
   out.cmake = fmt::format(

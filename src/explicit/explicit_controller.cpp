@@ -257,6 +257,26 @@ void ExplicitController::set_search_tree(SearchTree tree) {
       for (int code : tree.leaf_checks[lu])
         require(code >= 0 && code / 2 < h, "set_search_tree: leaf check out of range");
   }
+  require(tree.leaf_lattice.empty() || static_cast<Index>(tree.leaf_lattice.size()) == leaves,
+          "set_search_tree: leaf_lattice must be empty or have one entry per leaf");
+  require(tree.leaf_lattice_terms.size() == tree.leaf_lattice.size(),
+          "set_search_tree: leaf_lattice_terms must have one entry per leaf_lattice entry");
+  for (std::size_t lu = 0; lu < tree.leaf_lattice.size(); ++lu) {
+    const auto& lat = tree.leaf_lattice[lu];
+    const auto& terms = tree.leaf_lattice_terms[lu];
+    if (lat.empty()) {
+      require(terms.empty(), "set_search_tree: a leaf without lattice laws has no lattice terms");
+      continue;
+    }
+    require(q_ == 1, "set_search_tree: lattice leaves need a law with one output");
+    require(tree.is_law_leaf(static_cast<Index>(lu)) && lat.size() >= 2 &&
+                lat.size() <= static_cast<std::size_t>(SearchTree::kMaxLatticeLaws) && lat.front() == tree.leaf_law[lu],
+            "set_search_tree: a lattice leaf is a law leaf listing 2 to 16 law regions, its own first");
+    for (int r : lat) require(r >= 0 && r < n_regions(), "set_search_tree: lattice law region out of range");
+    require(!terms.empty(), "set_search_tree: a lattice leaf needs at least one term");
+    for (unsigned m : terms)
+      require(m != 0 && (m >> lat.size()) == 0, "set_search_tree: a lattice term names laws the leaf does not have");
+  }
 
   tree_planes_.clear();
   for (Index i = 0; i < h; ++i) {
@@ -279,15 +299,31 @@ void ExplicitController::set_search_tree(SearchTree tree) {
   leaf_law_.assign(static_cast<std::size_t>(leaves), -1);
   check_start_.assign(1, 0);
   check_list_.clear();
+  lattice_start_.assign(1, 0);
+  lattice_list_.clear();
+  term_start_.assign(1, 0);
+  term_begin_.clear();
+  term_entry_.clear();
   for (Index l = 0; l < leaves; ++l) {
     const auto lu = static_cast<std::size_t>(l);
     if (tree.is_law_leaf(l)) {
       leaf_law_[lu] = tree.leaf_law[lu];
       if (lu < tree.leaf_checks.size())
         check_list_.insert(check_list_.end(), tree.leaf_checks[lu].begin(), tree.leaf_checks[lu].end());
+      if (lu < tree.leaf_lattice.size() && !tree.leaf_lattice[lu].empty()) {
+        lattice_list_.insert(lattice_list_.end(), tree.leaf_lattice[lu].begin(), tree.leaf_lattice[lu].end());
+        for (unsigned m : tree.leaf_lattice_terms[lu]) {
+          term_begin_.push_back(static_cast<int>(term_entry_.size()));
+          for (int i = 0; m != 0; ++i, m >>= 1)
+            if (m & 1u) term_entry_.push_back(i);
+        }
+      }
     }
     check_start_.push_back(static_cast<int>(check_list_.size()));
+    lattice_start_.push_back(static_cast<int>(lattice_list_.size()));
+    term_start_.push_back(static_cast<int>(term_begin_.size()));
   }
+  term_begin_.push_back(static_cast<int>(term_entry_.size()));  // the end of the last term
   tree_ = std::move(tree);
   has_tree_ = true;
 }
@@ -334,7 +370,35 @@ int ExplicitController::locate_tree_fixed(const double* theta) const {
     // checks: it lies in no region.
     for (Index j = 0; j < p; ++j)
       if (!(theta[j] - theta[j] == 0)) return -1;
-    return leaf_law_[lu];
+    if (lattice_start_[lu + 1] == lattice_start_[lu]) return leaf_law_[lu];
+    // A lattice leaf (one output): max over its terms of min over their laws; the region of the law
+    // that gives it.
+    double value[SearchTree::kMaxLatticeLaws];
+    const int l0 = lattice_start_[lu], k = lattice_start_[lu + 1] - l0;
+    for (int i = 0; i < k; ++i) {
+      const double* L = law_.data() + static_cast<std::size_t>(lattice_list_[static_cast<std::size_t>(l0 + i)]) * w;
+      double s = L[p];
+      for (Index j = 0; j < p; ++j) s += L[j] * theta[j];
+      value[i] = s;
+    }
+    int best = 0;
+    double best_value = -INFINITY;
+    for (int x = term_start_[lu]; x < term_start_[lu + 1]; ++x) {
+      int e = term_begin_[static_cast<std::size_t>(x)];
+      const int end = term_begin_[static_cast<std::size_t>(x) + 1];
+      int arg = term_entry_[static_cast<std::size_t>(e)];
+      double low = value[arg];
+      for (++e; e < end; ++e) {
+        const int i = term_entry_[static_cast<std::size_t>(e)];
+        const bool take = value[i] < low;
+        low = take ? value[i] : low;
+        arg = take ? i : arg;
+      }
+      const bool take = low > best_value;
+      best_value = take ? low : best_value;
+      best = take ? arg : best;
+    }
+    return lattice_list_[static_cast<std::size_t>(l0 + best)];
   }
   for (int i = leaf_start_[lu]; i < leaf_start_[lu + 1]; ++i) {
     const int r = leaf_list_[static_cast<std::size_t>(i)];
@@ -484,7 +548,10 @@ EvaluationCost ExplicitController::tree_cost() const {
   c.law_multiply_adds = static_cast<long>((q_ + static_cast<Index>(limits_.size())) * p_);
   const auto leaf_rows = [&](int leaf) {
     const auto lu = static_cast<std::size_t>(leaf);
-    if (leaf_law_[lu] >= 0) return static_cast<long>(check_start_[lu + 1] - check_start_[lu]);
+    if (leaf_law_[lu] >= 0) {
+      // A lattice leaf's extra laws and compares (SearchTree::lattice_extra_tests).
+      return static_cast<long>(check_start_[lu + 1] - check_start_[lu]) + tree_.leaf_extra_tests(leaf);
+    }
     long rows = 0;
     for (int r : tree_.leaf_regions[static_cast<std::size_t>(leaf)]) rows += static_cast<long>(region_rows(r));
     return rows;
@@ -527,7 +594,8 @@ Footprint ExplicitController::tree_footprint() const {
   if (!has_tree_) return f;
   f.reals = static_cast<long>(tree_planes_.size());
   f.indices = static_cast<long>(tree_nodes_.size() + leaf_start_.size() + leaf_list_.size() + leaf_law_.size() +
-                                check_start_.size() + check_list_.size());
+                                check_start_.size() + check_list_.size() + lattice_start_.size() +
+                                lattice_list_.size() + term_start_.size() + term_begin_.size() + term_entry_.size());
   return f;
 }
 

@@ -28,6 +28,9 @@
 #include <map>
 #include <numeric>
 #include <set>
+#include <tuple>
+
+#include <fmt/format.h>
 
 #include "empc/core/error.hpp"
 #include "empc/explicit/explicit_controller.hpp"
@@ -123,6 +126,8 @@ void hoist_checks(SearchTree& t, double tol, long& hoisted, long& removed) {
   out.leaf_regions = t.leaf_regions;
   out.leaf_law = t.leaf_law;
   out.leaf_checks = t.leaf_checks;
+  out.leaf_lattice = t.leaf_lattice;
+  out.leaf_lattice_terms = t.leaf_lattice_terms;
   out.single_leaf = t.single_leaf;
   std::vector<std::pair<Vector, double>> extra;  // hyperplanes of the hoisted checks
   std::vector<int> plane_of_code(2 * static_cast<std::size_t>(t.hyperplanes.rows()), -1);
@@ -153,6 +158,10 @@ void hoist_checks(SearchTree& t, double tol, long& hoisted, long& removed) {
       out.leaf_regions.emplace_back();
       out.leaf_law.push_back(-1);
       out.leaf_checks.emplace_back();
+      if (!out.leaf_lattice.empty()) {
+        out.leaf_lattice.emplace_back();
+        out.leaf_lattice_terms.emplace_back();
+      }
       outside = -static_cast<int>(out.leaf_regions.size());
     }
     return outside;
@@ -243,6 +252,7 @@ public:
     }
     tree_.hyperplanes = std::move(H);
     tree_.offsets = std::move(b);
+    make_lattice_leaves();
     long hoisted = 0, removed = 0;
     if (s_.hoist_checks && !tree_.leaf_checks.empty()) hoist_checks(tree_, law_.tolerance(), hoisted, removed);
     if (report) {
@@ -250,6 +260,8 @@ public:
       report->checks_removed = removed;
       report->checks_pruned = pruned_;
       report->check_splits = check_splits_;
+      report->lattice_leaves = lattice_leaves_;
+      report->lattice_nodes_removed = lattice_removed_;
       report->nodes = static_cast<long>(tree_.n_nodes());
       report->leaves = static_cast<long>(tree_.n_leaves());
       report->law_leaves = law_leaves_;
@@ -528,6 +540,290 @@ private:
       }
     }
   }
+
+  // ---- Lattice leaves (TreeSettings::max_lattice_laws), on the finished tree before hoisting.
+  //
+  // With one output u and clamps lo(theta) <= u <= hi(theta) (lo the largest lower limit, hi the
+  // smallest upper one), a subtree whose law leaves c (law L_c, cell C_c, checks) satisfy, for every
+  // other law j of the subtree, clamp(L_j) <= clamp(L_c) on C_c within its checks gives the output
+  // clamp(max_j L_j) on the subtree's cell (clamp is monotone: clamp(max) = max(clamp)); likewise with
+  // min and >=. A violation needs L_j > L_c, L_c < hi and L_j > lo at one point, so each pair is one LP:
+  // the largest t with L_j - L_c >= t, hi_k - L_c >= t for every upper limit k and L_j - lo_k >= t for
+  // every lower one; t <= tol (or an empty polytope) proves it. The leaf's checks are the union of
+  // those below: every check is a facet of the convex feasible set, valid for all of the cell.
+  void make_lattice_leaves() {
+    const int max_laws = s_.max_lattice_laws;
+    SearchTree& t = tree_;
+    if (max_laws < 2 || !boundary_mode_ || law_.n_output() != 1 || t.n_nodes() == 0) return;
+    const auto nodes = static_cast<std::size_t>(t.n_nodes());
+    const auto leaves = static_cast<std::size_t>(t.n_leaves());
+    // Parents (children are numbered after their parents); a leaf with two parents is left alone.
+    std::vector<int> parent_of_node(nodes, -1), parent_of_leaf(leaves, -1);
+    std::vector<char> leaf_shared(leaves, 0);
+    for (std::size_t i = 0; i < nodes; ++i)
+      for (int c : {t.node_true[i], t.node_false[i]}) {
+        const int code = static_cast<int>(2 * i) + (c == t.node_true[i] ? 0 : 1);
+        if (c >= 0) {
+          parent_of_node[static_cast<std::size_t>(c)] = code;
+        } else {
+          const auto lu = static_cast<std::size_t>(-(c + 1));
+          if (parent_of_leaf[lu] >= 0) leaf_shared[lu] = 1;
+          parent_of_leaf[lu] = code;
+        }
+      }
+    const std::vector<int> depth = t.node_depths();  // tests on the path to a node, its own included
+    // The worst path of the tree as it is: what a lattice leaf may not exceed.
+    long worst = 0;
+    for (std::size_t l = 0; l < leaves; ++l) {
+      if (parent_of_leaf[l] < 0) continue;
+      worst = std::max(worst, static_cast<long>(depth[static_cast<std::size_t>(parent_of_leaf[l] / 2)]) +
+                                  static_cast<long>(t.leaf_checks[l].size()));
+    }
+    // Row a'x <= b of a code 2 h + s (s = 1: a'x >= b).
+    auto row = [&](int code, Matrix& A, Vector& b, Index k) {
+      const double sg = (code & 1) ? -1.0 : 1.0;
+      A.row(k).head(p_) = sg * t.hyperplanes.row(code >> 1);
+      A(k, p_) = 0.0;
+      b(k) = sg * t.offsets(code >> 1);
+    };
+    auto law_of = [&](int region) { return regions_[static_cast<std::size_t>(region)].law; };
+    const auto w = static_cast<std::size_t>(p_ + 1);
+    auto coeffs = [&](int region) { return law_.law_table().data() + static_cast<std::size_t>(region) * w; };
+    std::map<int, int> rep;  // law id -> a region with it (from the leaves)
+    std::vector<Matrix> cellA(leaves);
+    std::vector<Vector> cellb(leaves);
+    // Whether clamp(L_j) <= clamp(L_c) (want_min: >=) on leaf c's cell within its checks.
+    std::map<std::tuple<std::size_t, int, bool>, bool> memo;
+    auto dominated = [&](std::size_t c, int j, bool want_min) {
+      const auto key = std::make_tuple(c, j, want_min);
+      if (const auto it = memo.find(key); it != memo.end()) return it->second;
+      if (cellA[c].rows() == 0) {
+        std::vector<int> codes = t.leaf_checks[c];
+        for (int code = parent_of_leaf[c]; code >= 0;) {
+          const auto node = static_cast<std::size_t>(code / 2);
+          codes.push_back(2 * t.node_hyperplane[node] + (code & 1));
+          code = parent_of_node[node];
+        }
+        cellA[c] = Matrix::Zero(static_cast<Index>(codes.size()), p_ + 1);
+        cellb[c].resize(static_cast<Index>(codes.size()));
+        for (std::size_t k = 0; k < codes.size(); ++k) row(codes[k], cellA[c], cellb[c], static_cast<Index>(k));
+      }
+      const double* Lc = coeffs(t.leaf_law[c]);
+      const double* Lj = coeffs(rep.at(j));
+      // Rows g'x + t <= h of "f(x) >= t" for f = a'x + a0: -a'x + t <= a0.
+      std::vector<std::pair<Vector, double>> gt;
+      auto at_least = [&](const Vector& a, double a0) { gt.emplace_back(a, a0); };
+      Vector diff(p_);
+      for (Index k = 0; k < p_; ++k) diff(k) = want_min ? Lc[k] - Lj[k] : Lj[k] - Lc[k];
+      at_least(diff, want_min ? Lc[p_] - Lj[p_] : Lj[p_] - Lc[p_]);
+      // max: hi_k - L_c >= t and L_j - lo_k >= t; min: L_c - lo_k >= t and hi_k - L_j >= t.
+      for (const Limit& lim : limits_) {
+        if (!std::isfinite(lim.b)) continue;
+        const double* L = (lim.upper != want_min) ? Lc : Lj;
+        Vector a(p_);
+        for (Index k = 0; k < p_; ++k) a(k) = lim.upper ? lim.a(k) - L[k] : L[k] - lim.a(k);
+        at_least(a, lim.upper ? lim.b - L[p_] : L[p_] - lim.b);
+      }
+      const Index base = cellA[c].rows();
+      Matrix A(base + static_cast<Index>(gt.size()) + 1, p_ + 1);
+      Vector b(A.rows());
+      A.topRows(base) = cellA[c];
+      b.head(base) = cellb[c];
+      for (std::size_t k = 0; k < gt.size(); ++k) {
+        const auto r = base + static_cast<Index>(k);
+        A.row(r).head(p_) = -gt[k].first.transpose();
+        A(r, p_) = 1.0;
+        b(r) = gt[k].second;
+      }
+      A.row(A.rows() - 1).setZero();
+      A(A.rows() - 1, p_) = 1.0;
+      b(A.rows() - 1) = 1.0;
+      Vector obj = Vector::Zero(p_ + 1);
+      obj(p_) = -1.0;
+      const qp::LpResult lp = qp::solve_lp(obj, A, b);
+      ++lps_;
+      const bool ok =
+          lp.status == qp::LpStatus::infeasible || (lp.status == qp::LpStatus::optimal && -lp.objective <= kLatticeTol);
+      memo.emplace(key, ok);
+      return ok;
+    };
+    // Bottom-up: the laws and law leaves below each node, and the lattice form of its output.
+    struct Info {
+      bool usable = true;           // only unshared law leaves below, at most max_laws laws
+      bool valid = false;           // the lattice form below reproduces every leaf
+      std::vector<int> laws;        // sorted law ids
+      std::vector<int> leaves;      // law leaves
+      std::vector<unsigned> terms;  // bit masks over `laws`: max over terms of min over bits
+      long checks = 0;              // distinct checks over the leaves
+      long internal = 0;            // internal nodes of the subtree
+    };
+    std::vector<Info> info(nodes);
+    auto child_info = [&](int c) -> Info {
+      if (c >= 0) {
+        const Info& in = info[static_cast<std::size_t>(c)];
+        Info out;
+        out.usable = in.usable;
+        out.laws = in.laws;
+        out.leaves = in.leaves;
+        out.internal = in.internal;
+        return out;
+      }
+      Info in;
+      const auto lu = static_cast<std::size_t>(-(c + 1));
+      if (!t.is_law_leaf(static_cast<Index>(lu)) || leaf_shared[lu]) {
+        in.usable = false;
+        return in;
+      }
+      const int law = law_of(t.leaf_law[lu]);
+      rep.emplace(law, t.leaf_law[lu]);
+      in.laws = {law};
+      in.leaves = {static_cast<int>(lu)};
+      return in;
+    };
+    auto union_checks = [&](const std::vector<int>& ls) {
+      std::vector<int> all;
+      for (int l : ls) {
+        const auto& ch = t.leaf_checks[static_cast<std::size_t>(l)];
+        all.insert(all.end(), ch.begin(), ch.end());
+      }
+      std::sort(all.begin(), all.end());
+      all.erase(std::unique(all.begin(), all.end()), all.end());
+      return all;
+    };
+    for (std::size_t i = nodes; i-- > 0;) {
+      Info a = child_info(t.node_true[i]);
+      Info b = child_info(t.node_false[i]);
+      Info& in = info[i];
+      in.usable = a.usable && b.usable;
+      in.internal = 1 + a.internal + b.internal;
+      if (in.usable) {
+        std::set_union(a.laws.begin(), a.laws.end(), b.laws.begin(), b.laws.end(), std::back_inserter(in.laws));
+        in.usable = static_cast<int>(in.laws.size()) <= max_laws;
+      }
+      if (!in.usable) {
+        in.laws.clear();
+        continue;
+      }
+      in.leaves = std::move(a.leaves);
+      in.leaves.insert(in.leaves.end(), b.leaves.begin(), b.leaves.end());
+      // Leaf c's term: its own law and those at least as large on its cell (I_c of the lattice form).
+      const auto k = in.laws.size();
+      auto index_of = [&](int law) {
+        return static_cast<unsigned>(std::lower_bound(in.laws.begin(), in.laws.end(), law) - in.laws.begin());
+      };
+      std::vector<unsigned> masks;
+      for (int c : in.leaves) {
+        const auto cu = static_cast<std::size_t>(c);
+        const unsigned own = index_of(law_of(t.leaf_law[cu]));
+        unsigned m = 1u << own;
+        for (unsigned j = 0; j < k; ++j)
+          if (j != own && dominated(cu, in.laws[j], true)) m |= 1u << j;
+        masks.push_back(m);
+      }
+      std::sort(masks.begin(), masks.end());
+      masks.erase(std::unique(masks.begin(), masks.end()), masks.end());
+      for (unsigned m : masks) {  // a term over a superset of another's laws never is the largest
+        bool minimal = true;
+        for (unsigned o : masks) minimal = minimal && (o == m || (o & m) != o);
+        if (minimal) in.terms.push_back(m);
+      }
+      // Every term must be at most leaf c's law on its cell: one of its laws is.
+      in.valid = static_cast<int>(in.terms.size()) <= kMaxLatticeTerms;
+      for (std::size_t x = 0; in.valid && x < in.leaves.size(); ++x) {
+        const auto cu = static_cast<std::size_t>(in.leaves[x]);
+        const unsigned own = index_of(law_of(t.leaf_law[cu]));
+        for (unsigned m : in.terms) {
+          if (m & (1u << own)) continue;
+          bool below = false;
+          for (unsigned j = 0; j < k && !below; ++j) below = (m & (1u << j)) && dominated(cu, in.laws[j], false);
+          if (!below) {
+            in.valid = false;
+            break;
+          }
+        }
+      }
+      if (in.valid) in.checks = static_cast<long>(union_checks(in.leaves).size());
+    }
+    // Top-down: the highest nodes that may become lattice leaves within the worst path.
+    SearchTree out;
+    out.p = t.p;
+    out.hyperplanes = t.hyperplanes;
+    out.offsets = t.offsets;
+    bool any_lattice = false;
+    auto new_leaf = [&](int law_region, std::vector<int> checks, std::vector<int> lattice,
+                        std::vector<unsigned> terms) {
+      out.leaf_regions.emplace_back();
+      out.leaf_law.push_back(law_region);
+      out.leaf_checks.push_back(std::move(checks));
+      any_lattice = any_lattice || !lattice.empty();
+      out.leaf_lattice.push_back(std::move(lattice));
+      out.leaf_lattice_terms.push_back(std::move(terms));
+      return -static_cast<int>(out.leaf_regions.size());
+    };
+    std::function<int(int)> emit = [&](int c) -> int {
+      if (c < 0) {
+        const auto lu = static_cast<std::size_t>(-(c + 1));
+        out.leaf_regions.push_back(t.leaf_regions[lu]);
+        out.leaf_law.push_back(t.leaf_law[lu]);
+        out.leaf_checks.push_back(t.leaf_checks[lu]);
+        out.leaf_lattice.emplace_back();
+        out.leaf_lattice_terms.emplace_back();
+        return -static_cast<int>(out.leaf_regions.size());
+      }
+      const auto cu = static_cast<std::size_t>(c);
+      const Info& in = info[cu];
+      if (in.usable && in.valid) {
+        const long above = depth[cu] - 1;
+        const long cost = above + SearchTree::lattice_extra_tests(in.laws.size(), in.terms) + in.checks;
+        if (cost <= (s_.lattice_path_tests > 0 ? static_cast<long>(s_.lattice_path_tests) : worst)) {
+          lattice_removed_ += in.internal;
+          const int law_region = t.leaf_law[static_cast<std::size_t>(in.leaves.front())];
+          const int first = law_of(law_region);
+          std::vector<int> lattice;
+          std::vector<unsigned> terms;
+          if (in.laws.size() > 1) {
+            ++lattice_leaves_;
+            // Laws in the leaf's order: its own law first, then the others by id.
+            std::vector<unsigned> position(in.laws.size());
+            lattice.push_back(law_region);
+            for (std::size_t j = 0; j < in.laws.size(); ++j) {
+              if (in.laws[j] == first) {
+                position[j] = 0;
+                continue;
+              }
+              position[j] = static_cast<unsigned>(lattice.size());
+              lattice.push_back(rep.at(in.laws[j]));
+            }
+            for (unsigned m : in.terms) {
+              unsigned r = 0;
+              for (std::size_t j = 0; j < in.laws.size(); ++j)
+                if (m & (1u << j)) r |= 1u << position[j];
+              terms.push_back(r);
+            }
+          }
+          return new_leaf(law_region, union_checks(in.leaves), std::move(lattice), std::move(terms));
+        }
+      }
+      out.node_hyperplane.push_back(t.node_hyperplane[cu]);
+      out.node_true.push_back(0);
+      out.node_false.push_back(0);
+      const auto m = out.node_hyperplane.size() - 1;
+      const int tc = emit(t.node_true[cu]);
+      out.node_true[m] = tc;
+      const int fc = emit(t.node_false[cu]);
+      out.node_false[m] = fc;
+      return static_cast<int>(m);
+    };
+    const int root = emit(0);
+    if (root < 0) out.single_leaf = -(root + 1);
+    if (!any_lattice) {
+      out.leaf_lattice.clear();
+      out.leaf_lattice_terms.clear();
+    }
+    t = std::move(out);
+  }
+  static constexpr double kLatticeTol = 1e-9;
+  static constexpr int kMaxLatticeTerms = 8;
 
   // ---- Classification of parts.
   void ensure_matrix(Part& part) const {
@@ -1038,6 +1334,7 @@ private:
   long pending_ = 0;
   long pruned_ = 0, check_splits_ = 0;
   long lps_ = 0, law_leaves_ = 0, region_leaves_ = 0, outside_leaves_ = 0;
+  long lattice_leaves_ = 0, lattice_removed_ = 0;
   SearchTree tree_;
 };
 
@@ -1058,6 +1355,9 @@ SearchTree build_search_tree(const ExplicitController& law, const TreeSettings& 
   require(settings.tolerance >= 0, "build_search_tree: tolerance must be >= 0");
   require(settings.balance >= 0 && std::isfinite(settings.balance), "build_search_tree: balance must be >= 0");
   require(settings.max_path_tests >= 0, "build_search_tree: max_path_tests must be >= 0");
+  require(settings.lattice_path_tests >= 0, "build_search_tree: lattice_path_tests must be >= 0");
+  require(settings.max_lattice_laws >= 1 && settings.max_lattice_laws <= SearchTree::kMaxLatticeLaws,
+          fmt::format("build_search_tree: max_lattice_laws must be between 1 and {}", SearchTree::kMaxLatticeLaws));
   require(law.n_parameter() >= 1, "build_search_tree: the controller is empty");
   if (settings.leaf_check == LeafCheck::boundary)
     require(law.complete(), "build_search_tree: boundary leaf checks need a complete controller");

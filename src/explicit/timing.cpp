@@ -52,7 +52,9 @@ std::vector<WorstPath> costliest_paths(const ExplicitController& law, int count)
     if (!t.is_law_leaf(l)) continue;
     const auto [parent, side] = leaf_parent[static_cast<std::size_t>(l)];
     const long d = parent >= 0 ? depth[static_cast<std::size_t>(parent)] : 0;
-    cost.push_back({d + static_cast<long>(t.leaf_checks[static_cast<std::size_t>(l)].size()), static_cast<int>(l)});
+    const long extra = t.leaf_extra_tests(l);  // a lattice leaf's work, as in ExplicitController::tree_cost
+    cost.push_back(
+        {d + static_cast<long>(t.leaf_checks[static_cast<std::size_t>(l)].size()) + extra, static_cast<int>(l)});
   }
   std::sort(cost.begin(), cost.end(),
             [](const auto& a, const auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });

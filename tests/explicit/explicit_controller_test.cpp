@@ -301,7 +301,8 @@ TEST(ExplicitController, PrunedChecksGiveTheSameAnswers) {
   ExplicitController pruned = fj3_limited(), full = fj3_limited();
   TreeSettings on, off;
   on.hoist_checks = off.hoist_checks = false;
-  on.max_path_tests = off.max_path_tests = 0;  // the same splits in both
+  on.max_path_tests = off.max_path_tests = 0;      // the same splits in both
+  on.max_lattice_laws = off.max_lattice_laws = 1;  // and no lattice leaves (they merge leaves)
   off.prune_checks = false;
   TreeReport rp, rf;
   pruned.set_search_tree(build_search_tree(pruned, on, &rp));
@@ -376,6 +377,7 @@ TEST(ExplicitController, CheckSplitsLowerTheWorstCaseAndKeepTheAnswers) {
   TreeSettings on, off;
   on.max_path_tests = 36;  // below the 41 tests of the tree without it
   off.max_path_tests = 0;
+  on.max_lattice_laws = off.max_lattice_laws = 1;  // lattice leaves merge split leaves again
   TreeReport rs, rp;
   split.set_search_tree(build_search_tree(split, on, &rs));
   plain.set_search_tree(build_search_tree(plain, off, &rp));
@@ -409,7 +411,8 @@ TEST(ExplicitController, CostliestPathsMakeTheirTests) {
       for (int ch : {t.node_true[i], t.node_false[i]})
         if (ch < 0 && t.is_law_leaf(-(ch + 1)))
           law_leaf_max = std::max(
-              law_leaf_max, depth[i] + static_cast<long>(t.leaf_checks[static_cast<std::size_t>(-(ch + 1))].size()));
+              law_leaf_max, depth[i] + static_cast<long>(t.leaf_checks[static_cast<std::size_t>(-(ch + 1))].size()) +
+                                t.leaf_extra_tests(-(ch + 1)));
   }
   EXPECT_EQ(worst.front().tests, law_leaf_max);
   EXPECT_LE(worst.front().tests, law.tree_cost().max_halfspace_tests);
@@ -430,7 +433,7 @@ TEST(ExplicitController, CostliestPathsMakeTheirTests) {
       node = ch;
     }
     ASSERT_TRUE(t.is_law_leaf(leaf));
-    tests += static_cast<long>(t.leaf_checks[static_cast<std::size_t>(leaf)].size());
+    tests += static_cast<long>(t.leaf_checks[static_cast<std::size_t>(leaf)].size()) + t.leaf_extra_tests(leaf);
     EXPECT_EQ(tests, worst[k].tests) << "path " << k;
     Vector u(1);
     EXPECT_EQ(law.evaluate_tree(x, u.data()), EvalStatus::found) << "path " << k;
@@ -507,7 +510,24 @@ int reference_tree_locate(const ExplicitController& law, const SearchTree& t, co
       const double v = t.hyperplanes.row(code / 2).dot(theta), b = t.offsets(code / 2);
       if ((code % 2 == 0) ? v > b + law.tolerance() : v < b - law.tolerance()) return -1;
     }
-    return t.leaf_law[static_cast<std::size_t>(leaf)];
+    const auto lu = static_cast<std::size_t>(leaf);
+    if (lu >= t.leaf_lattice.size() || t.leaf_lattice[lu].empty()) return t.leaf_law[lu];
+    // A lattice leaf: max over the terms of min over their laws (first minimum, first maximum).
+    tests += t.leaf_extra_tests(leaf);
+    const auto& lat = t.leaf_lattice[lu];
+    std::vector<double> value;
+    for (int r : lat) {
+      const PwaRegion reg = law.region(r);
+      value.push_back(reg.K.row(0).dot(theta) + reg.k(0));
+    }
+    int best = -1;
+    for (unsigned m : t.leaf_lattice_terms[lu]) {
+      int low = -1;
+      for (std::size_t i = 0; i < lat.size(); ++i)
+        if (((m >> i) & 1u) && (low < 0 || value[i] < value[static_cast<std::size_t>(low)])) low = static_cast<int>(i);
+      if (best < 0 || value[static_cast<std::size_t>(low)] > value[static_cast<std::size_t>(best)]) best = low;
+    }
+    return lat[static_cast<std::size_t>(best)];
   }
   for (int r : t.leaf_regions[static_cast<std::size_t>(leaf)]) {
     const PwaRegion reg = law.region(r);
@@ -543,7 +563,9 @@ TEST(ExplicitController, CostBoundsTheWork) {
         continue;
       }
       const int leaf = -(child + 1);
-      long rows = t.is_law_leaf(leaf) ? static_cast<long>(t.leaf_checks[static_cast<std::size_t>(leaf)].size()) : 0;
+      long rows = t.is_law_leaf(leaf) ? static_cast<long>(t.leaf_checks[static_cast<std::size_t>(leaf)].size()) +
+                                            t.leaf_extra_tests(leaf)
+                                      : 0;
       for (int r : t.leaf_regions[static_cast<std::size_t>(leaf)]) rows += static_cast<long>(c.law.region_rows(r));
       depth = std::max(depth, d);
       worst = std::max(worst, d + rows);

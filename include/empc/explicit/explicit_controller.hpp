@@ -32,10 +32,11 @@ enum class EvalStatus : int {
 
 /// Worst-case work of one evaluation. A half-space test is one row a'theta <= b (p multiply-adds).
 struct EvaluationCost {
-  int depth = 0;                 ///< tree depth (internal nodes on the longest root-leaf path); 0 for sequential
-  long max_halfspace_tests = 0;  ///< tree hyperplanes + leaf-check rows (sequential: all rows of all regions)
-  long max_multiply_adds = 0;    ///< p per half-space test plus q p for the law
-  long law_multiply_adds = 0;    ///< q p: the affine law alone
+  int depth = 0;  ///< tree depth (internal nodes on the longest root-leaf path); 0 for sequential
+  long max_halfspace_tests =
+      0;  ///< tree hyperplanes + leaf-check rows + a lattice leaf's extra laws (sequential: all rows)
+  long max_multiply_adds = 0;  ///< p per half-space test plus q p for the law
+  long law_multiply_adds = 0;  ///< q p: the affine law alone
 };
 
 /// Bytes of the tables that an evaluation needs (reals in double or float, indices as 32-bit ints).
@@ -218,8 +219,11 @@ private:
   std::vector<double> tree_planes_;  // per hyperplane: p_ coefficients then the offset
   std::vector<int> tree_nodes_;      // per node: hyperplane, true child, false child
   std::vector<int> leaf_start_, leaf_list_;
-  std::vector<int> leaf_law_;                  // per leaf: law region, -1 region leaf (empty: none)
-  std::vector<int> check_start_, check_list_;  // per leaf: codes 2 h + s of its checks
+  std::vector<int> leaf_law_;                      // per leaf: law region, -1 region leaf (empty: none)
+  std::vector<int> check_start_, check_list_;      // per leaf: codes 2 h + s of its checks
+  std::vector<int> lattice_start_, lattice_list_;  // per leaf: a lattice leaf's law regions
+  std::vector<int> term_start_;                    // per leaf: its terms, indices into term_begin_
+  std::vector<int> term_begin_, term_entry_;       // per term: its laws (positions in the leaf's list)
 };
 
 /// What a leaf of the tree checks.
@@ -256,22 +260,33 @@ struct TreeSettings {
   /// its checks between two children, by the bisector of two of them, while that is judged to leave
   /// each side two checks fewer: a smaller worst case for a few more nodes. 0: off.
   int max_path_tests = 48;
+  /// Lattice leaves (one output, law leaves only): a subtree whose output on its cell has a lattice
+  /// form (max over terms of min over laws, search_tree.hpp) over at most this many of its laws
+  /// (2 .. SearchTree::kMaxLatticeLaws; at most 8 terms) becomes one leaf that evaluates them all,
+  /// when its worst path (tests, checks and the extra law evaluations, each counted as one test)
+  /// stays within the tree's worst path. Each form is proved by LPs over the leaves' cells. 1: off.
+  int max_lattice_laws = 8;
+  /// The worst path a lattice leaf may make, in half-space tests; 0: the tree's worst path without
+  /// lattice leaves (the worst case stays). Larger: smaller trees for a larger worst case.
+  int lattice_path_tests = 0;
 };
 
 struct TreeReport {
   long nodes = 0, leaves = 0;
-  long law_leaves = 0;         ///< leaves with one law (boundary checks)
-  long region_leaves = 0;      ///< leaves that list regions
-  long outside_leaves = 0;     ///< leaves whose cell meets no region
-  long laws = 0;               ///< distinct laws of the controller
-  long saturated_regions = 0;  ///< regions whose law is one of the clamps (left to the clamp)
-  long planes = 0;             ///< distinct hyperplanes of the regions' rows
-  long law_change_planes = 0;  ///< of which those with a facet across which the law changes
-  long lps = 0;                ///< LPs solved
-  long hoisted_tests = 0;      ///< nodes that test a hoisted boundary check (TreeSettings::hoist_checks)
-  long checks_removed = 0;     ///< leaf check entries those nodes replace
-  long checks_pruned = 0;      ///< leaf checks dropped as implied by the cell and the other checks
-  long check_splits = 0;       ///< nodes that split a law leaf's checks (TreeSettings::max_path_tests)
+  long law_leaves = 0;             ///< leaves with one law (boundary checks)
+  long region_leaves = 0;          ///< leaves that list regions
+  long outside_leaves = 0;         ///< leaves whose cell meets no region
+  long laws = 0;                   ///< distinct laws of the controller
+  long saturated_regions = 0;      ///< regions whose law is one of the clamps (left to the clamp)
+  long planes = 0;                 ///< distinct hyperplanes of the regions' rows
+  long law_change_planes = 0;      ///< of which those with a facet across which the law changes
+  long lps = 0;                    ///< LPs solved
+  long hoisted_tests = 0;          ///< nodes that test a hoisted boundary check (TreeSettings::hoist_checks)
+  long checks_removed = 0;         ///< leaf check entries those nodes replace
+  long checks_pruned = 0;          ///< leaf checks dropped as implied by the cell and the other checks
+  long check_splits = 0;           ///< nodes that split a law leaf's checks (TreeSettings::max_path_tests)
+  long lattice_leaves = 0;         ///< lattice leaves (TreeSettings::max_lattice_laws)
+  long lattice_nodes_removed = 0;  ///< internal nodes they replace
   int depth = 0;
   double seconds = 0.0;
 };
