@@ -22,6 +22,7 @@ struct CodegenCliOptions {
                                 symmetry = "auto";
   double tolerance = -1.0;
   int max_path_tests = explicit_::TreeSettings{}.max_path_tests;
+  int lattice_laws = explicit_::TreeSettings{}.max_lattice_laws;
   bool merge = false;
 };
 
@@ -34,6 +35,9 @@ int run_codegen(const CodegenCliOptions& o) {
   opt.source = o.solution;
   require(o.tree == "bst" || o.tree == "sequential",
           fmt::format("--tree: expected bst or sequential, got '{}'", o.tree));
+  require(o.lattice_laws >= 1 && o.lattice_laws <= explicit_::SearchTree::kMaxLatticeLaws,
+          fmt::format("--lattice-laws: expected 1 (off) to {}, got {}", explicit_::SearchTree::kMaxLatticeLaws,
+                      o.lattice_laws));
   require(o.max_path_tests >= 0,
           fmt::format("--max-path-tests: expected 0 (off) or a positive count, got {}", o.max_path_tests));
   const explicit_::SolutionFile file = explicit_::load_solution(o.solution);
@@ -58,6 +62,7 @@ int run_codegen(const CodegenCliOptions& o) {
   bool tree_progress = false;
   explicit_::TreeSettings tree_settings;
   tree_settings.max_path_tests = o.max_path_tests;
+  tree_settings.max_lattice_laws = o.lattice_laws;
   tree_settings.progress = [&](long n, long l, long pending, double t) {
     tree_progress = true;
     tree_progress_line(n, l, pending, t);
@@ -69,11 +74,11 @@ int run_codegen(const CodegenCliOptions& o) {
   const auto& s = code.stats;
   fmt::print(
       "{}/{}.h, {}.c, CMakeLists.txt, main.c: {} regions{}{}, {} distinct laws, {} hyperplanes, tree depth {} "
-      "({} nodes, {} leaves, at most {} regions per leaf), {} {} / {} index tables: {} bytes\n",
+      "({} nodes, {} leaves, at most {} regions per leaf, {} lattice leaves), {} {} / {} index tables: {} bytes\n",
       o.output, code.prefix, code.prefix, s.n_regions,
       o.merge ? fmt::format(" (merged from {})", regions_before) : std::string(), symmetry_note, s.n_laws,
-      s.n_hyperplanes, s.tree_depth, s.n_nodes, s.n_leaves, s.max_leaf_regions, codegen::to_string(opt.real), "reals",
-      codegen::to_string(opt.index), s.table_bytes);
+      s.n_hyperplanes, s.tree_depth, s.n_nodes, s.n_leaves, s.max_leaf_regions, s.n_lattice_regions,
+      codegen::to_string(opt.real), "reals", codegen::to_string(opt.index), s.table_bytes);
   return 0;
 }
 
@@ -90,6 +95,10 @@ const Command codegen_command(60, [](CLI::App& app, CLI::App*& sub) -> Runner {
       ->capture_default_str();
   sub->add_option("--tree", o->tree, "Point location: bst (binary search tree) or sequential")->capture_default_str();
   sub->add_option("--tolerance", o->tolerance, "Half-space tolerance (default: 1e-9 double, 1e-5 float)");
+  sub->add_option("--lattice-laws", o->lattice_laws,
+                  "Tree leaves that stand for a subtree as a max-min of at most this many laws (one output; 1: "
+                  "off, at most 16)")
+      ->capture_default_str();
   sub->add_option("--max-path-tests", o->max_path_tests,
                   "Split the checks of tree leaves whose path makes more half-space tests than this (0: off)")
       ->capture_default_str();

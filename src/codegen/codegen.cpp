@@ -599,6 +599,8 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
   st.n_leaf_entries = n_leaf_entries;
   st.tree_depth = depth;
   st.max_leaf_regions = max_leaf;
+  for (std::size_t r = 0; has_lattice && r + 1 < region_law.size(); ++r)
+    st.n_lattice_regions += region_law[r + 1] - region_law[r] > 1 ? 1 : 0;
   const std::size_t rb = as_float ? 4 : 8;
   st.table_bytes = rb * static_cast<std::size_t>(std::max<Index>(n_hp, 1) * (p + 1) + n_laws * q * (p + 1));
   for (const auto& t : tables) st.table_bytes += index_bytes(t.type) * std::max<std::size_t>(t.values.size(), 1);

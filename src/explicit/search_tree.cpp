@@ -820,6 +820,26 @@ private:
       out.leaf_lattice.clear();
       out.leaf_lattice_terms.clear();
     }
+    // Keep only the hyperplanes still tested or checked, in their order.
+    std::vector<int> keep(static_cast<std::size_t>(out.hyperplanes.rows()), -1);
+    for (int h : out.node_hyperplane) keep[static_cast<std::size_t>(h)] = 0;
+    for (const auto& checks : out.leaf_checks)
+      for (int code : checks) keep[static_cast<std::size_t>(code >> 1)] = 0;
+    Index kept = 0;
+    for (int& k : keep)
+      if (k == 0) k = static_cast<int>(kept++);
+    Matrix H(kept, p_);
+    Vector off(kept);
+    for (std::size_t h = 0; h < keep.size(); ++h)
+      if (keep[h] >= 0) {
+        H.row(keep[h]) = out.hyperplanes.row(static_cast<Index>(h));
+        off(keep[h]) = out.offsets(static_cast<Index>(h));
+      }
+    out.hyperplanes = std::move(H);
+    out.offsets = std::move(off);
+    for (int& h : out.node_hyperplane) h = keep[static_cast<std::size_t>(h)];
+    for (auto& checks : out.leaf_checks)
+      for (int& code : checks) code = 2 * keep[static_cast<std::size_t>(code >> 1)] + (code & 1);
     t = std::move(out);
   }
   static constexpr double kLatticeTol = 1e-9;

@@ -267,11 +267,14 @@ TEST(BadOptions, SetOnAnMpqpFileAndUnknownOptionsAreMisuse) {
   ASSERT_EQ(run_cli({"solve", bad_file("base.toml"), "-o", sol.string()}).status, 0);
   const auto dir = scratch_dir() / "options_codegen";
   for (const std::string cmd : {"codegen", "bench"}) {
-    std::vector<std::string> args{cmd, sol.string(), "--max-path-tests", "-1"};
-    if (cmd == "codegen") args.insert(args.end(), {"-o", dir.string()});
-    r = run_cli(args);
-    EXPECT_EQ(r.status, 2) << cmd << ": " << r.err;
-    EXPECT_NE(r.err.find("--max-path-tests"), std::string::npos) << cmd << ": " << r.err;
+    for (const auto& [option, value] : std::vector<std::pair<std::string, std::string>>{
+             {"--max-path-tests", "-1"}, {"--lattice-laws", "0"}, {"--lattice-laws", "17"}}) {
+      std::vector<std::string> args{cmd, sol.string(), option, value};
+      if (cmd == "codegen") args.insert(args.end(), {"-o", dir.string()});
+      r = run_cli(args);
+      EXPECT_EQ(r.status, 2) << cmd << " " << option << " " << value << ": " << r.err;
+      EXPECT_NE(r.err.find(option), std::string::npos) << cmd << ": " << r.err;
+    }
   }
   EXPECT_FALSE(std::filesystem::exists(dir));
 }

@@ -642,6 +642,15 @@ TEST_F(Compiled, Fj3TreeWithMpcLimitsDoubleAndFloat) {
   explicit_::TreeReport rep;
   const auto tree = explicit_::build_search_tree(law, ts, &rep);
   EXPECT_GT(rep.check_splits, 0);
+  // Lattice leaves (the default) are among the leaves compared: their tables are emitted.
+  ASSERT_GT(rep.lattice_leaves, 0);
+  {
+    CodegenOptions o;
+    const GeneratedCode code = generate_c(law, tree, o);
+    EXPECT_NE(code.source.find("_term_mask["), std::string::npos);
+    EXPECT_NE(code.header.find("_MAX_LATTICE_LAWS"), std::string::npos);
+    EXPECT_GT(code.stats.n_lattice_regions, 0);
+  }
   const auto d =
       compare(law, tree, samples(pr.solution, kSamples / 2, 28), RealType::float64, "fj3_lim_d", 1e-9, false, 0);
   EXPECT_GT(d.found, 5000);
@@ -724,11 +733,13 @@ TEST(CortexM4, FlexibleJointFloatControllersFitInFlash) {
   std::vector<Located> cases = {
       {{"fj4", &fj(4), false}, false}, {{"fj5", &fj(5), false}, false}, {{"fj3_tree", &fj(3), false}, true}};
   cases.push_back({{"fj3_tree_sym", &fj(3), false}, true});
+  // The FJ-5 controller as empc codegen emits it by default (the point-symmetric half, a tree with
+  // lattice leaves): it must fit in 128 KiB.
+  cases.push_back({{"fj5_tree_sym", &fj(5), false}, true});
   if (std::getenv("EMPC_CODEGEN_ARM_TREE") != nullptr) {
     cases.push_back({{"fj4_tree", &fj(4), false}, true});
     cases.push_back({{"fj5_tree", &fj(5), false}, true});
     cases.push_back({{"fj4_tree_sym", &fj(4), false}, true});
-    cases.push_back({{"fj5_tree_sym", &fj(5), false}, true});
   }
   for (const auto& k : cases) {
     // Trees with the MPC clamps installed, as empc codegen does.
@@ -764,8 +775,9 @@ TEST(CortexM4, FlexibleJointFloatControllersFitInFlash) {
       const long limit = 128 * 1024;
       std::cout << "[ Cortex-M4F ] " << k.name << " float " << (s.flash() <= limit ? "fits in" : "exceeds")
                 << " 128 KiB by " << std::abs(limit - s.flash()) << " B\n";
-      // FJ-5 does NOT fit today (see docs/benchmarks.md); asserted only on request.
-      if (std::getenv("EMPC_CODEGEN_REQUIRE_128K")) {
+      // The default controller (the half's tree) fits; the whole law's tree and the sequential search
+      // do not (docs/benchmarks.md).
+      if (k.name == "fj5_tree_sym") {
         EXPECT_LE(s.flash(), limit) << "FJ-5 float does not fit in 128 KiB, by " << s.flash() - limit << " B";
       }
     }

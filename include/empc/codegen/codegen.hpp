@@ -61,6 +61,7 @@ struct CodegenStats {
   Index n_nodes = 0, n_leaves = 0, n_leaf_entries = 0;  ///< leaves: distinct leaf lists stored
   Index tree_depth = 0;                                 ///< hyperplane tests on the longest root-to-leaf path
   Index max_leaf_regions = 0;
+  Index n_lattice_regions = 0;  ///< pseudo-regions of lattice leaves (several laws, a max-min)
   std::size_t table_bytes = 0;  ///< bytes of all static const tables (sizeof real / index)
 };
 
