@@ -295,32 +295,11 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
                 fmt::format("codegen: tree leaf {} checks hyperplane code {}, the tree has {} hyperplanes", l, code,
                             n_tree_hp));
   }
-  require(tree.leaf_lattice.empty() || static_cast<Index>(tree.leaf_lattice.size()) == n_leaves,
-          "codegen: tree: leaf_lattice must be empty or have one entry per leaf");
-  require(tree.leaf_lattice_terms.size() == tree.leaf_lattice.size(),
-          "codegen: tree: leaf_lattice_terms must have one entry per leaf_lattice entry");
-  bool has_lattice = false;  // lattice leaves: the largest (smallest) of a few laws, one output only
-  for (std::size_t lu = 0; lu < tree.leaf_lattice.size(); ++lu) {
-    const auto& lat = tree.leaf_lattice[lu];
-    if (lat.empty()) continue;
-    has_lattice = true;
-    require(q == 1, "codegen: tree: lattice leaves need a law with one output");
-    require(tree.is_law_leaf(static_cast<Index>(lu)) && lat.size() >= 2 &&
-                lat.size() <= static_cast<std::size_t>(explicit_::SearchTree::kMaxLatticeLaws) &&
-                lat.front() == tree.leaf_law[lu],
-            fmt::format("codegen: tree leaf {}: a lattice leaf is a law leaf listing 2 to {} law regions, its own "
-                        "first",
-                        lu, explicit_::SearchTree::kMaxLatticeLaws));
-    for (int r : lat)
-      require(r >= 0 && r < n_regions,
-              fmt::format("codegen: tree leaf {}: lattice law region {}, the controller has {}", lu, r, n_regions));
-    require(!tree.leaf_lattice_terms[lu].empty(),
-            fmt::format("codegen: tree leaf {}: a lattice leaf without terms", lu));
-    for (unsigned m : tree.leaf_lattice_terms[lu])
-      require(m != 0 && (m >> lat.size()) == 0,
-              fmt::format("codegen: tree leaf {}: lattice term {} names laws the leaf does not have", lu, m));
-  }
-  // The law regions of a law leaf (its lattice, or its law) and whether it takes the smallest.
+  if (const std::string fault = tree.lattice_fault(n_regions, q); !fault.empty())
+    throw Error("codegen: tree: " + fault);
+  bool has_lattice = false;  // lattice leaves (a max-min of a few laws, one output only)
+  for (const auto& lat : tree.leaf_lattice) has_lattice = has_lattice || !lat.empty();
+  // The law regions of a law leaf (its lattice, or its law) and its terms.
   auto leaf_laws = [&](std::size_t lu) {
     if (lu < tree.leaf_lattice.size() && !tree.leaf_lattice[lu].empty()) return tree.leaf_lattice[lu];
     return std::vector<int>{tree.leaf_law[lu]};

@@ -257,26 +257,8 @@ void ExplicitController::set_search_tree(SearchTree tree) {
       for (int code : tree.leaf_checks[lu])
         require(code >= 0 && code / 2 < h, "set_search_tree: leaf check out of range");
   }
-  require(tree.leaf_lattice.empty() || static_cast<Index>(tree.leaf_lattice.size()) == leaves,
-          "set_search_tree: leaf_lattice must be empty or have one entry per leaf");
-  require(tree.leaf_lattice_terms.size() == tree.leaf_lattice.size(),
-          "set_search_tree: leaf_lattice_terms must have one entry per leaf_lattice entry");
-  for (std::size_t lu = 0; lu < tree.leaf_lattice.size(); ++lu) {
-    const auto& lat = tree.leaf_lattice[lu];
-    const auto& terms = tree.leaf_lattice_terms[lu];
-    if (lat.empty()) {
-      require(terms.empty(), "set_search_tree: a leaf without lattice laws has no lattice terms");
-      continue;
-    }
-    require(q_ == 1, "set_search_tree: lattice leaves need a law with one output");
-    require(tree.is_law_leaf(static_cast<Index>(lu)) && lat.size() >= 2 &&
-                lat.size() <= static_cast<std::size_t>(SearchTree::kMaxLatticeLaws) && lat.front() == tree.leaf_law[lu],
-            "set_search_tree: a lattice leaf is a law leaf listing 2 to 16 law regions, its own first");
-    for (int r : lat) require(r >= 0 && r < n_regions(), "set_search_tree: lattice law region out of range");
-    require(!terms.empty(), "set_search_tree: a lattice leaf needs at least one term");
-    for (unsigned m : terms)
-      require(m != 0 && (m >> lat.size()) == 0, "set_search_tree: a lattice term names laws the leaf does not have");
-  }
+  if (const std::string fault = tree.lattice_fault(n_regions(), q_); !fault.empty())
+    throw Error("set_search_tree: " + fault);
 
   tree_planes_.clear();
   for (Index i = 0; i < h; ++i) {

@@ -543,14 +543,17 @@ private:
 
   // ---- Lattice leaves (TreeSettings::max_lattice_laws), on the finished tree before hoisting.
   //
-  // With one output u and clamps lo(theta) <= u <= hi(theta) (lo the largest lower limit, hi the
-  // smallest upper one), a subtree whose law leaves c (law L_c, cell C_c, checks) satisfy, for every
-  // other law j of the subtree, clamp(L_j) <= clamp(L_c) on C_c within its checks gives the output
-  // clamp(max_j L_j) on the subtree's cell (clamp is monotone: clamp(max) = max(clamp)); likewise with
-  // min and >=. A violation needs L_j > L_c, L_c < hi and L_j > lo at one point, so each pair is one LP:
-  // the largest t with L_j - L_c >= t, hi_k - L_c >= t for every upper limit k and L_j - lo_k >= t for
-  // every lower one; t <= tol (or an empty polytope) proves it. The leaf's checks are the union of
-  // those below: every check is a facet of the convex feasible set, valid for all of the cell.
+  // With one output u, clamps lo(theta) <= u <= hi(theta) (lo the largest lower limit, hi the
+  // smallest upper one) and g_j = clamp(L_j): on a subtree whose law leaves c (law L_c, cell C_c,
+  // checks; the output there is g_c) satisfy the lattice form, its output is max over terms T of min
+  // over j in T of g_j, i.e. clamp of the same max-min of the L_j (clamp is monotone). The term of leaf
+  // c is I_c = {c} and every j with g_j >= g_c on C_c within its checks; the terms are the minimal I_c;
+  // the form holds when every term has, for every leaf c, a law with g_j <= g_c there (then the term
+  // I_c, or a subset of it, equals g_c and no term exceeds it). Each such relation is one LP: g_j >
+  // g_c somewhere needs L_j > L_c, L_c < hi and L_j > lo at one point, so the largest t with
+  // L_j - L_c >= t, hi_k - L_c >= t for every upper limit k and L_j - lo_k >= t for every lower one must
+  // be <= tol (or the polytope empty). The leaf's checks are the union of those below: every check is
+  // a facet of the convex feasible set, valid for all of the cell.
   void make_lattice_leaves() {
     const int max_laws = s_.max_lattice_laws;
     SearchTree& t = tree_;
@@ -1359,6 +1362,34 @@ private:
 };
 
 }  // namespace
+
+std::string SearchTree::lattice_fault(Index n_regions, Index n_output) const {
+  if (!leaf_lattice.empty() && static_cast<Index>(leaf_lattice.size()) != n_leaves())
+    return "leaf_lattice must be empty or have one entry per leaf";
+  if (leaf_lattice_terms.size() != leaf_lattice.size())
+    return "leaf_lattice_terms must have one entry per leaf_lattice entry";
+  for (std::size_t lu = 0; lu < leaf_lattice.size(); ++lu) {
+    const auto& lat = leaf_lattice[lu];
+    const auto& terms = leaf_lattice_terms[lu];
+    if (lat.empty()) {
+      if (!terms.empty()) return fmt::format("leaf {}: lattice terms without lattice laws", lu);
+      continue;
+    }
+    if (n_output != 1) return "lattice leaves need a law with one output";
+    if (!is_law_leaf(static_cast<Index>(lu)) || lat.size() < 2 ||
+        lat.size() > static_cast<std::size_t>(kMaxLatticeLaws) || lat.front() != leaf_law[lu])
+      return fmt::format("leaf {}: a lattice leaf is a law leaf listing 2 to {} law regions, its own first", lu,
+                         kMaxLatticeLaws);
+    for (int r : lat)
+      if (r < 0 || r >= n_regions)
+        return fmt::format("leaf {}: lattice law region {}, the controller has {}", lu, r, n_regions);
+    if (terms.empty()) return fmt::format("leaf {}: a lattice leaf without terms", lu);
+    for (unsigned m : terms)
+      if (m == 0 || (m >> lat.size()) != 0)
+        return fmt::format("leaf {}: lattice term {} names laws the leaf does not have", lu, m);
+  }
+  return {};
+}
 
 std::vector<int> SearchTree::node_depths() const {
   std::vector<int> depth(node_hyperplane.size(), 1);

@@ -16,6 +16,7 @@
 //
 // The layout is flat so that it can be walked without recursion or allocation, and emitted as C
 // tables as it is.
+#include <string>
 #include <vector>
 
 #include "empc/core/types.hpp"
@@ -72,12 +73,9 @@ struct SearchTree {
   bool is_law_leaf(Index leaf) const {
     return static_cast<std::size_t>(leaf) < leaf_law.size() && leaf_law[static_cast<std::size_t>(leaf)] >= 0;
   }
-  /// Laws a law leaf evaluates: its lattice's size, or 1 (0 for a region or outside leaf).
-  Index leaf_law_count(Index leaf) const {
-    if (!is_law_leaf(leaf)) return 0;
-    const auto lu = static_cast<std::size_t>(leaf);
-    return lu < leaf_lattice.size() && !leaf_lattice[lu].empty() ? static_cast<Index>(leaf_lattice[lu].size()) : 1;
-  }
+  /// Why the lattice fields are malformed for a controller with n_regions regions and n_output
+  /// outputs (sizes, a lattice on a non-law leaf, law regions, terms); empty when they are fine.
+  std::string lattice_fault(Index n_regions, Index n_output) const;
   /// Per internal node: the hyperplane tests on the path from the root to it, its own included
   /// (children are numbered after their parents, as build_search_tree makes them).
   std::vector<int> node_depths() const;
