@@ -3,6 +3,7 @@
 # each for SECONDS seconds (default 30) from its seed corpus in fuzz/corpus/<target>/. Fails on the
 # first crash, sanitizer report or timeout; the reproducer is left in build-fuzz/artifacts/.
 # Usage: scripts/fuzz.sh [SECONDS] [TARGET...]   (targets: spec mpqp_json solution evaluate)
+# EMPC_UNITY=0 compiles file by file (default 1, as in build.sh).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-30}
@@ -14,7 +15,8 @@ jobs=${EMPC_JOBS:-2}
 cxx=${CXX_FUZZ:-$(command -v clang++ || command -v clang++-14)}
 
 start=$(date +%s)
-CXX="$cxx" cmake -S "$root/fuzz" -B "$build" -G Ninja "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG" >/dev/null
+unity=$([ "${EMPC_UNITY:-1}" = 0 ] && echo OFF || echo ON)
+CXX="$cxx" cmake -S "$root/fuzz" -B "$build" -G Ninja "-DCMAKE_UNITY_BUILD=$unity" "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG" >/dev/null
 cmake --build "$build" -j "$jobs"
 built=$(date +%s)
 echo "fuzz: built in $((built - start)) s"

@@ -230,8 +230,63 @@ void bind_explicit(py::module_& m) {
           "For an (N, p) array: (regions (N,), outputs (N, n_output)); region -1 and NaN outputs outside. "
           "method: \"sequential\" or \"tree\" (the search tree; sequential when none is built).")
       .def(
-          "build_tree", [](ExplicitController& c) { c.build_tree(); },
-          "Builds and installs the binary search tree (law leaves with boundary checks for a complete solution).")
+          "build_tree",
+          [](ExplicitController& c, int max_depth, double balance, const std::string& leaf_check,
+             bool hoist_checks, bool prune_checks, int max_path_tests, int max_lattice_laws,
+             int lattice_path_tests) {
+            TreeSettings s;
+            s.max_depth = max_depth;
+            s.balance = balance;
+            if (leaf_check == "automatic") {
+              s.leaf_check = LeafCheck::automatic;
+            } else if (leaf_check == "regions") {
+              s.leaf_check = LeafCheck::regions;
+            } else if (leaf_check == "boundary") {
+              s.leaf_check = LeafCheck::boundary;
+            } else {
+              throw Error("build_tree: leaf_check must be \"automatic\", \"regions\" or \"boundary\", got \"" +
+                          leaf_check + "\"");
+            }
+            s.hoist_checks = hoist_checks;
+            s.prune_checks = prune_checks;
+            s.max_path_tests = max_path_tests;
+            s.max_lattice_laws = max_lattice_laws;
+            s.lattice_path_tests = lattice_path_tests;
+            TreeReport rep;
+            {
+              py::gil_scoped_release release;
+              c.set_search_tree(build_search_tree(c, s, &rep));
+            }
+            py::dict d;
+            d["nodes"] = rep.nodes;
+            d["leaves"] = rep.leaves;
+            d["law_leaves"] = rep.law_leaves;
+            d["region_leaves"] = rep.region_leaves;
+            d["outside_leaves"] = rep.outside_leaves;
+            d["lattice_leaves"] = rep.lattice_leaves;
+            d["lattice_nodes_removed"] = rep.lattice_nodes_removed;
+            d["laws"] = rep.laws;
+            d["saturated_regions"] = rep.saturated_regions;
+            d["planes"] = rep.planes;
+            d["law_change_planes"] = rep.law_change_planes;
+            d["hoisted_tests"] = rep.hoisted_tests;
+            d["checks_removed"] = rep.checks_removed;
+            d["checks_pruned"] = rep.checks_pruned;
+            d["check_splits"] = rep.check_splits;
+            d["lps"] = rep.lps;
+            d["depth"] = rep.depth;
+            d["seconds"] = rep.seconds;
+            return d;
+          },
+          py::kw_only(), py::arg("max_depth") = TreeSettings{}.max_depth, py::arg("balance") = TreeSettings{}.balance,
+          py::arg("leaf_check") = "automatic", py::arg("hoist_checks") = TreeSettings{}.hoist_checks,
+          py::arg("prune_checks") = TreeSettings{}.prune_checks,
+          py::arg("max_path_tests") = TreeSettings{}.max_path_tests,
+          py::arg("max_lattice_laws") = TreeSettings{}.max_lattice_laws,
+          py::arg("lattice_path_tests") = TreeSettings{}.lattice_path_tests,
+          "Builds and installs the binary search tree (law leaves with boundary checks for a complete solution; "
+          "lattice leaves for one output) and returns its report (nodes, leaves, lattice_leaves, depth, lps, "
+          "seconds, ...). The keywords are TreeSettings' (docs/explicit.md); bad values raise empc.Error.")
       .def_property_readonly("complete", &ExplicitController::complete,
                              "Whether the regions cover the whole feasible set (a solved mpQP).")
       .def_property_readonly("has_search_tree", &ExplicitController::has_search_tree)

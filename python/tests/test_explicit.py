@@ -189,3 +189,40 @@ def test_point_symmetric_half_answers_like_the_whole_law(fj3):
     assert not ok and "bounds" in why
     with pytest.raises(empc.Error, match="not point symmetric"):
         empc.symmetric_half(law)
+
+
+def test_tree_settings_change_the_tree_not_the_answers(fj3):
+    cm, sol = fj3
+    law = empc.ExplicitController(sol, cm.nu)
+    empc.install_mpc_limits(law, empc.flexible_joint_benchmark(3), cm.layout)
+    bound = np.array([0.9, 0.65, 60.0, 50.0, 1.7, 0.9])
+    thetas = np.random.default_rng(7).uniform(-bound, bound, size=(5000, 6))
+    r_seq, u_seq = law.evaluate_many(thetas, "sequential")
+    inside = r_seq >= 0
+    assert inside.sum() > 500 and (~inside).sum() > 500
+    reports = {}
+    for name, kwargs in [
+        ("lattice", {}),
+        ("plain", {"max_lattice_laws": 1}),
+        ("regions", {"leaf_check": "regions", "hoist_checks": False}),
+    ]:
+        rep = law.build_tree(**kwargs)
+        reports[name] = rep
+        kinds = rep["law_leaves"] + rep["region_leaves"] + rep["outside_leaves"] + rep["lattice_leaves"]
+        assert rep["leaves"] == kinds >= 1 and rep["nodes"] >= 1 and rep["depth"] >= 1 and rep["lps"] > 0
+        assert law.cost("tree")["max_halfspace_tests"] >= rep["depth"] - 1
+        r_tree, u_tree = law.evaluate_many(thetas, "tree")
+        assert np.array_equal(r_tree >= 0, inside), name
+        assert np.max(np.abs(u_tree[inside] - u_seq[inside])) <= 1e-9, name
+    # The clamped FJ-3 law has lattice leaves by default, none when they are off, and none with
+    # region leaves; the lattice makes the tree smaller.
+    assert reports["lattice"]["lattice_leaves"] > 0 and reports["lattice"]["lattice_nodes_removed"] > 0
+    assert reports["plain"]["lattice_leaves"] == 0 and reports["regions"]["lattice_leaves"] == 0
+    assert reports["lattice"]["nodes"] < reports["plain"]["nodes"]
+    assert reports["regions"]["region_leaves"] > 0 and reports["plain"]["region_leaves"] == 0
+    with pytest.raises(empc.Error, match="max_lattice_laws"):
+        law.build_tree(max_lattice_laws=0)
+    with pytest.raises(empc.Error, match="leaf_check"):
+        law.build_tree(leaf_check="leaves")
+    with pytest.raises(TypeError):
+        law.build_tree(8)  # keywords only

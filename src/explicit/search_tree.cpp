@@ -264,9 +264,19 @@ public:
       report->lattice_nodes_removed = lattice_removed_;
       report->nodes = static_cast<long>(tree_.n_nodes());
       report->leaves = static_cast<long>(tree_.n_leaves());
-      report->law_leaves = law_leaves_;
-      report->region_leaves = region_leaves_;
-      report->outside_leaves = outside_leaves_ + (hoisted > 0 ? 1 : 0);
+      // Counted on the finished tree: the lattice leaves replace law leaves, hoisting adds one
+      // outside leaf.
+      report->law_leaves = report->region_leaves = report->outside_leaves = 0;
+      for (Index l = 0; l < tree_.n_leaves(); ++l) {
+        const auto lu = static_cast<std::size_t>(l);
+        if (tree_.is_law_leaf(l)) {
+          if (lu >= tree_.leaf_lattice.size() || tree_.leaf_lattice[lu].empty()) ++report->law_leaves;
+        } else if (tree_.leaf_regions[lu].empty()) {
+          ++report->outside_leaves;
+        } else {
+          ++report->region_leaves;
+        }
+      }
       report->laws = n_laws_;
       report->saturated_regions = saturated_;
       report->planes = n_planes_;
@@ -959,10 +969,6 @@ private:
     std::vector<int> regions;
     for (const auto& part : parts) regions.push_back(part.region);
     std::sort(regions.begin(), regions.end());
-    if (regions.empty())
-      ++outside_leaves_;
-    else
-      ++region_leaves_;
     return push_leaf(std::move(regions), -1, {});
   }
 
@@ -1017,7 +1023,6 @@ private:
     std::vector<int> checks;
     for (const CheckRow& c : rows) checks.push_back(2 * plane_id(c.plane) + (c.sg > 0 ? 0 : 1));
     std::sort(checks.begin(), checks.end());
-    ++law_leaves_;
     return push_leaf({}, rep, std::move(checks));
   }
 
@@ -1356,7 +1361,7 @@ private:
   double next_report_ = 1.0;
   long pending_ = 0;
   long pruned_ = 0, check_splits_ = 0;
-  long lps_ = 0, law_leaves_ = 0, region_leaves_ = 0, outside_leaves_ = 0;
+  long lps_ = 0;
   long lattice_leaves_ = 0, lattice_removed_ = 0;
   SearchTree tree_;
 };

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "empc/core/error.hpp"
+#include "empc/model/lti.hpp"
 
 // Method (docs/model.md): the structure-preserving doubling algorithm (SDA) gives a first solution, a
 // few Newton (Kleinman/Hewer) steps in correction form polish it. When SDA does not reach a stabilising
@@ -32,12 +33,6 @@ constexpr double kTargetResidual = 1e-15;
 std::string format_complex(Complex z) {
   if (z.imag() == 0.0) return fmt::format("{:.6g}", z.real());
   return fmt::format("{:.6g}{:+.6g}i", z.real(), z.imag());
-}
-
-Eigen::VectorXcd eigenvalues_of(const Matrix& A) {
-  Eigen::EigenSolver<Matrix> solver(A, false);
-  if (solver.info() != Eigen::Success) throw Error("A: eigenvalue computation did not converge");
-  return solver.eigenvalues();
 }
 
 double spectral_radius(const Matrix& A) {

@@ -32,13 +32,13 @@ void check_sampling_time(double dt) {
     throw Error(fmt::format("dt: expected a finite positive sampling time, got {}", dt));
 }
 
+}  // namespace
+
 Eigen::VectorXcd eigenvalues_of(const Matrix& A) {
   Eigen::EigenSolver<Matrix> solver(A, false);
   if (solver.info() != Eigen::Success) throw Error("A: eigenvalue computation did not converge");
   return solver.eigenvalues();
 }
-
-}  // namespace
 
 LtiSystem::LtiSystem(Matrix A_, Matrix B_, Matrix C_, Matrix D_)
     : A(std::move(A_)), B(std::move(B_)), C(std::move(C_)), D(std::move(D_)) {

@@ -4,10 +4,16 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <cmath>
 
 #include "empc/core/error.hpp"
 
 namespace empc::mpc::detail {
+
+void check_not_nan(const Vector& v, const std::string& what) {
+  for (Index i = 0; i < v.size(); ++i)
+    if (std::isnan(v(i))) throw Error(fmt::format("{}({}) is NaN", what, i));
+}
 
 void check_symmetric(const Matrix& m, const std::string& what) {
   if (m.rows() != m.cols())

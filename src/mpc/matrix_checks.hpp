@@ -1,5 +1,5 @@
 #pragma once
-// Checks on weight and Hessian matrices shared by the mpc stage (internal).
+// Checks on vectors, weight and Hessian matrices shared by the mpc stage (internal).
 #include <string>
 
 #include "empc/core/types.hpp"
@@ -17,5 +17,7 @@ void check_symmetric(const Matrix& m, const std::string& what);
 void check_positive_semidefinite(const Matrix& m, const std::string& what);
 /// Throws "<what>: not positive definite" unless the Cholesky factorisation of M succeeds.
 void check_positive_definite(const Matrix& m, const std::string& what);
+/// Throws "<what>(i) is NaN" for the first NaN entry of v.
+void check_not_nan(const Vector& v, const std::string& what);
 
 }  // namespace empc::mpc::detail

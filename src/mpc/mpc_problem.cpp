@@ -16,18 +16,13 @@ namespace {
 
 constexpr int kMaxHorizon = 1000;
 
-void check_not_nan(const Vector& v, const std::string& what) {
-  for (Index i = 0; i < v.size(); ++i)
-    if (std::isnan(v(i))) throw Error(fmt::format("{}({}) is NaN", what, i));
-}
-
 // A lower/upper bound pair: each empty or of size n, no NaN, lower never +inf, upper never -inf,
 // lower <= upper where both are given.
 void check_bounds(const Vector& lo, const Vector& hi, Index n, const std::string& lo_name, const std::string& hi_name) {
   if (lo.size() != 0) check_size(lo, n, lo_name);
   if (hi.size() != 0) check_size(hi, n, hi_name);
-  check_not_nan(lo, lo_name);
-  check_not_nan(hi, hi_name);
+  detail::check_not_nan(lo, lo_name);
+  detail::check_not_nan(hi, hi_name);
   for (Index i = 0; i < lo.size(); ++i)
     if (lo(i) == INFINITY) throw Error(fmt::format("{}({}) is +inf", lo_name, i));
   for (Index i = 0; i < hi.size(); ++i)

@@ -30,11 +30,6 @@ Index agreed_parameter_count(const ParametricQp& qp) {
   return best;
 }
 
-void check_not_nan(const Vector& v, const std::string& what) {
-  for (Index i = 0; i < v.size(); ++i)
-    if (std::isnan(v(i))) throw Error(fmt::format("{}({}) is NaN", what, i));
-}
-
 }  // namespace
 
 void ParametricQp::validate() const {
@@ -66,8 +61,8 @@ void ParametricQp::validate() const {
   check_finite(B, "B");
   check_finite(theta_A, "theta_A");
   check_finite(theta_b, "theta_b");
-  check_not_nan(theta_lb, "theta_lb");
-  check_not_nan(theta_ub, "theta_ub");
+  detail::check_not_nan(theta_lb, "theta_lb");
+  detail::check_not_nan(theta_ub, "theta_ub");
   for (Index i = 0; i < np; ++i) {
     if (theta_lb(i) == INFINITY) throw Error(fmt::format("theta_lb({}) is +inf", i));
     if (theta_ub(i) == -INFINITY) throw Error(fmt::format("theta_ub({}) is -inf", i));

@@ -29,7 +29,7 @@ ExplicitController mpc_law(const mpc::MpcProblem& problem) {
   return law;
 }
 
-const ExplicitController& fj3() {
+const ExplicitController& fj3_law() {
   static const ExplicitController law = mpc_law(mpc::flexible_joint_benchmark(3));
   return law;
 }
@@ -38,7 +38,7 @@ const ExplicitController& fj3() {
 // the region of interest, and a random walk through it that crosses the mirror's plane) the half's
 // sequential search, tree and neighbour walk give the whole law's status and output.
 TEST(Symmetry, Fj3HalfAnswersLikeTheWholeLaw) {
-  const ExplicitController& full = fj3();
+  const ExplicitController& full = fj3_law();
   std::string why;
   ASSERT_TRUE(is_point_symmetric(full, &why)) << why;
   SymmetryReport rep;
@@ -101,7 +101,7 @@ TEST(Symmetry, Fj3HalfAnswersLikeTheWholeLaw) {
 
 // Merging a half keeps it a half (the mirror carried over): it still answers like the whole law.
 TEST(Symmetry, MergedHalfStaysMirrored) {
-  const ExplicitController& full = fj3();
+  const ExplicitController& full = fj3_law();
   const ExplicitController merged = merge_regions(symmetric_half(full));
   ASSERT_TRUE(merged.mirrored());
   std::mt19937_64 rng(8);
@@ -141,7 +141,7 @@ TEST(Symmetry, AsymmetricLawsAreRecognised) {
   EXPECT_NE(why.find("has no mirror image"), std::string::npos) << why;
   EXPECT_THROW((void)symmetric_half(unclamped), Error);
 
-  ExplicitController clamped = fj3();
+  ExplicitController clamped = fj3_law();
   clamped.set_output_bounds(Vector::Constant(1, -1.0), Vector::Constant(1, 1.65));
   EXPECT_FALSE(is_point_symmetric(clamped, &why));
   EXPECT_THROW((void)symmetric_half(clamped), Error);
@@ -156,7 +156,7 @@ TEST(Symmetry, AsymmetricLawsAreRecognised) {
   EXPECT_FALSE(why.empty());
 
   // A half cannot be halved again, and its clamps must stay odd.
-  ExplicitController half = symmetric_half(fj3());
+  ExplicitController half = symmetric_half(fj3_law());
   EXPECT_FALSE(is_point_symmetric(half, &why));
   EXPECT_THROW(half.set_output_bounds(Vector::Constant(1, -1.0), Vector::Constant(1, 1.65)), Error);
   EXPECT_THROW(half.set_output_limits({{0, Vector::Unit(6, 4), 1.2, true}}), Error);

@@ -14,7 +14,7 @@
 namespace empc::io {
 namespace {
 
-InputError reject(const std::string& text) {
+InputError reject_json(const std::string& text) {
   try {
     (void)parse_mpqp_json(text, "q.json");
   } catch (const InputError& e) {
@@ -61,17 +61,17 @@ TEST(MpqpJson, NullBoundsReadAsInfinite) {
 }
 
 TEST(MpqpJson, ErrorsNameFileKeyAndReason) {
-  InputError e = reject(kSmall + R"(, "thetaA": []})");
+  InputError e = reject_json(kSmall + R"(, "thetaA": []})");
   EXPECT_EQ(e.file(), "q.json");
   EXPECT_EQ(e.key(), "thetaA");
   EXPECT_NE(e.reason().find("did you mean 'theta_A'"), std::string::npos);
-  e = reject(R"({"H": [[1.0, 0.0], [0.0, -1.0]], "f": [0, 0], "F": [[1], [1]], "A": [], "b": [], "B": [],
+  e = reject_json(R"({"H": [[1.0, 0.0], [0.0, -1.0]], "f": [0, 0], "F": [[1], [1]], "A": [], "b": [], "B": [],
                "theta_lb": [0], "theta_ub": [1]})");
   EXPECT_EQ(e.key(), "H");
   EXPECT_NE(e.reason().find("positive definite"), std::string::npos);
-  e = reject(kSmall + R"(, "theta_A": [[1.0, 1.0]], "theta_b": ["x"]})");
+  e = reject_json(kSmall + R"(, "theta_A": [[1.0, 1.0]], "theta_b": ["x"]})");
   EXPECT_EQ(e.key(), "theta_b[0]");
-  e = reject("{\"H\": [[1e999]]}");
+  e = reject_json("{\"H\": [[1e999]]}");
   EXPECT_EQ(e.file(), "q.json");
   EXPECT_NE(e.reason().find("not valid JSON"), std::string::npos) << e.what();
 }
@@ -80,11 +80,11 @@ TEST(MpqpJson, EmptyRegionOfInterestIsRejectedAndANonEmptyOneIsNot) {
   // theta0 in [-1, 1] and theta0 + theta1 <= b; theta1 free (null): never empty ...
   EXPECT_NO_THROW((void)parse_mpqp_json(kSmall + R"(, "theta_A": [[1.0, 1.0]], "theta_b": [-100.0]})", "q.json"));
   // ... but theta0 <= -2 is.
-  InputError e = reject(kSmall + R"(, "theta_A": [[1.0, 0.0]], "theta_b": [-2.0]})");
+  InputError e = reject_json(kSmall + R"(, "theta_A": [[1.0, 0.0]], "theta_b": [-2.0]})");
   EXPECT_EQ(e.key(), "theta_A");
   EXPECT_NE(e.reason().find("region of interest"), std::string::npos);
   // A zero row with a negative right-hand side holds for no theta.
-  e = reject(kSmall + R"(, "theta_A": [[0.0, 0.0]], "theta_b": [-1.0]})");
+  e = reject_json(kSmall + R"(, "theta_A": [[0.0, 0.0]], "theta_b": [-1.0]})");
   EXPECT_EQ(e.key(), "theta_A");
   // A single point (lower-dimensional, not empty) is accepted.
   EXPECT_NO_THROW(
@@ -95,7 +95,7 @@ TEST(MpqpJson, HugeDeclaredShapesDoNotAllocate) {
   // A 1-row matrix whose rows disagree in length is rejected before any rows x cols allocation.
   std::string row(199999, '0');
   for (std::size_t i = 1; i < row.size(); i += 2) row[i] = ',';
-  const InputError e = reject("{\"H\": [[" + row + "], [1]]}");
+  const InputError e = reject_json("{\"H\": [[" + row + "], [1]]}");
   EXPECT_EQ(e.key(), "H[1]");
 }
 

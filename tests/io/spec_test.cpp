@@ -30,7 +30,7 @@ u_min = -1.0
 u_max = 1.0
 )";
 
-InputError reject(const std::string& text, const std::vector<std::string>& sets = {}) {
+InputError reject_spec(const std::string& text, const std::vector<std::string>& sets = {}) {
   try {
     (void)parse_spec(text, "t.toml", sets);
   } catch (const InputError& e) {
@@ -61,12 +61,12 @@ TEST(Spec, OverridesApplyBeforeValidation) {
 }
 
 TEST(Spec, ErrorsNameFileKeyAndReasonSeparately) {
-  InputError e = reject(std::string(kBase) + "horizn = 2\n");
+  InputError e = reject_spec(std::string(kBase) + "horizn = 2\n");
   EXPECT_EQ(e.file(), "t.toml");
   EXPECT_EQ(e.key(), "mpc.horizn");
   EXPECT_EQ(e.reason(), "unknown key (did you mean 'horizon'?)");
   EXPECT_EQ(std::string(e.what()), "t.toml: mpc.horizn: unknown key (did you mean 'horizon'?)");
-  e = reject(kBase, {"mpc.R=-1"});
+  e = reject_spec(kBase, {"mpc.R=-1"});
   EXPECT_EQ(e.key(), "mpc.R");
   EXPECT_NE(e.reason().find("positive definite"), std::string::npos);
 }
@@ -74,17 +74,17 @@ TEST(Spec, ErrorsNameFileKeyAndReasonSeparately) {
 TEST(Spec, InfiniteBoundsMeanNoBoundButNeverAnEmptySet) {
   const Spec s = parse_spec(kBase, "t.toml", {"mpc.u_min=-inf", "mpc.u_max=inf"});
   EXPECT_TRUE(std::isinf(s.mpc.u_min(0)) && s.mpc.u_min(0) < 0);
-  InputError e = reject(kBase, {"mpc.u_min=inf"});
+  InputError e = reject_spec(kBase, {"mpc.u_min=inf"});
   EXPECT_EQ(e.key(), "mpc.u_min");
-  e = reject(kBase, {"mpc.region.x_max=[1.0, -inf]"});
+  e = reject_spec(kBase, {"mpc.region.x_max=[1.0, -inf]"});
   EXPECT_EQ(e.key(), "mpc.region.x_max");
   EXPECT_NE(e.reason().find("entry 1 is -inf"), std::string::npos) << e.what();
-  e = reject(kBase, {"mpc.du_min=inf"});
+  e = reject_spec(kBase, {"mpc.du_min=inf"});
   EXPECT_EQ(e.key(), "mpc.du_min");
 }
 
 TEST(Spec, ReferenceBoundsNeedATrackedOutput) {
-  InputError e = reject(kBase, {"mpc.region.r_max=1.0"});
+  InputError e = reject_spec(kBase, {"mpc.region.r_max=1.0"});
   EXPECT_EQ(e.key(), "mpc.region.r_max");
   EXPECT_NE(e.reason().find("no output is tracked"), std::string::npos);
   const Spec s = parse_spec(kBase, "t.toml", {"mpc.track=[\"y1\"]", "mpc.region.r_max=1.0"});
@@ -96,14 +96,14 @@ TEST(Spec, DiscretisationFailureNamesTheModel) {
   std::string text = kBase;
   text.replace(text.find("discrete = true\n"), 16, "");
   text.replace(text.find("[[1.0, 0.1]"), 11, "[[1e300, 0.1]");
-  const InputError e = reject(text);
+  const InputError e = reject_spec(text);
   EXPECT_EQ(e.file(), "t.toml");
   EXPECT_EQ(e.key(), "model.A");
   EXPECT_NE(e.reason().find("cannot discretise"), std::string::npos) << e.what();
 }
 
 TEST(Spec, MalformedTomlNamesTheLine) {
-  const InputError e = reject("[model\nkind = 1\n");
+  const InputError e = reject_spec("[model\nkind = 1\n");
   EXPECT_EQ(e.key(), "line 1, column 7");
   EXPECT_NE(e.reason().find("not valid TOML"), std::string::npos) << e.what();
 }

@@ -301,7 +301,8 @@ TEST(FlexibleJointRhs, MatchesTheLinearModelForSmallDeflections) {
   EXPECT_LT((dx - lin_dx).norm(), 1e-5 * lin_dx.norm());
   // Large deflection: the spring softens (secant stiffness below K_s), so |ddalpha| is smaller.
   const Eigen::Vector4d big(0.0, 0.6, 0.0, 0.0);
-  EXPECT_LT(std::abs(flexible_joint_rhs(p, g, big, 0.0)(3)), std::abs((lin.A * big)(3)));
+  const Eigen::Vector4d lin_big = lin.A * big;
+  EXPECT_LT(std::abs(flexible_joint_rhs(p, g, big, 0.0)(3)), std::abs(lin_big(3)));
 }
 
 }  // namespace empc::model

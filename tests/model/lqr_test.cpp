@@ -10,20 +10,14 @@
 #include <string>
 
 #include "empc/core/error.hpp"
+#include "support/error_of.hpp"
 #include "empc/model/flexible_joint.hpp"
 #include "empc/model/lti.hpp"
 
 namespace empc::model {
 namespace {
 
-std::string error_of(const auto& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
+using empc::testing::error_of;
 
 bool starts_with(const std::string& s, const std::string& prefix) { return s.rfind(prefix, 0) == 0; }
 

@@ -9,18 +9,12 @@
 #include <vector>
 
 #include "empc/core/error.hpp"
+#include "support/error_of.hpp"
 
 namespace empc::model {
 namespace {
 
-std::string error_of(const auto& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
+using empc::testing::error_of;
 
 }  // namespace
 

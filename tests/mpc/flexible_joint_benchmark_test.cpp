@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "empc/core/error.hpp"
+#include "support/numbers.hpp"
 #include "empc/model/flexible_joint.hpp"
 #include "empc/model/lqr.hpp"
 #include "empc/mpc/mpc_problem.hpp"
@@ -12,7 +13,7 @@
 namespace empc::mpc {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
+using empc::testing::kInf;
 
 TEST(FlexibleJointBenchmark, ProblemAsSpecified) {
   const MpcProblem p = flexible_joint_benchmark(4);

@@ -6,14 +6,15 @@
 #include <string>
 
 #include "empc/core/error.hpp"
+#include "support/numbers.hpp"
 #include "empc/mpc/mpc_problem.hpp"
 #include "mpc/mpc_reference.hpp"
 
 namespace empc::mpc {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using empc::testing::kInf;
+using empc::testing::kNaN;
 
 // nx = 3, nu = 2, ny = 2, N = 4, every feature used.
 MpcProblem valid_problem() {

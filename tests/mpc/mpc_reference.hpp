@@ -8,10 +8,11 @@
 #include <vector>
 
 #include "empc/mpc/mpc_problem.hpp"
+#include "support/numbers.hpp"
 
 namespace empc::mpc::testing {
 
-inline constexpr double kInf = std::numeric_limits<double>::infinity();
+using empc::testing::kInf;
 
 /// Seeded generator of random matrices with entries uniform in [-1, 1].
 class Random {

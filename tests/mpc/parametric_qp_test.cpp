@@ -7,13 +7,14 @@
 #include <string>
 
 #include "empc/core/error.hpp"
+#include "support/numbers.hpp"
 #include "empc/mpc/parametric_qp.hpp"
 
 namespace empc::mpc {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using empc::testing::kInf;
+using empc::testing::kNaN;
 
 // n = 5 decision variables, m = 3 constraints, p = 6 parameters, k = 2 parameter constraints.
 ParametricQp valid_qp() {

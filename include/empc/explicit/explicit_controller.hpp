@@ -272,8 +272,8 @@ struct TreeSettings {
 };
 
 struct TreeReport {
-  long nodes = 0, leaves = 0;
-  long law_leaves = 0;             ///< leaves with one law (boundary checks)
+  long nodes = 0, leaves = 0;      ///< internal nodes, leaves (law + region + outside + lattice leaves)
+  long law_leaves = 0;             ///< leaves with one law (boundary checks), lattice leaves not counted
   long region_leaves = 0;          ///< leaves that list regions
   long outside_leaves = 0;         ///< leaves whose cell meets no region
   long laws = 0;                   ///< distinct laws of the controller

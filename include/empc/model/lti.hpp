@@ -7,6 +7,10 @@
 
 namespace empc::model {
 
+/// The eigenvalues of a square matrix (unordered). Throws empc::Error("A: ...") if the iteration
+/// does not converge.
+Eigen::VectorXcd eigenvalues_of(const Matrix& A);
+
 /// Continuous-time LTI system. The constructor validates dimensions and finiteness (empc::Error).
 struct LtiSystem {
   Matrix A, B, C, D;
