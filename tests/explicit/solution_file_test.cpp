@@ -297,6 +297,39 @@ TEST(SolutionFile, RegionsBeforeTheDimensionsLoadTheSame) {
   }
 }
 
+TEST(SolutionFile, AwkwardNumbersAreWrittenAsJsonDumpsThemAndReadBackBitForBit) {
+  // The regions' text is written without a JSON tree; it must be the text nlohmann's dump gives and
+  // read back to the same bits: signed zeros, subnormals, extremes, integers, long fractions.
+  SolutionFile f = make_file(12);
+  ASSERT_GE(f.solution.regions.size(), 2U);
+  auto& r = f.solution.regions[0];
+  const std::vector<double> awkward{
+      -0.0, 0.0,  5e-324, -2.2250738585072014e-308, 1e-300, 0.1, 1.0 / 3, 1e22, 1e300, -1.7976931348623157e308,
+      42.0, -7.0, 1e-5,   123456789012345678.0};
+  Index k = 0;
+  for (Index i = 0; i < r.E.rows(); ++i)
+    for (Index j = 0; j < r.E.cols(); ++j) r.E(i, j) = awkward[static_cast<std::size_t>(k++) % awkward.size()];
+  for (Index i = 0; i < r.K.rows(); ++i)
+    for (Index j = 0; j < r.K.cols(); ++j) r.K(i, j) = awkward[static_cast<std::size_t>(k++) % awkward.size()];
+  r.k(0) = -0.0;
+  r.center(0) = 5e-324;
+  r.radius = 1e-300;
+  const std::string text = serialize_solution(f);
+  const std::string payload = text.substr(text.find('\n') + 1);
+  EXPECT_EQ(nlohmann::ordered_json::parse(payload).dump(), payload);
+  const SolutionFile g = parse_solution(text, "awkward.solution");
+  const auto& s = g.solution.regions[0];
+  auto same_bits = [](double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; };
+  for (Index i = 0; i < r.E.rows(); ++i)
+    for (Index j = 0; j < r.E.cols(); ++j) EXPECT_TRUE(same_bits(s.E(i, j), r.E(i, j))) << i << "," << j;
+  for (Index i = 0; i < r.K.rows(); ++i)
+    for (Index j = 0; j < r.K.cols(); ++j) EXPECT_TRUE(same_bits(s.K(i, j), r.K(i, j))) << i << "," << j;
+  EXPECT_TRUE(same_bits(s.k(0), -0.0));
+  EXPECT_TRUE(same_bits(s.center(0), 5e-324));
+  EXPECT_TRUE(same_bits(s.radius, 1e-300));
+  EXPECT_EQ(serialize_solution(g), text);
+}
+
 TEST(SolutionFile, RegionsTwiceOrMalformedAreRejected) {
   const std::string text = serialize_solution(make_file(9));
   std::string payload = text.substr(text.find('\n') + 1);
