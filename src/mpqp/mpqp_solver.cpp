@@ -8,10 +8,12 @@
 #include <cmath>
 #include <condition_variable>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <mutex>
 #include <thread>
 
+#include "core/huge_pages.hpp"
 #include "empc/core/error.hpp"
 #include "empc/qp/lp_solver.hpp"
 #include "empc/qp/qp_solver.hpp"
@@ -80,7 +82,7 @@ private:
     return static_cast<std::size_t>(h);
   }
   void grow() {
-    std::vector<int> bigger(2 * index_.size(), -1);
+    std::vector<int, detail::HugePageAllocator<int>> bigger(2 * index_.size(), -1);
     for (std::size_t id = 0; id < size_; ++id) {
       std::size_t slot = hash(get(static_cast<int>(id))) & (bigger.size() - 1);
       while (bigger[slot] >= 0) slot = (slot + 1) & (bigger.size() - 1);
@@ -89,8 +91,8 @@ private:
     index_.swap(bigger);
   }
   std::size_t words_;
-  std::vector<std::uint64_t> pool_;
-  std::vector<int> index_;
+  std::vector<std::uint64_t, detail::HugePageAllocator<std::uint64_t>> pool_;
+  std::vector<int, detail::HugePageAllocator<int>> index_;
   std::size_t size_ = 0;
 };
 
@@ -311,8 +313,18 @@ public:
   WorkPool& operator=(const WorkPool&) = delete;
 
   void run(std::size_t count, const std::function<void(int, std::size_t)>& fn) {
-    if (threads_.empty() || count < 8) {
-      for (std::size_t j = 0; j < count; ++j) fn(0, j);
+    start(count, fn);
+    finish();
+  }
+  /// Starts a batch on the pool's own threads and returns at once; the caller may do other work,
+  /// then must call finish(), which takes part in the batch as worker 0 and waits for its end. `fn`
+  /// must live until then. Small batches wait for finish() and run on the caller alone.
+  void start(std::size_t count, const std::function<void(int, std::size_t)>& fn) {
+    started_ = !threads_.empty() && count >= 8;
+    if (!started_) {
+      fn_ = &fn;
+      count_ = count;
+      next_.store(0);
       return;
     }
     {
@@ -324,10 +336,15 @@ public:
       generation_.fetch_add(1);
     }
     wake_.notify_all();
+  }
+  void finish() {
+    if (fn_ == nullptr) return;
     work(0);
-    spin([&] { return busy_.load() == 0; });
-    std::unique_lock<std::mutex> lock(mutex_);
-    done_.wait(lock, [&] { return busy_.load() == 0; });
+    if (started_) {
+      spin([&] { return busy_.load() == 0; });
+      std::unique_lock<std::mutex> lock(mutex_);
+      done_.wait(lock, [&] { return busy_.load() == 0; });
+    }
     fn_ = nullptr;
   }
 
@@ -370,6 +387,7 @@ private:
   std::atomic<int> busy_{0};
   std::atomic<std::uint64_t> generation_{0};
   std::atomic<bool> quit_{false};
+  bool started_ = false;
 };
 
 // The per-thread part of the exploration: workspaces and counters.
@@ -380,6 +398,9 @@ struct Worker {
   std::vector<std::pair<Index, Index>> same_pairs;
   std::vector<Index> row_order;
   Vector clarkson_h;
+  Matrix simplex_g, simplex_v;  // buffers of the outer simplex in minimal_rows()
+  Vector simplex_h, simplex_max;
+  Eigen::PartialPivLU<Matrix> simplex_lu;
   Candidate cand;
   std::vector<int> as, keep, adjacent;
   Matrix gaa, lam_t, gbuf;  // buffers of evaluate()
@@ -407,7 +428,8 @@ public:
         s_(s),
         N_(normalise(qp)),
         llt_(qp.H),
-        by_facets_(s.adjacency == Adjacency::facets && s.remove_redundant) {
+        by_facets_(s.adjacency == Adjacency::facets && s.remove_redundant),
+        uniform_scale_(N_.p > 0 && (N_.r.array() == N_.r(0)).all()) {
     g_.resize(qp.n(), qp.p() + 1);
     g_.leftCols(qp.p()) = qp.F;
     g_.col(qp.p()) = qp.f;
@@ -430,6 +452,7 @@ private:
   Eigen::LLT<Matrix> llt_;
   Matrix g_;  // L^-1 [F f] (H = L L'): the linear term in y = L' z, for primal_law
   bool by_facets_;
+  bool uniform_scale_;  // every parameter scaled by the same factor (balls in t are balls in theta)
   ExplicitSolution sol_;
 };
 
@@ -571,7 +594,9 @@ void Explorer::evaluate(Worker& w) const {
   cand.h = hb.head(r);
   cand.lam_t = lam_t;
   cand.lam_c = lam_c;
-  const qp::ChebyshevBall ball = qp::chebyshev_ball(cand.g, cand.h, 1e3);
+  // (started at the least-distance point, a point of the region: fewer pivots than from t = 0)
+  const qp::ChebyshevBall ball = w.ldp.t().allFinite() ? qp::chebyshev_ball(cand.g, cand.h, w.ldp.t(), 1e3)
+                                                       : qp::chebyshev_ball(cand.g, cand.h, 1e3);
   ++w.diag.lps_solved;
   if (ball.status != qp::LpStatus::optimal || ball.radius < -s_.feasibility_tolerance) return;
   ++w.diag.active_sets_accepted;
@@ -730,6 +755,57 @@ void Explorer::minimal_rows(Worker& w) const {
     for (Index i = 0; i < rows; ++i) gd(i) = sign * cand.g(i, j);
     if (const Index hit = exit_of(gd.data()); hit >= 0) state[static_cast<std::size_t>(hit)] = 1;
   }
+  // The outer simplex: when exactly p + 1 rows touch the Chebyshev ball (the usual case), they bound
+  // a simplex that holds the region (its rows are some of the region's). A row that holds with a
+  // margin at each of the simplex's p + 1 vertices holds on the whole simplex, so it is redundant:
+  // no least-distance problem is needed for it (about half of the redundant rows on POP100 051).
+  {
+    std::vector<Index> touching;
+    for (Index i = 0; i < rows && static_cast<Index>(touching.size()) <= p; ++i)
+      if (alive[static_cast<std::size_t>(i)] && slack(i) - cand.radius <= 1e-10 * std::max(1.0, cand.radius))
+        touching.push_back(i);
+    if (static_cast<Index>(touching.size()) == p + 1 && cand.radius > 0) {
+      Matrix& G = w.simplex_g;
+      Vector& hv = w.simplex_h;
+      Matrix& V = w.simplex_v;
+      G.resize(p, p);
+      hv.resize(p);
+      V.resize(p, p + 1);
+      bool bounded = true;
+      double vmax = 0;
+      for (Index m = 0; m <= p && bounded; ++m) {
+        // Vertex m: every touching row but the m-th holds with equality.
+        for (Index q = 0, r = 0; q <= p; ++q) {
+          if (q == m) continue;
+          G.row(r) = cand.g.row(touching[static_cast<std::size_t>(q)]);
+          hv(r) = slack(touching[static_cast<std::size_t>(q)]);
+          ++r;
+        }
+        w.simplex_lu.compute(G);
+        V.col(m) = w.simplex_lu.solve(hv);
+        const double vm = V.col(m).cwiseAbs().maxCoeff();
+        const double residual = (G * V.col(m) - hv).cwiseAbs().maxCoeff();
+        // The vertex must satisfy the row it leaves out (the simplex is bounded), and be accurate.
+        const Index out = touching[static_cast<std::size_t>(m)];
+        bounded = std::isfinite(vm) && residual <= 1e-12 * (1.0 + vm) && cand.g.row(out).dot(V.col(m)) < slack(out);
+        vmax = std::max(vmax, vm);
+      }
+      if (bounded) {
+        Vector& sup = w.simplex_max;
+        sup.setConstant(rows, -std::numeric_limits<double>::infinity());
+        for (Index m = 0; m <= p; ++m) {
+          products(V.col(m).data(), gd.data());
+          sup = sup.cwiseMax(gd);
+          // (and the ray from the centre to the vertex: its exit row is a facet)
+          if (const Index hit = exit_of(gd.data()); hit >= 0) state[static_cast<std::size_t>(hit)] = 1;
+        }
+        const double margin = 1e-9 * (1.0 + vmax);
+        for (Index i = 0; i < rows; ++i)
+          if (state[static_cast<std::size_t>(i)] == 0 && sup(i) <= slack(i) - margin)
+            state[static_cast<std::size_t>(i)] = -1;
+      }
+    }
+  }
 
   // A facet is a row that some point of the region without it exceeds by kMargin; such a witness is
   // found (and checked) with every other row satisfied within kTol, so a row that the others bound
@@ -871,7 +947,16 @@ void Explorer::make_region(Worker& w, Outcome& out) const {
     reg.K_dual.resize(0, 0);
     reg.k_dual.resize(0);
   }
-  const qp::ChebyshevBall ball = qp::chebyshev_ball(reg.E, reg.e, 1e12);
+  if (uniform_scale_) {
+    // theta = c + r t with the same r for every parameter maps balls to balls: the Chebyshev ball of
+    // the candidate (in t) is the region's, no second LP.
+    reg.center = N_.c + N_.r(0) * cand.center;
+    reg.radius = N_.r(0) * cand.radius;
+    return;
+  }
+  // (started at the candidate's centre, a point deep inside)
+  const Vector start = N_.c + N_.r.cwiseProduct(cand.center);
+  const qp::ChebyshevBall ball = qp::chebyshev_ball(reg.E, reg.e, start, 1e12);
   ++w.diag.lps_solved;
   if (ball.status == qp::LpStatus::optimal && ball.radius > 0) {
     reg.center = ball.center;
@@ -978,7 +1063,8 @@ ExplicitSolution Explorer::run() {
   std::vector<int> region_set;  // id of each region's active set in `seen`
   const int threads = thread_count(s_.threads);
   std::vector<Worker> workers(static_cast<std::size_t>(threads));
-  std::vector<Outcome> outcomes;
+  std::vector<Outcome> outcomes[2];       // two chunks: one examined while the other is merged
+  std::vector<std::uint64_t> level_keys;  // the masks of the level being examined
   std::atomic<bool> out_of_time{false};
   WorkPool pool(threads);
   double next_report = 1.0;
@@ -994,27 +1080,48 @@ ExplicitSolution Explorer::run() {
       next_report = t + 1.0;
     }
     // The level in chunks: outcomes are merged chunk by chunk, in frontier order, so the memory held
-    // by outcomes stays bounded however wide the level is, and the result is the same.
+    // by outcomes stays bounded however wide the level is, and the result is the same. The chunks
+    // are pipelined: while the pool's threads examine chunk c + 1, this thread merges chunk c (the
+    // merge is serial), then helps with the rest of chunk c + 1. The level's masks are copied first,
+    // since the merge adds to `seen` while the workers read them.
     next.clear();
+    level_keys.resize(frontier.size() * words);
+    for (std::size_t j = 0; j < frontier.size(); ++j)
+      std::copy_n(seen.get(frontier[j]), words, level_keys.begin() + static_cast<std::ptrdiff_t>(j * words));
     constexpr std::size_t kChunk = 4096;
-    for (std::size_t base = 0; base < frontier.size() && !stop; base += kChunk) {
-      const std::size_t count = std::min(kChunk, frontier.size() - base);
-      if (outcomes.size() < count) outcomes.resize(count);
-      pool.run(count, [&](int worker, std::size_t j) {
-        if (out_of_time.load(std::memory_order_relaxed)) return;
-        if (s_.time_limit > 0 && (j & 15) == 0 && elapsed() > s_.time_limit) {
-          out_of_time.store(true);
-          return;
-        }
-        process(workers[static_cast<std::size_t>(worker)], seen.get(frontier[base + j]), outcomes[j]);
-      });
-      if (out_of_time.load()) {
+    const std::size_t chunks = (frontier.size() + kChunk - 1) / kChunk;
+    auto chunk_count = [&](std::size_t c) { return std::min(kChunk, frontier.size() - c * kChunk); };
+    std::size_t job_base = 0;
+    std::vector<Outcome>* job_out = nullptr;
+    const std::function<void(int, std::size_t)> job = [&](int worker, std::size_t j) {
+      if (out_of_time.load(std::memory_order_relaxed)) return;
+      if (s_.time_limit > 0 && (j & 15) == 0 && elapsed() > s_.time_limit) {
+        out_of_time.store(true);
+        return;
+      }
+      process(workers[static_cast<std::size_t>(worker)], &level_keys[(job_base + j) * words], (*job_out)[j]);
+    };
+    auto launch = [&](std::size_t c) {
+      std::vector<Outcome>& out = outcomes[c & 1];
+      if (out.size() < chunk_count(c)) out.resize(chunk_count(c));
+      job_base = c * kChunk;
+      job_out = &out;
+      pool.start(chunk_count(c), job);
+    };
+    launch(0);
+    pool.finish();
+    for (std::size_t c = 0; c < chunks; ++c) {
+      if (out_of_time.load()) {  // chunk c was not examined completely
         sol_.status = MpqpStatus::time_limit;
         stop = true;
         break;
       }
-      for (std::size_t j = 0; j < count; ++j) {
-        Outcome& o = outcomes[j];
+      const bool ahead = c + 1 < chunks;
+      if (ahead) launch(c + 1);
+      const std::size_t base = c * kChunk, count = chunk_count(c);
+      std::vector<Outcome>& outs = outcomes[c & 1];
+      for (std::size_t j = 0; j < count && !stop; ++j) {
+        Outcome& o = outs[j];
         if (o.has_region) {
           if (s_.region_limit > 0 && static_cast<long>(sol_.regions.size()) >= s_.region_limit) {
             sol_.status = MpqpStatus::region_limit;
@@ -1027,13 +1134,15 @@ ExplicitSolution Explorer::run() {
           facet_idx.push_back(std::move(o.idx));
           o.region = CriticalRegion{};
         }
-        std::copy(seen.get(frontier[base + j]), seen.get(frontier[base + j]) + words, key.begin());
+        std::copy_n(&level_keys[(base + j) * words], words, key.begin());
         for (int i : o.flips) {
           key[static_cast<std::size_t>(i) >> 6] ^= std::uint64_t{1} << (i & 63);
           if (const auto [id, added] = seen.insert(key.data()); added) next.push_back(id);
           key[static_cast<std::size_t>(i) >> 6] ^= std::uint64_t{1} << (i & 63);
         }
       }
+      if (ahead) pool.finish();  // (also when stopping: the threads must be done before leaving)
+      if (stop) break;
       if (s_.progress && elapsed() >= next_report) {
         s_.progress(static_cast<long>(sol_.regions.size()),
                     static_cast<long>(frontier.size() - base - count + next.size()), elapsed());
@@ -1054,39 +1163,65 @@ ExplicitSolution Explorer::run() {
     d.ldps_solved += w.diag.ldps_solved;
   }
 
-  // Deterministic order: by active set. Then neighbours across the facets that the exploration
-  // knows: a dual row of constraint j leads to AS \ {j}, a primal row of i to AS + {i}.
-  std::vector<std::size_t> order(sol_.regions.size());
+  // Deterministic order: by active set (lexicographic on the sorted indices). The sets are copied
+  // into one array of fixed-width rows first, padded with -1 (a prefix sorts first), so that the
+  // sort does not chase every region's own vector.
+  const std::size_t n_found = sol_.regions.size();
+  std::size_t width = 1;
+  for (const CriticalRegion& reg : sol_.regions) width = std::max(width, reg.active_set.size() + 1);
+  std::vector<int> flat(n_found * width, -1);
+  for (std::size_t r = 0; r < n_found; ++r)
+    std::copy(sol_.regions[r].active_set.begin(), sol_.regions[r].active_set.end(),
+              flat.begin() + static_cast<std::ptrdiff_t>(r * width));
+  std::vector<std::size_t> order(n_found);
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(),
-            [&](std::size_t a, std::size_t b) { return sol_.regions[a].active_set < sol_.regions[b].active_set; });
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    const int* x = &flat[a * width];
+    const int* y = &flat[b * width];
+    for (std::size_t c = 0; c < width; ++c)
+      if (x[c] != y[c]) return x[c] < y[c];
+    return false;
+  });
   std::vector<CriticalRegion> regions;
   std::vector<std::vector<RowKind>> kinds;
   std::vector<std::vector<int>> idx;
-  std::vector<int> region_of(seen.size(), -1);  // active-set id -> region
+  std::vector<int> sorted_set;                                                  // region r's active-set id in `seen`
+  std::vector<int, detail::HugePageAllocator<int>> region_of(seen.size(), -1);  // active-set id -> region
+  regions.reserve(n_found);
+  kinds.reserve(n_found);
+  idx.reserve(n_found);
+  sorted_set.reserve(n_found);
   for (std::size_t i : order) {
     region_of[static_cast<std::size_t>(region_set[i])] = static_cast<int>(regions.size());
     regions.push_back(std::move(sol_.regions[i]));
     kinds.push_back(std::move(facet_kinds[i]));
     idx.push_back(std::move(facet_idx[i]));
-    region_set.push_back(region_set[i]);  // (appended: region_set[order.size() + r] is region r's set)
+    sorted_set.push_back(region_set[i]);
   }
   sol_.regions = std::move(regions);
+  // Neighbours across the facets that the exploration knows: a dual row of constraint j leads to
+  // AS \ {j}, a primal row of i to AS + {i} (flip the bit either way). Regions are independent: in
+  // parallel, each worker with its own mask.
   const std::size_t n_regions = sol_.regions.size();
-  for (std::size_t r = 0; r < n_regions; ++r) {
-    auto& reg = sol_.regions[r];
-    reg.neighbours.assign(static_cast<std::size_t>(reg.E.rows()), -1);
-    const std::uint64_t* base = seen.get(region_set[n_regions + r]);
-    std::copy(base, base + words, key.begin());
-    for (std::size_t q = 0; q < reg.neighbours.size(); ++q) {
-      if (kinds[r][q] == RowKind::parameter) continue;
-      // A dual row of j leads to AS \ {j}, a primal row of i to AS + {i}: flip the bit either way.
-      const int i = idx[r][q];
-      key[static_cast<std::size_t>(i) >> 6] ^= std::uint64_t{1} << (i & 63);
-      if (const int id = seen.find(key.data()); id >= 0) reg.neighbours[q] = region_of[static_cast<std::size_t>(id)];
-      key[static_cast<std::size_t>(i) >> 6] ^= std::uint64_t{1} << (i & 63);
+  std::vector<std::vector<std::uint64_t>> worker_keys(static_cast<std::size_t>(threads),
+                                                      std::vector<std::uint64_t>(words));
+  constexpr std::size_t kBlock = 1024;
+  pool.run((n_regions + kBlock - 1) / kBlock, [&](int worker, std::size_t block) {
+    std::vector<std::uint64_t>& mask = worker_keys[static_cast<std::size_t>(worker)];
+    for (std::size_t r = block * kBlock; r < std::min(n_regions, (block + 1) * kBlock); ++r) {
+      auto& reg = sol_.regions[r];
+      reg.neighbours.assign(static_cast<std::size_t>(reg.E.rows()), -1);
+      const std::uint64_t* base = seen.get(sorted_set[r]);
+      std::copy(base, base + words, mask.begin());
+      for (std::size_t q = 0; q < reg.neighbours.size(); ++q) {
+        if (kinds[r][q] == RowKind::parameter) continue;
+        const int i = idx[r][q];
+        mask[static_cast<std::size_t>(i) >> 6] ^= std::uint64_t{1} << (i & 63);
+        if (const int id = seen.find(mask.data()); id >= 0) reg.neighbours[q] = region_of[static_cast<std::size_t>(id)];
+        mask[static_cast<std::size_t>(i) >> 6] ^= std::uint64_t{1} << (i & 63);
+      }
     }
-  }
+  });
   sol_.diagnostics.regions = static_cast<long>(sol_.regions.size());
   sol_.diagnostics.seconds = elapsed();
   return std::move(sol_);

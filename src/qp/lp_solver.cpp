@@ -516,7 +516,26 @@ LpResult solve_lp(const Vector& c, const Matrix& A, const Vector& b, const Vecto
   return solve_lp_impl(c, A, b, &x_start, settings);
 }
 
+namespace {
+ChebyshevBall chebyshev_ball_from(const Matrix& A, const Vector& b, const Vector* x_start, double radius_cap,
+                                  const LpSettings& settings);
+}  // namespace
+
 ChebyshevBall chebyshev_ball(const Matrix& A, const Vector& b, double radius_cap, const LpSettings& settings) {
+  return chebyshev_ball_from(A, b, nullptr, radius_cap, settings);
+}
+
+ChebyshevBall chebyshev_ball(const Matrix& A, const Vector& b, const Vector& start, double radius_cap,
+                             const LpSettings& settings) {
+  if (start.size() != A.cols())
+    throw Error(fmt::format("start: expected a vector of size {} (the columns of A), got {}", A.cols(), start.size()));
+  if (!start.allFinite()) check_finite(start, "start");
+  return chebyshev_ball_from(A, b, &start, radius_cap, settings);
+}
+
+namespace {
+ChebyshevBall chebyshev_ball_from(const Matrix& A, const Vector& b, const Vector* x_start, double radius_cap,
+                                  const LpSettings& settings) {
   const Index n = A.cols(), m = A.rows();
   if (n == 0) throw Error("A: expected at least one column");
   if (b.size() != m) throw Error(fmt::format("b: expected a vector of size {} (the rows of A), got {}", m, b.size()));
@@ -552,7 +571,7 @@ ChebyshevBall chebyshev_ball(const Matrix& A, const Vector& b, double radius_cap
     for (int k = 0; k + 1 < nn; ++k) w.at(r, k) = A(i, k) * inv;
     w.at(r, nn - 1) = std::sqrt(0.5);
     w.bh[static_cast<size_t>(r)] = b(i) * inv;
-    const double ri = b(i) / nrm;  // the radius row i allows at x = 0
+    const double ri = (x_start ? b(i) - A.row(i).dot(*x_start) : b(i)) / nrm;  // the radius row i allows at the start
     if (ri < r0) {
       r0 = ri;
       worst = r;
@@ -569,6 +588,8 @@ ChebyshevBall chebyshev_ball(const Matrix& A, const Vector& b, double radius_cap
   // Feasible start (x, r) = (0, r0) unless r0 < -cap (then Phase I from the origin).
   thread_local std::vector<double> start, cost;
   start.assign(static_cast<size_t>(nn), 0.0);
+  if (x_start)
+    for (int k = 0; k + 1 < nn; ++k) start[static_cast<size_t>(k)] = (*x_start)(k);
   start[static_cast<size_t>(nn - 1)] = r0;
   const bool start_ok = r0 >= -radius_cap;
   cost.assign(static_cast<size_t>(nn), 0.0);
@@ -586,5 +607,6 @@ ChebyshevBall chebyshev_ball(const Matrix& A, const Vector& b, double radius_cap
   }
   return ball;
 }
+}  // namespace
 
 }  // namespace empc::qp

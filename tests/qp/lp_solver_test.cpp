@@ -334,6 +334,36 @@ TEST(ChebyshevBall, BoxAndSimplex) {
   EXPECT_NEAR(ball.radius, 50.0, 1e-12);
 }
 
+TEST(ChebyshevBall, AStartPointChangesThePivotsNotTheBall) {
+  // Random polytopes around a random centre (every row at distance 0.1 .. 1.1 from it, so the set
+  // is bounded with high probability and the optimum unique): the ball started from a point inside,
+  // from a point outside and from the origin agree; an inside start needs no more pivots.
+  Rng rng(41);
+  int fewer = 0;
+  for (int rep = 0; rep < 40; ++rep) {
+    const int n = 2 + rep % 6, m = 4 * n + 10;
+    const Vector centre = empc::testing::random_gaussian(rng, n, 1);
+    Matrix A = empc::testing::random_gaussian(rng, m, n);
+    Vector b(m);
+    for (int i = 0; i < m; ++i)
+      b(i) = A.row(i).dot(centre) + A.row(i).norm() * (0.1 + std::abs(std::sin(1.7 * i + rep)));
+    const auto ball = empc::qp::chebyshev_ball(A, b, 1e3);
+    ASSERT_EQ(ball.status, LpStatus::optimal);
+    for (const Vector& start : {Vector(centre), Vector(centre + 5.0 * Vector::Ones(n)), Vector(Vector::Zero(n))}) {
+      const auto from = empc::qp::chebyshev_ball(A, b, start, 1e3);
+      ASSERT_EQ(from.status, LpStatus::optimal);
+      EXPECT_NEAR(from.radius, ball.radius, 1e-10 * (1.0 + ball.radius));
+      EXPECT_LE((from.center - ball.center).norm(), 1e-8 * (1.0 + ball.center.norm()));
+    }
+    if (empc::qp::chebyshev_ball(A, b, centre, 1e3).iterations < ball.iterations) ++fewer;
+  }
+  EXPECT_GT(fewer, 20);
+  // A start of the wrong size or not finite is refused.
+  Matrix A = Matrix::Identity(2, 2);
+  EXPECT_THROW(empc::qp::chebyshev_ball(A, Vector::Ones(2), Vector::Zero(3), 1.0), empc::Error);
+  EXPECT_THROW(empc::qp::chebyshev_ball(A, Vector::Ones(2), Vector::Constant(2, std::nan("")), 1.0), empc::Error);
+}
+
 TEST(ChebyshevBall, EmptyFlatAndZeroRows) {
   // Empty: x <= -1 and -x <= -1 (x <= -1, x >= 1): r = -1.
   Matrix A(2, 1);

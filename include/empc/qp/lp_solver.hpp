@@ -56,5 +56,9 @@ struct ChebyshevBall {
 /// status infeasible means r could not even reach -radius_cap.
 ChebyshevBall chebyshev_ball(const Matrix& A, const Vector& b, double radius_cap = 1e6,
                              const LpSettings& settings = {});
+/// The same, with the simplex started at the point `start` (any point; one inside or near the set
+/// saves pivots). The answer is the same ball when the optimum is unique.
+ChebyshevBall chebyshev_ball(const Matrix& A, const Vector& b, const Vector& start, double radius_cap,
+                             const LpSettings& settings = {});
 
 }  // namespace empc::qp
