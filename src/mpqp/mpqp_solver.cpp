@@ -399,7 +399,10 @@ struct Worker {
   std::vector<Index> row_order;
   Vector clarkson_h;
   Matrix simplex_g, simplex_v;  // buffers of the outer simplex in minimal_rows()
-  Vector simplex_h, simplex_max;
+  Vector simplex_h;
+  Matrix simplex_products;
+  std::vector<Index> simplex_cut;
+  std::vector<double> simplex_f;
   Eigen::PartialPivLU<Matrix> simplex_lu;
   Candidate cand;
   std::vector<int> as, keep, adjacent;
@@ -791,18 +794,58 @@ void Explorer::minimal_rows(Worker& w) const {
         vmax = std::max(vmax, vm);
       }
       if (bounded) {
-        Vector& sup = w.simplex_max;
-        sup.setConstant(rows, -std::numeric_limits<double>::infinity());
+        // VP(i, m) = g_i v_m: the rows' values at the vertices.
+        Matrix& VP = w.simplex_products;
+        VP.resize(rows, p + 1);
         for (Index m = 0; m <= p; ++m) {
-          products(V.col(m).data(), gd.data());
-          sup = sup.cwiseMax(gd);
+          products(V.col(m).data(), VP.col(m).data());
           // (and the ray from the centre to the vertex: its exit row is a facet)
-          if (const Index hit = exit_of(gd.data()); hit >= 0) state[static_cast<std::size_t>(hit)] = 1;
+          if (const Index hit = exit_of(VP.col(m).data()); hit >= 0) state[static_cast<std::size_t>(hit)] = 1;
+        }
+        // The row most violated at each vertex (-1: the vertex is in the region).
+        std::vector<Index>& cut = w.simplex_cut;
+        cut.assign(static_cast<std::size_t>(p + 1), -1);
+        for (Index m = 0; m <= p; ++m) {
+          double worst = 0.0;
+          for (Index i = 0; i < rows; ++i)
+            if (alive[static_cast<std::size_t>(i)] && VP(i, m) - slack(i) > worst)
+              worst = VP(i, m) - slack(i), cut[static_cast<std::size_t>(m)] = i;
         }
         const double margin = 1e-9 * (1.0 + vmax);
-        for (Index i = 0; i < rows; ++i)
-          if (state[static_cast<std::size_t>(i)] == 0 && sup(i) <= slack(i) - margin)
+        std::vector<double>& f = w.simplex_f;
+        f.resize(static_cast<std::size_t>(p + 1));
+        for (Index i = 0; i < rows; ++i) {
+          if (state[static_cast<std::size_t>(i)] != 0) continue;
+          Index top = 0;
+          for (Index m = 1; m <= p; ++m)
+            if (VP(i, m) > VP(i, top)) top = m;
+          if (VP(i, top) <= slack(i) - margin) {
             state[static_cast<std::size_t>(i)] = -1;
+            continue;
+          }
+          // The simplex cut by the row j most violated at the vertex where row i is largest: its
+          // vertices are the simplex's vertices on the right side of row j and the points where
+          // row j crosses the edges between the two sides (every pair of a simplex's vertices is
+          // an edge). Row i holds on it when it holds at all of them.
+          const Index j = cut[static_cast<std::size_t>(top)];
+          if (j < 0 || j == i) continue;
+          for (Index m = 0; m <= p; ++m) f[static_cast<std::size_t>(m)] = VP(j, m) - slack(j);
+          double best = -std::numeric_limits<double>::infinity();
+          bool inside = false;
+          for (Index l = 0; l <= p; ++l) {
+            const double fl = f[static_cast<std::size_t>(l)];
+            if (fl > 0) continue;
+            inside = true;
+            best = std::max(best, VP(i, l));
+            for (Index k = 0; k <= p; ++k) {
+              const double fk = f[static_cast<std::size_t>(k)];
+              if (fk <= 0) continue;
+              const double a = -fl / (fk - fl);
+              best = std::max(best, VP(i, l) + a * (VP(i, k) - VP(i, l)));
+            }
+          }
+          if (inside && best <= slack(i) - margin) state[static_cast<std::size_t>(i)] = -1;
+        }
       }
     }
   }
