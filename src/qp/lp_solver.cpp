@@ -585,7 +585,7 @@ ChebyshevBall chebyshev_ball_from(const Matrix& A, const Vector& b, const Vector
   }
   w.finish();
   (void)worst;
-  // Feasible start (x, r) = (0, r0) unless r0 < -cap (then Phase I from the origin).
+  // Feasible start (x, r) = (start or 0, r0) unless r0 < -cap (then Phase I from the origin).
   thread_local std::vector<double> start, cost;
   start.assign(static_cast<size_t>(nn), 0.0);
   if (x_start)
