@@ -399,11 +399,9 @@ struct Worker {
   std::vector<Index> row_order;
   Vector clarkson_h;
   Matrix simplex_g, simplex_v;  // buffers of the outer simplex in minimal_rows()
-  Vector simplex_h;
   Matrix simplex_products;
   std::vector<Index> simplex_cut;
   std::vector<double> simplex_f;
-  Eigen::PartialPivLU<Matrix> simplex_lu;
   Candidate cand;
   std::vector<int> as, keep, adjacent;
   Matrix gaa, lam_t, gbuf;  // buffers of evaluate()
@@ -646,6 +644,60 @@ void row_products(const double* g, Index n, Index p, const double* d, double* ou
   }
 }
 
+// The vertices of the simplex {s : g_q s <= h_q, q in T} bounded by p + 1 rows T (vertex m: every
+// row of T but the m-th held with equality), as the columns of V (p x (p + 1)); false when the rows do
+// not bound a simplex (a vertex would not satisfy the row it leaves out) or a vertex is inaccurate.
+// One elimination serves all vertices: with M the (p + 1) x (p + 1) matrix of rows [g_q 1] and
+// y = M^{-1} h = (y_s, y_a), vertex m is y_s + t W_m, W = M^{-1}, with t = -y_a / W(p, m): the
+// step along column m of W changes equation m only and brings the last entry to zero.
+// `work` is a buffer, (p + 1) x (2p + 3): [M | h | I], reduced to [I | y | W].
+bool simplex_vertices(const Matrix& g, const Vector& h, const std::vector<Index>& T, Matrix& work, Matrix& V) {
+  const Index p = g.cols(), q1 = p + 1, w = 2 * p + 3;
+  work.resize(q1, w);
+  work.setZero();
+  for (Index q = 0; q < q1; ++q) {
+    const Index row = T[static_cast<std::size_t>(q)];
+    for (Index c = 0; c < p; ++c) work(q, c) = g(row, c);
+    work(q, p) = 1.0;
+    work(q, q1) = h(row);
+    work(q, q1 + 1 + q) = 1.0;
+  }
+  for (Index c = 0; c < q1; ++c) {
+    Index piv = c;
+    for (Index r = c + 1; r < q1; ++r)
+      if (std::abs(work(r, c)) > std::abs(work(piv, c))) piv = r;
+    if (!(std::abs(work(piv, c)) > 1e-12)) return false;
+    if (piv != c) work.row(piv).swap(work.row(c));
+    const double inv = 1.0 / work(c, c);
+    for (Index k = c; k < w; ++k) work(c, k) *= inv;
+    for (Index r = 0; r < q1; ++r) {
+      const double f = work(r, c);
+      if (r == c || f == 0.0) continue;
+      for (Index k = c; k < w; ++k) work(r, k) -= f * work(c, k);
+    }
+  }
+  const double ya = work(p, q1);
+  for (Index m = 0; m < q1; ++m) {
+    const double wpm = work(p, q1 + 1 + m);
+    // bounded: g_m v_m - h_m = t = -ya / W(p, m) < 0 (ya is about the radius, > 0)
+    if (!(ya > 0 && wpm > 0)) return false;
+    const double t = -ya / wpm;
+    for (Index c = 0; c < p; ++c) V(c, m) = work(c, q1) + t * work(c, q1 + 1 + m);
+  }
+  // Accuracy: every vertex against the rows it holds with equality, and strictly inside the other.
+  for (Index m = 0; m < q1; ++m) {
+    const double vm = V.col(m).cwiseAbs().maxCoeff();
+    if (!std::isfinite(vm)) return false;
+    for (Index q = 0; q < q1; ++q) {
+      const Index row = T[static_cast<std::size_t>(q)];
+      double v = -h(row);
+      for (Index c = 0; c < p; ++c) v += g(row, c) * V(c, m);
+      if (q == m ? !(v < 0) : !(std::abs(v) <= 1e-12 * (1.0 + vm))) return false;
+    }
+  }
+  return true;
+}
+
 // Keeps the rows of the candidate's description that are facets (non-redundant), deduplicated, in
 // `keep`; `adjacent` receives the facets and the rows that coincide with one (duplicates): the rows
 // across which the exploration looks for neighbours.
@@ -768,32 +820,10 @@ void Explorer::minimal_rows(Worker& w) const {
       if (alive[static_cast<std::size_t>(i)] && slack(i) - cand.radius <= 1e-10 * std::max(1.0, cand.radius))
         touching.push_back(i);
     if (static_cast<Index>(touching.size()) == p + 1 && cand.radius > 0) {
-      Matrix& G = w.simplex_g;
-      Vector& hv = w.simplex_h;
       Matrix& V = w.simplex_v;
-      G.resize(p, p);
-      hv.resize(p);
       V.resize(p, p + 1);
-      bool bounded = true;
-      double vmax = 0;
-      for (Index m = 0; m <= p && bounded; ++m) {
-        // Vertex m: every touching row but the m-th holds with equality.
-        for (Index q = 0, r = 0; q <= p; ++q) {
-          if (q == m) continue;
-          G.row(r) = cand.g.row(touching[static_cast<std::size_t>(q)]);
-          hv(r) = slack(touching[static_cast<std::size_t>(q)]);
-          ++r;
-        }
-        w.simplex_lu.compute(G);
-        V.col(m) = w.simplex_lu.solve(hv);
-        const double vm = V.col(m).cwiseAbs().maxCoeff();
-        const double residual = (G * V.col(m) - hv).cwiseAbs().maxCoeff();
-        // The vertex must satisfy the row it leaves out (the simplex is bounded), and be accurate.
-        const Index out = touching[static_cast<std::size_t>(m)];
-        bounded = std::isfinite(vm) && residual <= 1e-12 * (1.0 + vm) && cand.g.row(out).dot(V.col(m)) < slack(out);
-        vmax = std::max(vmax, vm);
-      }
-      if (bounded) {
+      if (simplex_vertices(cand.g, slack, touching, w.simplex_g, V)) {
+        const double vmax = V.cwiseAbs().maxCoeff();
         // VP(i, m) = g_i v_m: the rows' values at the vertices.
         Matrix& VP = w.simplex_products;
         VP.resize(rows, p + 1);
@@ -861,13 +891,20 @@ void Explorer::minimal_rows(Worker& w) const {
   // Least-distance test of row i against the rows with state >= `level` (1: the facets found so far,
   // 0: every row not known redundant): 1 when a point of theirs exceeds row i (w.clarkson_ldp.t(),
   // checked), -1 when none does, 0 when the solver could not tell.
+  // The facets' rows stay in the buffer between tests (`facet_rows` of them; -1: to be copied again).
+  Index facet_rows = -1;
   auto exceeds = [&](Index i, int level) -> int {
     Index q = 0;
-    for (Index j = 0; j < rows; ++j) {
-      if (j == i || state[static_cast<std::size_t>(j)] < level) continue;
-      std::copy_n(row_of(j), p, &Gs[static_cast<std::size_t>(q * p)]);
-      hs[static_cast<std::size_t>(q)] = slack(j);
-      ++q;
+    if (level == 1 && facet_rows >= 0) {
+      q = facet_rows;  // (row i is undecided, so not among them)
+    } else {
+      for (Index j = 0; j < rows; ++j) {
+        if (j == i || state[static_cast<std::size_t>(j)] < level) continue;
+        std::copy_n(row_of(j), p, &Gs[static_cast<std::size_t>(q * p)]);
+        hs[static_cast<std::size_t>(q)] = slack(j);
+        ++q;
+      }
+      facet_rows = level == 1 ? q : -1;
     }
     for (Index c = 0; c < p; ++c) Gs[static_cast<std::size_t>(q * p + c)] = -row_of(i)[c];
     hs[static_cast<std::size_t>(q)] = -slack(i) - kMargin;
@@ -903,6 +940,11 @@ void Explorer::minimal_rows(Worker& w) const {
     ++w.diag.lps_solved;
     return lp.status != qp::LpStatus::optimal || -lp.objective > slack(i) + kMargin;
   };
+  // (a new facet makes the facets' rows in the buffer stale)
+  auto set_state = [&](Index i, signed char v) {
+    state[static_cast<std::size_t>(i)] = v;
+    if (v > 0) facet_rows = -1;
+  };
   for (Index i = 0; i < rows; ++i) {
     if (state[static_cast<std::size_t>(i)] != 0) continue;
     for (int round = 0;; ++round) {
@@ -912,7 +954,7 @@ void Explorer::minimal_rows(Worker& w) const {
         break;
       }
       if (verdict == 0 || round > rows) {
-        state[static_cast<std::size_t>(i)] = lp_exceeds(i) ? 1 : -1;
+        set_state(i, lp_exceeds(i) ? 1 : -1);
         break;
       }
       const Vector& wit = w.clarkson_ldp.t();
@@ -921,21 +963,21 @@ void Explorer::minimal_rows(Worker& w) const {
       for (Index j = 0; j < rows && witness; ++j)
         witness = j == i || state[static_cast<std::size_t>(j)] < 0 || gd(j) <= slack(j) + 10 * kTol;
       if (witness) {
-        state[static_cast<std::size_t>(i)] = 1;  // wit lies in the region without row i and exceeds it
+        set_state(i, 1);  // wit lies in the region without row i and exceeds it
         break;
       }
       const Index hit = first_exit(wit);
       if (hit == i) {
-        state[static_cast<std::size_t>(i)] = 1;
+        set_state(i, 1);
         break;
       }
       if (hit < 0 || state[static_cast<std::size_t>(hit)] != 0) {
         // A tie or a numerical corner: decide against every row.
         const int full = exceeds(i, 0);
-        state[static_cast<std::size_t>(i)] = full > 0 || (full == 0 && lp_exceeds(i)) ? 1 : -1;
+        set_state(i, full > 0 || (full == 0 && lp_exceeds(i)) ? 1 : -1);
         break;
       }
-      state[static_cast<std::size_t>(hit)] = 1;
+      set_state(hit, 1);
     }
   }
   for (Index i = 0; i < rows; ++i)
