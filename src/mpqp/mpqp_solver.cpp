@@ -398,7 +398,8 @@ struct Worker {
   std::vector<std::pair<Index, Index>> same_pairs;
   std::vector<Index> row_order;
   Vector clarkson_h;
-  Matrix simplex_g, simplex_v;  // buffers of the outer simplex in minimal_rows()
+  std::vector<double> simplex_work;  // buffers of the outer simplex in minimal_rows()
+  Matrix simplex_v;
   Matrix simplex_products;
   std::vector<Index> simplex_cut;
   std::vector<double> simplex_f;
@@ -650,11 +651,12 @@ void row_products(const double* g, Index n, Index p, const double* d, double* ou
 // One elimination serves all vertices: with M the (p + 1) x (p + 1) matrix of rows [g_q 1] and
 // y = M^{-1} h = (y_s, y_a), vertex m is y_s + t W_m, W = M^{-1}, with t = -y_a / W(p, m): the
 // step along column m of W changes equation m only and brings the last entry to zero.
-// `work` is a buffer, (p + 1) x (2p + 3): [M | h | I], reduced to [I | y | W].
-bool simplex_vertices(const Matrix& g, const Vector& h, const std::vector<Index>& T, Matrix& work, Matrix& V) {
+// `buffer` holds the (p + 1) x (2p + 3) table [M | h | I], reduced to [I | y | W].
+bool simplex_vertices(const Matrix& g, const Vector& h, const std::vector<Index>& T, std::vector<double>& buffer,
+                      Matrix& V) {
   const Index p = g.cols(), q1 = p + 1, w = 2 * p + 3;
-  work.resize(q1, w);
-  work.setZero();
+  buffer.assign(static_cast<std::size_t>(q1 * w), 0.0);  // row-major
+  auto work = [&](Index r, Index c) -> double& { return buffer[static_cast<std::size_t>(r * w + c)]; };
   for (Index q = 0; q < q1; ++q) {
     const Index row = T[static_cast<std::size_t>(q)];
     for (Index c = 0; c < p; ++c) work(q, c) = g(row, c);
@@ -667,13 +669,15 @@ bool simplex_vertices(const Matrix& g, const Vector& h, const std::vector<Index>
     for (Index r = c + 1; r < q1; ++r)
       if (std::abs(work(r, c)) > std::abs(work(piv, c))) piv = r;
     if (!(std::abs(work(piv, c)) > 1e-12)) return false;
-    if (piv != c) work.row(piv).swap(work.row(c));
-    const double inv = 1.0 / work(c, c);
-    for (Index k = c; k < w; ++k) work(c, k) *= inv;
+    if (piv != c) std::swap_ranges(&work(piv, 0), &work(piv, 0) + w, &work(c, 0));
+    double* pc = &work(c, 0);
+    const double inv = 1.0 / pc[c];
+    for (Index k = c; k < w; ++k) pc[k] *= inv;
     for (Index r = 0; r < q1; ++r) {
-      const double f = work(r, c);
+      double* pr = &work(r, 0);
+      const double f = pr[c];
       if (r == c || f == 0.0) continue;
-      for (Index k = c; k < w; ++k) work(r, k) -= f * work(c, k);
+      for (Index k = c; k < w; ++k) pr[k] -= f * pc[k];
     }
   }
   const double ya = work(p, q1);
@@ -822,7 +826,7 @@ void Explorer::minimal_rows(Worker& w) const {
     if (static_cast<Index>(touching.size()) == p + 1 && cand.radius > 0) {
       Matrix& V = w.simplex_v;
       V.resize(p, p + 1);
-      if (simplex_vertices(cand.g, slack, touching, w.simplex_g, V)) {
+      if (simplex_vertices(cand.g, slack, touching, w.simplex_work, V)) {
         const double vmax = V.cwiseAbs().maxCoeff();
         // VP(i, m) = g_i v_m: the rows' values at the vertices.
         Matrix& VP = w.simplex_products;
