@@ -397,6 +397,11 @@ struct Worker {
   std::vector<double> rows_g, clarkson_rows, clarkson_rhs;
   std::vector<std::pair<Index, Index>> same_pairs;
   std::vector<Index> row_order;
+  std::vector<char> row_alive;  // buffers of minimal_rows()
+  std::vector<int> row_same_as;
+  std::vector<signed char> row_state;
+  Vector row_slack, row_gd;
+  std::vector<Index> touching;
   Vector clarkson_h;
   std::vector<double> simplex_work;  // buffers of the outer simplex in minimal_rows()
   Matrix simplex_v;
@@ -717,8 +722,10 @@ void Explorer::minimal_rows(Worker& w) const {
   std::vector<int>& keep = w.keep;
   std::vector<int>& adjacent = w.adjacent;
   const Index rows = cand.g.rows(), p = N_.p;
-  std::vector<char> alive(static_cast<std::size_t>(rows), 1);
-  std::vector<int> same_as(static_cast<std::size_t>(rows), -1);  // a removed duplicate: the row it coincides with
+  std::vector<char>& alive = w.row_alive;
+  alive.assign(static_cast<std::size_t>(rows), 1);
+  std::vector<int>& same_as = w.row_same_as;  // a removed duplicate: the row it coincides with
+  same_as.assign(static_cast<std::size_t>(rows), -1);
   // Exact duplicates first.
   auto same_normal = [&](Index i, Index j) {
     double d2 = 0;
@@ -758,7 +765,8 @@ void Explorer::minimal_rows(Worker& w) const {
     return;
   }
   // 0: undecided, 1: facet, -1: redundant.
-  std::vector<signed char> state(static_cast<std::size_t>(rows), 0);
+  std::vector<signed char>& state = w.row_state;
+  state.assign(static_cast<std::size_t>(rows), 0);
   for (Index i = 0; i < rows; ++i)
     if (!alive[static_cast<std::size_t>(i)]) state[static_cast<std::size_t>(i)] = -1;
   // A row that holds with a clear margin on a box holding every region is redundant: no problem to solve.
@@ -773,8 +781,11 @@ void Explorer::minimal_rows(Worker& w) const {
   }
   // Work relative to the centre: s = t - c, rows g_i s <= slack_i; the rows also one after the other
   // (row-major), for the products below and the least-distance problems.
-  const Vector slack = cand.h - cand.g * cand.center;
-  Vector gd(rows);
+  Vector& slack = w.row_slack;
+  slack.noalias() = cand.g * cand.center;
+  slack = cand.h - slack;
+  Vector& gd = w.row_gd;
+  gd.resize(rows);
   std::vector<double>& gr = w.rows_g;
   gr.resize(static_cast<std::size_t>(rows * p));
   for (Index i = 0; i < rows; ++i)
@@ -819,7 +830,8 @@ void Explorer::minimal_rows(Worker& w) const {
   // margin at each of the simplex's p + 1 vertices holds on the whole simplex, so it is redundant:
   // no least-distance problem is needed for it (about half of the redundant rows on POP100 051).
   {
-    std::vector<Index> touching;
+    std::vector<Index>& touching = w.touching;
+    touching.clear();
     for (Index i = 0; i < rows && static_cast<Index>(touching.size()) <= p; ++i)
       if (alive[static_cast<std::size_t>(i)] && slack(i) - cand.radius <= 1e-10 * std::max(1.0, cand.radius))
         touching.push_back(i);
