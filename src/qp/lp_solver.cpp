@@ -555,7 +555,6 @@ ChebyshevBall chebyshev_ball_from(const Matrix& A, const Vector& b, const Vector
   for (int i = 0; i < mm; ++i) max_norm = std::max(max_norm, A.row(i).squaredNorm());
   max_norm = std::sqrt(max_norm);
   double r0 = radius_cap;
-  int worst = -1;
   for (int i = 0; i < mm; ++i) {
     const double nrm = A.row(i).norm();
     if (nrm == 0.0 || nrm <= 1e-13 * max_norm) {
@@ -572,10 +571,7 @@ ChebyshevBall chebyshev_ball_from(const Matrix& A, const Vector& b, const Vector
     w.at(r, nn - 1) = std::sqrt(0.5);
     w.bh[static_cast<size_t>(r)] = b(i) * inv;
     const double ri = (x_start ? b(i) - A.row(i).dot(*x_start) : b(i)) / nrm;  // the radius row i allows at the start
-    if (ri < r0) {
-      r0 = ri;
-      worst = r;
-    }
+    r0 = std::min(r0, ri);
   }
   for (const double sign : {1.0, -1.0}) {
     const int r = w.rows++;
@@ -584,7 +580,6 @@ ChebyshevBall chebyshev_ball_from(const Matrix& A, const Vector& b, const Vector
     w.bh[static_cast<size_t>(r)] = radius_cap;
   }
   w.finish();
-  (void)worst;
   // Feasible start (x, r) = (start or 0, r0) unless r0 < -cap (then Phase I from the origin).
   thread_local std::vector<double> start, cost;
   start.assign(static_cast<size_t>(nn), 0.0);
