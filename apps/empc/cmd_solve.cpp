@@ -86,6 +86,7 @@ int run_solve(const SolveOptions& o) {
            {"lower_dimensional", d.lower_dimensional},
            {"licq_violations", d.licq_violations},
            {"weakly_active", d.weakly_active},
+           {"equivalent_bases", d.equivalent_bases},
            {"lps_solved", d.lps_solved},
            {"ldps_solved", d.ldps_solved},
            {"output", o.output}};
@@ -93,9 +94,11 @@ int run_solve(const SolveOptions& o) {
   } else {
     fmt::print("{}: {} regions in {:.3f} s ({:.0f} regions/s), n = {}, m = {}, p = {}\n", mpqp::to_string(s.status),
                d.regions, d.seconds, d.seconds > 0 ? static_cast<double>(d.regions) / d.seconds : 0.0, s.n, s.m, s.p);
-    fmt::print("  active sets tried {}, accepted {}, lower-dimensional {}, LICQ violations {}, LPs {}, LDPs {}\n",
-               d.active_sets_tried, d.active_sets_accepted, d.lower_dimensional, d.licq_violations, d.lps_solved,
-               d.ldps_solved);
+    fmt::print(
+        "  active sets tried {}, accepted {}, lower-dimensional {}, LICQ violations {}, weakly active {}, "
+        "equivalent bases {}, LPs {}, LDPs {}\n",
+        d.active_sets_tried, d.active_sets_accepted, d.lower_dimensional, d.licq_violations, d.weakly_active,
+        d.equivalent_bases, d.lps_solved, d.ldps_solved);
     if (!o.output.empty()) fmt::print("  written to {}\n", o.output);
   }
   if (s.status == mpqp::MpqpStatus::no_feasible_parameter)

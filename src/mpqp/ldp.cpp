@@ -6,22 +6,6 @@
 
 namespace empc::mpqp {
 
-bool cholesky_in_place(Matrix& a, Index k, double tol) {
-  for (Index j = 0; j < k; ++j) {
-    double d = a(j, j);
-    for (Index s = 0; s < j; ++s) d -= a(j, s) * a(j, s);
-    if (!(d > tol)) return false;
-    d = std::sqrt(d);
-    a(j, j) = d;
-    for (Index i = j + 1; i < k; ++i) {
-      double v = a(i, j);
-      for (Index s = 0; s < j; ++s) v -= a(i, s) * a(j, s);
-      a(i, j) = v / d;
-    }
-  }
-  return true;
-}
-
 namespace {
 
 double dot(const double* a, const double* b, int n) {

@@ -13,10 +13,6 @@
 
 namespace empc::mpqp {
 
-/// Cholesky factor L (lower triangle, in place) of the leading k x k block of the symmetric matrix a;
-/// false when a pivot is not above `tol` (the rows behind the Gram matrix are dependent).
-bool cholesky_in_place(Matrix& a, Index k, double tol);
-
 class LeastDistance {
 public:
   /// True when {t : G t <= h + tol} is non-empty; t() is then the least-norm point found. Also true

@@ -107,12 +107,14 @@ struct Normalised {
   Vector nu;          // row norms of A R^{-1}
   Vector dc;          // m, constant part of d(t)
   Matrix D;           // m x p, d(t) = dc + D t
+  Matrix Gy;          // n x (p + 1): g(t) = L^-1 (f + F theta) = Gy [t; 1], the linear term in y = L' z
+  Matrix Bh;          // m x (p + 1): (b + B theta) / nu = Bh [t; 1], each row over its norm nu
   Matrix G;           // M M'
   Matrix theta_rows;  // parameter constraints in t: theta_rows t <= theta_rhs (unit rows)
   Vector theta_rhs;
-  Vector t_lo, t_hi;                        // a box in t holding every region (infinite where unknown)
-  std::vector<int> candidates;              // rows that may enter an active set
-  std::vector<std::vector<int>> conflicts;  // rows that are parallel to each row (cannot be active together)
+  Vector t_lo, t_hi;                       // a box in t holding every region (infinite where unknown)
+  std::vector<int> candidates;             // rows that may enter an active set
+  std::vector<std::vector<int>> opposite;  // rows antiparallel to each row (never needed together, see process())
   bool empty_parameter_set = false;
 };
 
@@ -239,6 +241,16 @@ Normalised normalise(const mpc::ParametricQp& qp) {
     N.dc(i) /= s;
     N.D.row(i) /= s;
   }
+  // The same problem without the least-distance shift, for the critical regions' rows (evaluate()).
+  N.Gy.resize(N.n, p + 1);
+  N.Gy.leftCols(p) = L.triangularView<Eigen::Lower>().solve(qp.F * N.r.asDiagonal());
+  N.Gy.col(p) = L.triangularView<Eigen::Lower>().solve(qp.f + qp.F * N.c);
+  N.Bh = Matrix::Zero(m, p + 1);
+  for (Index i = 0; i < m; ++i) {
+    if (N.nu(i) == 0) continue;
+    N.Bh.row(i).head(p) = qp.B.row(i).cwiseProduct(N.r.transpose()) / N.nu(i);
+    N.Bh(i, p) = (qp.b(i) + qp.B.row(i).dot(N.c)) / N.nu(i);
+  }
   N.theta_rows.resize(static_cast<Index>(rows.size()), p);
   N.theta_rhs.resize(static_cast<Index>(rows.size()));
   for (std::size_t i = 0; i < rows.size(); ++i) {
@@ -248,7 +260,7 @@ Normalised normalise(const mpc::ParametricQp& qp) {
   N.G = N.M * N.M.transpose();
 
   // Candidates: non-zero rows, without exact duplicates (same row of M and of d(t)).
-  N.conflicts.assign(static_cast<std::size_t>(m), {});
+  N.opposite.assign(static_cast<std::size_t>(m), {});
   for (Index i = 0; i < m; ++i) {
     if (N.nu(i) == 0) continue;
     bool duplicate = false;
@@ -262,9 +274,9 @@ Normalised normalise(const mpc::ParametricQp& qp) {
     }
     if (duplicate) continue;
     for (int j : N.candidates) {
-      if ((N.M.row(i) - N.M.row(j)).norm() <= 1e-10 || (N.M.row(i) + N.M.row(j)).norm() <= 1e-10) {
-        N.conflicts[static_cast<std::size_t>(i)].push_back(j);
-        N.conflicts[static_cast<std::size_t>(j)].push_back(static_cast<int>(i));
+      if ((N.M.row(i) + N.M.row(j)).norm() <= 1e-10) {
+        N.opposite[static_cast<std::size_t>(i)].push_back(j);
+        N.opposite[static_cast<std::size_t>(j)].push_back(static_cast<int>(i));
       }
     }
     N.candidates.push_back(static_cast<int>(i));
@@ -274,7 +286,17 @@ Normalised normalise(const mpc::ParametricQp& qp) {
 
 // The candidate region of an active set in normalised coordinates.
 struct Candidate {
-  enum class Verdict { rejected, licq, lower_dimensional, weakly_active, region } verdict = Verdict::rejected;
+  // weakly_active: a multiplier is zero on the whole region (the set without it holds the same
+  // region); equivalent: a constraint outside the set is active on the whole region and dependent on
+  // the set's, and another basis of them is the lexicographically optimal one (see evaluate()).
+  enum class Verdict {
+    rejected,
+    licq,
+    lower_dimensional,
+    weakly_active,
+    equivalent,
+    region
+  } verdict = Verdict::rejected;
   Matrix g;  // rows x p
   Vector h;
   std::vector<RowKind> kind;
@@ -283,6 +305,9 @@ struct Candidate {
   Vector lam_c;
   Vector center;
   double radius = 0;
+  // Constraints whose row in the region is constant and zero: a multiplier zero on the whole region,
+  // or an inactive constraint active on the whole region. Their flips are always explored.
+  std::vector<int> constant_touching;
 };
 
 int thread_count(int requested) {
@@ -400,6 +425,8 @@ struct Worker {
   std::vector<char> row_alive;  // buffers of minimal_rows()
   std::vector<int> row_same_as;
   std::vector<signed char> row_state;
+  std::vector<char> row_touch;
+  std::vector<double> row_probe;
   Vector row_slack, row_gd;
   std::vector<Index> touching;
   Vector clarkson_h;
@@ -410,7 +437,7 @@ struct Worker {
   std::vector<double> simplex_f;
   Candidate cand;
   std::vector<int> as, keep, adjacent;
-  Matrix gaa, lam_t, gbuf;  // buffers of evaluate()
+  Matrix gaa, gram_q, lam_t, gbuf, v_buf, y_buf, my_buf;  // buffers of evaluate()
   Vector lam_c, hbuf;
   Eigen::RowVectorXd grow;
   std::vector<char> in_set;
@@ -448,6 +475,7 @@ public:
 private:
   void process(Worker& w, const std::uint64_t* key, Outcome& out) const;
   void evaluate(Worker& w) const;
+  bool lexicographically_optimal(Worker& w) const;
   void make_region(Worker& w, Outcome& out) const;
   void primal_law(const Matrix& Aa, const std::vector<int>& as, Matrix& K, Vector& k) const;
   std::vector<int> initial_active_set(bool& feasible);
@@ -478,32 +506,40 @@ void Explorer::process(Worker& w, const std::uint64_t* key, Outcome& out) const 
   out.verdict = cand.verdict;
   if (cand.verdict == V::rejected) return;
   if (cand.verdict == V::licq) ++w.diag.licq_violations;
-  auto parallel_to_active = [&](int i) {
-    for (int j : N_.conflicts[static_cast<std::size_t>(i)])
+  // Adding a constraint antiparallel to an active one is never needed: the two have a common point
+  // only where both are active, and their multipliers then only grow together (docs/mpqp.md).
+  auto opposite_to_active = [&](int i) {
+    for (int j : N_.opposite[static_cast<std::size_t>(i)])
       if (has(j)) return true;
     return false;
   };
+  auto flip = [&](int i, bool primal) {
+    if (!primal || !opposite_to_active(i)) out.flips.push_back(i);
+  };
+  const bool full_dimensional =
+      cand.verdict == V::region || cand.verdict == V::weakly_active || cand.verdict == V::equivalent;
+  if (full_dimensional && by_facets_) {
+    // Every constraint whose row touches the region: dropping the multiplier rows, adding the
+    // primal rows. Rows proved to stay clear of the region are the only ones left out.
+    minimal_rows(w);
+    if (cand.verdict == V::region) make_region(w, out);
+    for (int q : w.adjacent) {
+      const RowKind kind = cand.kind[static_cast<std::size_t>(q)];
+      if (kind != RowKind::parameter) flip(cand.index[static_cast<std::size_t>(q)], kind == RowKind::primal);
+    }
+    for (int i : cand.constant_touching) flip(i, !has(i));
+    return;
+  }
   if (cand.verdict == V::region) {
     minimal_rows(w);
     make_region(w, out);
-    if (by_facets_) {
-      // The neighbours across the facets: a dual row of j leads to AS \ {j}, a primal row of i to
-      // AS + {i} (unless i is parallel to an active row).
-      for (int q : w.adjacent) {
-        const int i = cand.index[static_cast<std::size_t>(q)];
-        const RowKind kind = cand.kind[static_cast<std::size_t>(q)];
-        if (kind == RowKind::parameter || (kind == RowKind::primal && parallel_to_active(i))) continue;
-        out.flips.push_back(i);
-      }
-      return;
-    }
   }
   // Subsets: drop one constraint.
   for (int i : w.as) out.flips.push_back(i);
   if (cand.verdict == V::licq) return;
-  // Supersets: add one constraint not parallel to an active one.
+  // Supersets: add one constraint.
   for (int i : N_.candidates)
-    if (!has(i) && !parallel_to_active(i)) out.flips.push_back(i);
+    if (!has(i)) flip(i, true);
 }
 
 void Explorer::evaluate(Worker& w) const {
@@ -520,27 +556,54 @@ void Explorer::evaluate(Worker& w) const {
   Matrix& Gaa = w.gaa;
   if (Gaa.rows() < N_.n) {
     Gaa.resize(N_.n, N_.n);
+    w.gram_q.resize(N_.n, N_.n);
     w.lam_t.resize(N_.n, p);
     w.lam_c.resize(N_.n);
   }
-  for (Index a = 0; a < k; ++a)
-    for (Index b = 0; b < k; ++b) Gaa(a, b) = N_.G(as[static_cast<std::size_t>(a)], as[static_cast<std::size_t>(b)]);
-  if (!cholesky_in_place(Gaa, k, s_.licq_tolerance)) {
-    cand.verdict = Candidate::Verdict::licq;
-    return;
+  // An orthogonal factor of the working rows, M_W = L Q' (Q: n x k orthonormal, L = R' lower), by
+  // Gram-Schmidt with reorthogonalisation: its diagonal is each row's distance from the span of the
+  // rows before it, accurate to rounding whatever the conditioning, and LICQ fails when one is not
+  // above sqrt(licq_tolerance).
+  Matrix& Q = w.gram_q;
+  for (Index j = 0; j < k; ++j) {
+    Q.col(j) = N_.M.row(as[static_cast<std::size_t>(j)]).transpose();
+    for (Index c = 0; c < j; ++c) Gaa(j, c) = 0.0;
+    for (int pass = 0; pass < 2; ++pass)
+      for (Index c = 0; c < j; ++c) {
+        const double r = Q.col(c).dot(Q.col(j));
+        Gaa(j, c) += r;
+        Q.col(j) -= r * Q.col(c);
+      }
+    const double d = Q.col(j).norm();
+    if (!(d * d > s_.licq_tolerance)) {
+      cand.verdict = Candidate::Verdict::licq;
+      return;
+    }
+    Gaa(j, j) = d;
+    Q.col(j) /= d;
   }
-  // lambda(t) = -Gaa^{-1} d_A(t), with Gaa = L L'.
+  // In y = L_H' z (H = L_H L_H') the working set's solution is y(t) = -g(t) + Q v(t) with
+  // v = Q' g + L^-1 w (w: the working rows' right-hand sides over their norms), and its multipliers
+  // (of the unit rows) lambda(t) = -L^-T v(t); every inactive row's slack is then computed from y(t)
+  // itself, mu_i(t) = w_i(t) - m_i y(t). (Through the least-distance shift, mu = d_I + G_IW lambda,
+  // the terms grow with the unconstrained optimum and the Gram matrix squares the conditioning: on
+  // badly scaled problems the rows were off by 1e-6.)
+  const auto Lk = Gaa.topLeftCorner(k, k).triangularView<Eigen::Lower>();
+  Matrix& V = w.v_buf;
+  V.resize(k, p + 1);
+  for (Index a = 0; a < k; ++a) V.row(a) = N_.Bh.row(as[static_cast<std::size_t>(a)]);
+  Lk.solveInPlace(V);
+  V.noalias() += Q.leftCols(k).transpose() * N_.Gy;
+  Matrix& Y = w.y_buf;
+  Y.noalias() = Q.leftCols(k) * V;
+  Y -= N_.Gy;
+  Lk.transpose().solveInPlace(V);
   auto lam_t = w.lam_t.topRows(k);
   auto lam_c = w.lam_c.head(k);
-  for (Index a = 0; a < k; ++a) {
-    lam_t.row(a) = -N_.D.row(as[static_cast<std::size_t>(a)]);
-    lam_c(a) = -N_.dc(as[static_cast<std::size_t>(a)]);
-  }
-  const auto Lk = Gaa.topLeftCorner(k, k).triangularView<Eigen::Lower>();
-  Lk.solveInPlace(lam_t);
-  Lk.transpose().solveInPlace(lam_t);
-  Lk.solveInPlace(lam_c);
-  Lk.transpose().solveInPlace(lam_c);
+  lam_t = -V.leftCols(p);
+  lam_c = -V.col(p);
+  Matrix& MY = w.my_buf;
+  MY.noalias() = N_.M * Y;  // m x (p + 1): m_i y(t)
 
   const Index rows_max = N_.theta_rows.rows() + m;
   Matrix& gb = w.gbuf;
@@ -551,6 +614,7 @@ void Explorer::evaluate(Worker& w) const {
   }
   cand.kind.clear();
   cand.index.clear();
+  cand.constant_touching.clear();
   Index r = 0;
   bool weak = false;
   Eigen::RowVectorXd& gi = w.grow;
@@ -558,8 +622,11 @@ void Explorer::evaluate(Worker& w) const {
   auto push = [&](const Eigen::RowVectorXd& g, double h, RowKind kind, int index) -> bool {
     const double s = g.norm();
     if (s <= 1e-11) {
-      if (h < -s_.feasibility_tolerance) return false;      // 0 <= h fails: empty
-      if (kind == RowKind::dual && h <= 1e-9) weak = true;  // multiplier identically zero
+      if (h < -s_.feasibility_tolerance) return false;  // 0 <= h fails: empty
+      if (kind != RowKind::parameter && h <= 1e-9) {
+        if (kind == RowKind::dual) weak = true;  // multiplier identically zero
+        cand.constant_touching.push_back(index);
+      }
       return true;
     }
     gb.row(r) = g / s;
@@ -578,20 +645,14 @@ void Explorer::evaluate(Worker& w) const {
     gi = -lam_t.row(a);
     if (!push(gi, lam_c(a), RowKind::dual, as[static_cast<std::size_t>(a)])) return;
   }
-  // mu_i(t) = d_i(t) + G_iA lambda(t) >= 0 for the inactive rows
+  // mu_i(t) = w_i(t) - m_i y(t) >= 0 for the inactive rows
   std::vector<char>& in = w.in_set;
   in.assign(static_cast<std::size_t>(m), 0);
   for (int i : as) in[static_cast<std::size_t>(i)] = 1;
   for (int i : N_.candidates) {
     if (in[static_cast<std::size_t>(i)]) continue;
-    gi = -N_.D.row(i);
-    double hi = N_.dc(i);
-    for (Index a = 0; a < k; ++a) {
-      const double gia = N_.G(i, as[static_cast<std::size_t>(a)]);
-      gi -= gia * lam_t.row(a);
-      hi += gia * lam_c(a);
-    }
-    if (!push(gi, hi, RowKind::primal, i)) return;
+    gi = MY.row(i).head(p) - N_.Bh.row(i).head(p);
+    if (!push(gi, N_.Bh(i, p) - MY(i, p), RowKind::primal, i)) return;
   }
 
   // Cheap emptiness test first (most candidates are empty), then the Chebyshev ball of the rest.
@@ -615,9 +676,46 @@ void Explorer::evaluate(Worker& w) const {
   } else if (weak) {
     cand.verdict = Candidate::Verdict::weakly_active;
     ++w.diag.weakly_active;
+  } else if (!lexicographically_optimal(w)) {
+    cand.verdict = Candidate::Verdict::equivalent;
+    ++w.diag.equivalent_bases;
   } else {
     cand.verdict = Candidate::Verdict::region;
   }
+}
+
+// A constraint i outside the set that is active on the whole region (its row is constant zero) and
+// linearly dependent on the set's rows, m_i = sum_a alpha_a m_a, makes the region's optimal
+// multipliers non-unique: every basis of the set and such constraints with non-negative
+// multipliers holds a region with the same law, and these regions overlap. Of them, the one kept is
+// the optimal basis of the LP  max sum_j eps^j lambda_j  over those multipliers (eps -> 0, j the
+// constraint index), which is unique for almost every parameter, so the kept regions partition their
+// union: the basis is optimal when no such i improves the objective by entering, i.e. when the
+// reduced cost e_i - sum_a alpha_a e_a is lexicographically negative (its entry of least index is
+// -alpha_a < 0 at some a in the set).
+bool Explorer::lexicographically_optimal(Worker& w) const {
+  const std::vector<int>& as = w.as;
+  const Index k = static_cast<Index>(as.size());
+  if (k == 0) return true;
+  const auto Lk = w.gaa.topLeftCorner(k, k).triangularView<Eigen::Lower>();
+  for (int i : w.cand.constant_touching) {
+    if (std::find(as.begin(), as.end(), i) != as.end()) continue;  // (a zero multiplier: weakly active)
+    Vector alpha(k);
+    for (Index a = 0; a < k; ++a) alpha(a) = N_.G(as[static_cast<std::size_t>(a)], i);
+    Lk.solveInPlace(alpha);
+    if (!(N_.G(i, i) - alpha.squaredNorm() <= s_.licq_tolerance)) continue;  // independent of the set
+    Lk.transpose().solveInPlace(alpha);
+    const double amax = alpha.cwiseAbs().maxCoeff();
+    int lead = i;
+    double entry = 1.0;
+    for (Index a = 0; a < k; ++a)
+      if (std::abs(alpha(a)) > 1e-9 * amax && as[static_cast<std::size_t>(a)] < lead) {
+        lead = as[static_cast<std::size_t>(a)];
+        entry = -alpha(a);
+      }
+    if (entry > 0) return false;
+  }
+  return true;
 }
 
 // out_i = g_i d for the n rows of p entries stored one after the other; the sums in the order of
@@ -898,18 +996,22 @@ void Explorer::minimal_rows(Worker& w) const {
 
   // A facet is a row that some point of the region without it exceeds by kMargin; such a witness is
   // found (and checked) with every other row satisfied within kTol, so a row that the others bound
-  // exactly (it touches the region in a lower-dimensional face only) is redundant.
-  constexpr double kMargin = 2e-9, kTol = 1e-12;
+  // exactly (it touches the region in a lower-dimensional face only) is redundant. A row touches the
+  // region when it is not proved to stay kTouch clear of it: its constraint is flipped by the
+  // exploration (process()), facet or not.
+  constexpr double kMargin = 2e-9, kTol = 1e-12, kTouch = 1e-8;
+  std::vector<char>& touch = w.row_touch;
+  touch.assign(static_cast<std::size_t>(rows), 0);
   std::vector<double>& Gs = w.clarkson_rows;  // row-major
   std::vector<double>& hs = w.clarkson_rhs;
   Gs.resize(static_cast<std::size_t>((rows + 1) * p));
   hs.resize(static_cast<std::size_t>(rows + 1));
   // Least-distance test of row i against the rows with state >= `level` (1: the facets found so far,
-  // 0: every row not known redundant): 1 when a point of theirs exceeds row i (w.clarkson_ldp.t(),
-  // checked), -1 when none does, 0 when the solver could not tell.
+  // 0: every row not known redundant): 1 when a point of theirs has g_i s >= slack_i + offset
+  // (w.clarkson_ldp.t(), checked), -1 when none has, 0 when the solver could not tell.
   // The facets' rows stay in the buffer between tests (`facet_rows` of them; -1: to be copied again).
   Index facet_rows = -1;
-  auto exceeds = [&](Index i, int level) -> int {
+  auto exceeds = [&](Index i, int level, double offset) -> int {
     Index q = 0;
     if (level == 1 && facet_rows >= 0) {
       q = facet_rows;  // (row i is undecided, so not among them)
@@ -923,7 +1025,7 @@ void Explorer::minimal_rows(Worker& w) const {
       facet_rows = level == 1 ? q : -1;
     }
     for (Index c = 0; c < p; ++c) Gs[static_cast<std::size_t>(q * p + c)] = -row_of(i)[c];
-    hs[static_cast<std::size_t>(q)] = -slack(i) - kMargin;
+    hs[static_cast<std::size_t>(q)] = -slack(i) - offset;
     ++q;
     ++w.diag.ldps_solved;
     // (the other rows hold at the centre, s = 0: their slacks are positive)
@@ -944,7 +1046,7 @@ void Explorer::minimal_rows(Worker& w) const {
   Vector& b = w.clarkson_h;
   A.resize(rows, p);
   b.resize(rows);
-  auto lp_exceeds = [&](Index i) {
+  auto lp_max = [&](Index i) {
     Index q = 0;
     for (Index j = 0; j < rows; ++j) {
       if (state[static_cast<std::size_t>(j)] < 0 && j != i) continue;
@@ -954,43 +1056,75 @@ void Explorer::minimal_rows(Worker& w) const {
     }
     const qp::LpResult lp = qp::solve_lp(-cand.g.row(i).transpose(), A.topRows(q), b.head(q), Vector::Zero(p));
     ++w.diag.lps_solved;
-    return lp.status != qp::LpStatus::optimal || -lp.objective > slack(i) + kMargin;
+    return lp.status == qp::LpStatus::optimal ? -lp.objective : std::numeric_limits<double>::infinity();
   };
   // (a new facet makes the facets' rows in the buffer stale)
   auto set_state = [&](Index i, signed char v) {
     state[static_cast<std::size_t>(i)] = v;
     if (v > 0) facet_rows = -1;
   };
+  // Whether the point s satisfies every row not known redundant but i within `tol`.
+  auto inside_but = [&](const double* s, Index i, double tol) {
+    products(s, gd.data());
+    for (Index j = 0; j < rows; ++j)
+      if (j != i && state[static_cast<std::size_t>(j)] >= 0 && gd(j) > slack(j) + tol) return false;
+    return true;
+  };
+  std::vector<double>& probe = w.row_probe;
+  probe.resize(static_cast<std::size_t>(p));
+  // Row i touches the region (or cannot be shown not to): facet or redundant? The point wit of the
+  // region within kTouch of row i, moved 2 kTouch across it, is a witness when the other rows still
+  // hold there; otherwise the facet test against every row decides.
+  auto decide_touching = [&](Index i, const double* wit) {
+    touch[static_cast<std::size_t>(i)] = 1;
+    if (wit != nullptr) {
+      for (Index c = 0; c < p; ++c) probe[static_cast<std::size_t>(c)] = wit[c] + 2 * kTouch * row_of(i)[c];
+      if (inside_but(probe.data(), i, 10 * kTol)) {
+        set_state(i, 1);
+        return;
+      }
+    }
+    const int full = exceeds(i, 0, kMargin);
+    set_state(i, full > 0 || (full == 0 && lp_max(i) > slack(i) + kMargin) ? 1 : -1);
+  };
+  // Row i against every row not known redundant: clear of the region (redundant), or touching.
+  auto decide_against_all = [&](Index i) {
+    const int near = exceeds(i, 0, -kTouch);
+    if (near < 0) {
+      state[static_cast<std::size_t>(i)] = -1;
+      return;
+    }
+    if (near > 0 && inside_but(w.clarkson_ldp.t().data(), i, 10 * kTol)) {
+      decide_touching(i, w.clarkson_ldp.t().data());
+    } else if (near == 0 && lp_max(i) < slack(i) - kTouch) {
+      state[static_cast<std::size_t>(i)] = -1;
+    } else {
+      decide_touching(i, nullptr);
+    }
+  };
   for (Index i = 0; i < rows; ++i) {
     if (state[static_cast<std::size_t>(i)] != 0) continue;
     for (int round = 0;; ++round) {
-      const int verdict = exceeds(i, 1);
+      // The facets found so far and the row reversed, kTouch inside: no common point proves that the
+      // row stays clear of the region (redundant, and no flip).
+      const int verdict = exceeds(i, 1, -kTouch);
       if (verdict < 0) {
-        state[static_cast<std::size_t>(i)] = -1;  // redundant already against the facets found
+        state[static_cast<std::size_t>(i)] = -1;
         break;
       }
       if (verdict == 0 || round > rows) {
-        set_state(i, lp_exceeds(i) ? 1 : -1);
+        decide_against_all(i);
         break;
       }
       const Vector& wit = w.clarkson_ldp.t();
-      products(wit.data(), gd.data());
-      bool witness = true;
-      for (Index j = 0; j < rows && witness; ++j)
-        witness = j == i || state[static_cast<std::size_t>(j)] < 0 || gd(j) <= slack(j) + 10 * kTol;
-      if (witness) {
-        set_state(i, 1);  // wit lies in the region without row i and exceeds it
+      if (inside_but(wit.data(), i, 10 * kTol)) {
+        decide_touching(i, wit.data());  // wit lies in the region, within kTouch of row i
         break;
       }
+      // wit lies outside the region: the ray from the centre to it leaves through a facet.
       const Index hit = first_exit(wit);
-      if (hit == i) {
-        set_state(i, 1);
-        break;
-      }
-      if (hit < 0 || state[static_cast<std::size_t>(hit)] != 0) {
-        // A tie or a numerical corner: decide against every row.
-        const int full = exceeds(i, 0);
-        set_state(i, full > 0 || (full == 0 && lp_exceeds(i)) ? 1 : -1);
+      if (hit < 0 || hit == i || state[static_cast<std::size_t>(hit)] != 0) {
+        decide_against_all(i);  // a tie or a numerical corner
         break;
       }
       set_state(hit, 1);
@@ -1002,7 +1136,8 @@ void Explorer::minimal_rows(Worker& w) const {
     int root = static_cast<int>(i);
     for (int hops = 0; hops < rows && same_as[static_cast<std::size_t>(root)] >= 0; ++hops)
       root = same_as[static_cast<std::size_t>(root)];
-    if (state[static_cast<std::size_t>(root)] > 0) adjacent.push_back(static_cast<int>(i));
+    const auto ru = static_cast<std::size_t>(root);
+    if (state[ru] > 0 || touch[ru] || touch[static_cast<std::size_t>(i)]) adjacent.push_back(static_cast<int>(i));
   }
 }
 
@@ -1260,6 +1395,7 @@ ExplicitSolution Explorer::run() {
     d.lower_dimensional += w.diag.lower_dimensional;
     d.licq_violations += w.diag.licq_violations;
     d.weakly_active += w.diag.weakly_active;
+    d.equivalent_bases += w.diag.equivalent_bases;
     d.lps_solved += w.diag.lps_solved;
     d.ldps_solved += w.diag.ldps_solved;
   }

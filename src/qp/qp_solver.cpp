@@ -325,7 +325,20 @@ QpStatus DualActiveSetSolver::solve(const Vector& f, const Vector& b, QpResult& 
           }
         }
         if (k < 0) {
-          status = QpStatus::optimal;
+          // The working rows hold with equality only as far as the factor is accurate: on a nearly
+          // dependent working set it is not, and the point can violate them (or the QP may even be
+          // infeasible). Such an answer is refused rather than returned as optimal.
+          double unorm = 1.0;
+          for (int j = 0; j < n; ++j) unorm = std::max(unorm, std::abs(u_[j]));
+          bool accurate = true;
+          for (int w = 0; w < nW_ && accurate; ++w) {
+            const int i = W_[w];
+            const double* mi = &M_[static_cast<size_t>(i) * n];
+            double s = -d_[i];
+            for (int j = 0; j < n; ++j) s += mi[j] * u_[j];
+            accurate = std::abs(s) <= 1e-8 * unorm;
+          }
+          status = accurate ? QpStatus::optimal : QpStatus::numerical_error;
           break;
         }
         if (iter >= max_iter) break;

@@ -244,8 +244,8 @@ TEST(Design, FlexibleJointProcedureEndToEnd) {
       EXPECT_EQ(static_cast<int>(file.solution.regions.size()), c["regions"].get<int>());
     }
     // The documented counts of this formulation (docs/benchmarks.md).
-    EXPECT_EQ(e[0]["regions"].get<int>(), 1181);
-    EXPECT_EQ(e[1]["regions"].get<int>(), 2991);
+    EXPECT_EQ(e[0]["regions"].get<int>(), 1175);
+    EXPECT_EQ(e[1]["regions"].get<int>(), 2951);
   }
 
   // 7. Closed loop on the nonlinear plant with encoder and observer: the explicit laws never exceed a limit,

@@ -77,6 +77,9 @@ struct MpqpDiagnostics {
   long lower_dimensional = 0;     ///< accepted but not full-dimensional
   long licq_violations = 0;       ///< candidates violating LICQ (degenerate)
   long weakly_active = 0;         ///< regions skipped because an active multiplier is identically zero
+  /// regions skipped because another basis of the same active constraints is the lexicographically
+  /// optimal one (constraints active on the whole region and linearly dependent; docs/mpqp.md)
+  long equivalent_bases = 0;
   long lps_solved = 0;
   long ldps_solved = 0;  ///< least-distance emptiness tests
   double seconds = 0.0;  ///< wall time of the solve

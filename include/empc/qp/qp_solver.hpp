@@ -31,7 +31,7 @@ struct QpSettings {
   int max_iterations = 1000;
   double primal_tolerance = 1e-10;  ///< a constraint counts as violated above this (in d-units)
   double dual_tolerance = 1e-14;    ///< a multiplier counts as negative below -this
-  double pivot_tolerance = 1e-12;   ///< a constraint counts as linearly dependent on W below this
+  double pivot_tolerance = 1e-10;   ///< a constraint counts as linearly dependent on W below this
 };
 
 struct QpResult {

@@ -1,0 +1,183 @@
+// empc verify: check a solution file against its QP by independent online solves.
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "command.hpp"
+#include "empc/core/error.hpp"
+#include "empc/explicit/solution_file.hpp"
+#include "empc/explicit/verify.hpp"
+#include "empc/io/mpqp_json.hpp"
+#include "empc/io/spec.hpp"
+#include "empc/mpc/mpc_problem.hpp"
+#include "empc/mpqp/enumerate.hpp"
+
+namespace empc::cli {
+namespace {
+
+using json = nlohmann::ordered_json;
+
+struct VerifyOptions {
+  std::string solution, problem;
+  long samples = 10000;
+  unsigned seed = 1;
+  bool json = false;
+  bool centres = false;
+  bool enumerate = false;
+  double enumerate_limit = 60.0;
+  int threads = 0;
+  std::vector<std::string> sets;
+};
+
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+json counts_json(const explicit_::VerifyCounts& c) {
+  return json{{"checked", c.checked},       {"feasible", c.feasible},
+              {"infeasible", c.infeasible}, {"near_boundary", c.near_boundary},
+              {"holes", c.holes},           {"extra", c.extra},
+              {"wrong", c.wrong},           {"answered_near_boundary", c.answered_near_boundary}};
+}
+
+std::string counts_line(const char* what, const explicit_::VerifyCounts& c) {
+  return fmt::format(
+      "  {:<8} {:>8} checked: {} feasible, {} infeasible, {} within the boundary band; holes {}, "
+      "extra {}, wrong {}\n",
+      what, c.checked, c.feasible, c.infeasible, c.near_boundary, c.holes, c.extra, c.wrong);
+}
+
+int run_verify(const VerifyOptions& o) {
+  const explicit_::SolutionFile file = explicit_::load_solution(o.solution);
+  std::string problem_path = o.problem;
+  if (problem_path.empty()) {
+    problem_path = file.source;
+    if (problem_path.empty() || !std::filesystem::exists(problem_path))
+      throw InputError(o.solution, "source",
+                       fmt::format("the problem it was made from ('{}') is not there: give PROBLEM", file.source));
+  }
+  mpc::ParametricQp qp;
+  if (ends_with(problem_path, ".json")) {
+    if (!o.sets.empty()) throw Error("--set applies to TOML specs, not to mpQP files");
+    qp = io::read_mpqp_json(problem_path);
+  } else {
+    qp = mpc::condense(io::load_spec(problem_path, o.sets).mpc).qp;
+  }
+  const auto& sol = file.solution;
+  if (qp.n() != sol.n || qp.m() != sol.m || qp.p() != sol.p)
+    throw InputError(problem_path, "",
+                     fmt::format("its QP has n = {}, m = {}, p = {}, the solution {} has n = {}, m = {}, p = {}",
+                                 qp.n(), qp.m(), qp.p(), o.solution, sol.n, sol.m, sol.p));
+
+  explicit_::VerifySettings vs;
+  vs.samples = o.samples;
+  vs.seed = o.seed;
+  vs.centres = o.centres;
+  vs.threads = o.threads;
+  mpqp::Enumeration en;
+  if (o.enumerate) {
+    mpqp::EnumerationSettings es;
+    es.time_limit = o.enumerate_limit;
+    en = mpqp::enumerate_regions(qp, es);
+    for (const auto& r : en.regions) vs.points.push_back(r.center);
+  }
+  bool shown = false;
+  vs.progress = [&](long done, long total, double s) {
+    shown = true;
+    std::fprintf(stderr, "%sverify: %ld of %ld parameters, %.1f s%s", ::isatty(2) ? "\r" : "", done, total, s,
+                 ::isatty(2) ? "" : "\n");
+    std::fflush(stderr);
+  };
+  const explicit_::VerifyReport rep = explicit_::verify_solution(qp, sol, vs);
+  if (shown && ::isatty(2)) std::fputc('\n', stderr);
+
+  const bool complete_solution = mpqp::complete(sol.status);
+  if (o.json) {
+    json fails = json::array();
+    for (const auto& f : rep.failures)
+      fails.push_back({{"kind", f.kind},
+                       {"where", f.where},
+                       {"index", f.index},
+                       {"theta", std::vector<double>(f.theta.data(), f.theta.data() + f.theta.size())},
+                       {"margin", f.margin},
+                       {"error", f.error},
+                       {"region", f.region}});
+    json j{{"solution", o.solution},
+           {"problem", problem_path},
+           {"status", std::string(mpqp::to_string(sol.status))},
+           {"regions", sol.regions.size()},
+           {"passed", rep.passed()},
+           {"samples", counts_json(rep.samples)},
+           {"centres", counts_json(rep.centres)},
+           {"points", counts_json(rep.points)},
+           {"max_error", rep.max_error},
+           {"reference_disagreements", rep.reference_disagreements},
+           {"reference_failures", rep.reference_failures},
+           {"max_reference_gap", rep.max_reference_gap},
+           {"seed", o.seed},
+           {"seconds", rep.seconds},
+           {"failures", fails}};
+    if (o.enumerate)
+      j["enumeration"] = {{"complete", en.complete},
+                          {"regions", en.regions.size()},
+                          {"sets_examined", en.sets_examined},
+                          {"seconds", en.seconds}};
+    std::cout << j.dump(2) << "\n";
+  } else {
+    fmt::print("{}: {} ({} regions, status {})\n", o.solution, rep.passed() ? "passed" : "FAILED", sol.regions.size(),
+               mpqp::to_string(sol.status));
+    fmt::print("{}", counts_line("samples", rep.samples));
+    if (o.centres) fmt::print("{}", counts_line("centres", rep.centres));
+    if (o.enumerate)
+      fmt::print("{}  (the Chebyshev centres of the {} regions of an exhaustive enumeration, {}, {:.1f} s)\n",
+                 counts_line("points", rep.points), en.regions.size(), en.complete ? "complete" : "INCOMPLETE",
+                 en.seconds);
+    fmt::print("  largest law error {:.3g} (relative; tolerance {:.0e})\n", rep.max_error, vs.tolerance);
+    fmt::print("  reference solvers: {} disagreements (largest gap {:.3g}), {} failures\n", rep.reference_disagreements,
+               rep.max_reference_gap, rep.reference_failures);
+    for (const auto& f : rep.failures)
+      fmt::print("  {} at {} {}: theta = [{}], margin {:.3g}, region {}{}\n", f.kind, f.where, f.index,
+                 fmt::join(std::vector<double>(f.theta.data(), f.theta.data() + f.theta.size()), ", "), f.margin,
+                 f.region, f.kind == "wrong" ? fmt::format(", error {:.3g}", f.error) : "");
+    fmt::print("  {:.1f} s\n", rep.seconds);
+  }
+  if (!complete_solution)
+    fmt::print(stderr, "empc: {}: the solution is incomplete (status {}): holes are expected\n", o.solution,
+               mpqp::to_string(sol.status));
+  return rep.passed() ? 0 : 1;
+}
+
+const Command verify_command(45, [](CLI::App& app, CLI::App*& sub) -> Runner {
+  auto o = std::make_shared<VerifyOptions>();
+  sub = app.add_subcommand("verify",
+                           "Check a solution against its QP at random parameters by independent online solves; "
+                           "exit status 1 on a hole, an extra region or a wrong law");
+  sub->add_option("solution", o->solution, "Solution file")->required();
+  sub->add_option("problem", o->problem,
+                  "The spec (TOML) or mpQP file (JSON) it was made from (default: the source the solution names)");
+  sub->add_option("--samples", o->samples, "Random parameters in the region of interest")
+      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--seed", o->seed, "Seed of the samples");
+  sub->add_flag("--centres", o->centres, "Also check every region's Chebyshev centre");
+  sub->add_flag("--enumerate", o->enumerate,
+                "Also check the Chebyshev centres of the regions of an exhaustive enumeration of the active sets");
+  sub->add_option("--enumerate-limit", o->enumerate_limit, "Seconds for the enumeration (it says when it stopped)")
+      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--threads", o->threads, "Worker threads (0: one per hardware thread); the report is the same")
+      ->check(CLI::Range(0, 64));
+  sub->add_flag("--json", o->json, "Print one JSON object on stdout");
+  sub->add_option("--set", o->sets, "Override a spec entry: KEY=VALUE");
+  return [o] { return run_verify(*o); };
+});
+
+}  // namespace
+}  // namespace empc::cli

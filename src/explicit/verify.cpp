@@ -1,0 +1,319 @@
+#include "empc/explicit/verify.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <random>
+#include <thread>
+#include <unordered_map>
+
+#include "empc/core/error.hpp"
+#include "empc/explicit/explicit_controller.hpp"
+#include "empc/qp/primal_active_set.hpp"
+#include "empc/qp/lp_solver.hpp"
+#include "empc/qp/qp_solver.hpp"
+
+namespace empc::explicit_ {
+
+long VerifyReport::failures_total() const {
+  long n = 0;
+  for (const VerifyCounts* c : {&samples, &centres, &points}) n += c->holes + c->extra + c->wrong;
+  return n;
+}
+
+namespace {
+
+constexpr std::size_t kExamplesPerKind = 5;
+
+struct VectorHash {
+  std::size_t operator()(const std::vector<int>& v) const {
+    std::uint64_t h = 0x9E3779B97F4A7C15ULL;
+    for (int x : v) h = (h ^ static_cast<std::uint64_t>(x)) * 0x100000001B3ULL;
+    return static_cast<std::size_t>(h ^ (h >> 29));
+  }
+};
+
+// The box the samples are drawn from: the region of interest where it is finite, else the extent of
+// the feasible parameters (two LPs over (z, theta)), widened by a tenth on each side so that
+// infeasible parameters are drawn too.
+void sampling_box(const mpc::ParametricQp& qp, Vector& lo, Vector& hi) {
+  const Index n = qp.n(), m = qp.m(), p = qp.p();
+  lo = qp.theta_lb;
+  hi = qp.theta_ub;
+  if (lo.allFinite() && hi.allFinite()) return;
+  std::vector<std::pair<Index, double>> bounds;  // (+-(j+1), value): theta_j <= v or -theta_j <= -v
+  for (Index j = 0; j < p; ++j) {
+    if (std::isfinite(qp.theta_ub(j))) bounds.emplace_back(j + 1, qp.theta_ub(j));
+    if (std::isfinite(qp.theta_lb(j))) bounds.emplace_back(-(j + 1), -qp.theta_lb(j));
+  }
+  const Index q = static_cast<Index>(bounds.size()), k = qp.theta_A.rows();
+  Matrix J = Matrix::Zero(m + q + k, n + p);
+  Vector h(m + q + k);
+  J.topLeftCorner(m, n) = qp.A;
+  J.topRightCorner(m, p) = -qp.B;
+  h.head(m) = qp.b;
+  for (Index i = 0; i < q; ++i) {
+    const auto [j, v] = bounds[static_cast<std::size_t>(i)];
+    J(m + i, n + std::abs(j) - 1) = j > 0 ? 1.0 : -1.0;
+    h(m + i) = v;
+  }
+  if (k > 0) {
+    J.bottomRightCorner(k, p) = qp.theta_A;
+    h.tail(k) = qp.theta_b;
+  }
+  for (Index j = 0; j < p; ++j) {
+    if (std::isfinite(lo(j)) && std::isfinite(hi(j))) continue;
+    Vector c = Vector::Zero(n + p);
+    c(n + j) = 1.0;
+    const qp::LpResult a = qp::solve_lp(c, J, h), b = qp::solve_lp(-c, J, h);
+    if (a.status != qp::LpStatus::optimal || b.status != qp::LpStatus::optimal)
+      throw Error(
+          fmt::format("verify: parameter {} ({}) has no finite bound and the feasible set does not bound "
+                      "it: give it one in the region of interest",
+                      j, j < static_cast<Index>(qp.parameter_names.size()) ? qp.parameter_names[j] : "theta"));
+    const double a0 = a.x(n + j), b0 = b.x(n + j), pad = 0.1 * std::max(b0 - a0, 1e-6);
+    if (!std::isfinite(lo(j))) lo(j) = a0 - pad;
+    if (!std::isfinite(hi(j))) hi(j) = b0 + pad;
+  }
+}
+
+// One parameter's verdict, merged into the report in order.
+struct Verdict {
+  int cls = 0;  // -1 feasible, 0 near the boundary, 1 infeasible
+  double margin = 0.0;
+  int region = -1;
+  bool judged = false;  // a reference solution was found (feasible points)
+  double error = 0.0;
+  bool disagree = false, ref_failed = false;
+  double gap = 0.0;
+};
+
+class Checker {
+public:
+  Checker(const mpc::ParametricQp& qp, const mpqp::ExplicitSolution& sol, const VerifySettings& s)
+      : qp_(qp), s_(s), law_(sol, sol.n) {
+    const Index m = qp.m(), n = qp.n();
+    // The margin LP's rows: [a_i / |a_i|, -1] (z, t) <= (b + B theta)_i / |a_i|, and t >= -1.
+    rownorm_ = Vector::Ones(m);
+    J_ = Matrix::Zero(m + 1, n + 1);
+    for (Index i = 0; i < m; ++i) {
+      const double s0 = qp.A.row(i).norm();
+      if (s0 > 0) rownorm_(i) = s0;
+      J_.row(i).head(n) = qp.A.row(i) / rownorm_(i);
+      J_(i, n) = -1.0;
+    }
+    J_(m, n) = -1.0;
+    for (std::size_t r = 0; r < sol.regions.size(); ++r)
+      by_set_.emplace(sol.regions[r].active_set, static_cast<int>(r));
+  }
+
+  Verdict check(const Vector& theta, qp::DualActiveSetSolver& dual, qp::QpResult& dres) const {
+    Verdict v;
+    const Index n = qp_.n(), m = qp_.m();
+    const Vector rhs = qp_.b + qp_.B * theta;
+    Vector h(m + 1);
+    h.head(m) = rhs.cwiseQuotient(rownorm_);
+    h(m) = 1.0;
+    Vector c = Vector::Zero(n + 1);
+    c(n) = 1.0;
+    const qp::LpResult lp = qp::solve_lp(c, J_, h);
+    v.margin = lp.status == qp::LpStatus::optimal ? lp.objective : std::numeric_limits<double>::infinity();
+    v.cls = v.margin < -s_.boundary ? -1 : v.margin > s_.boundary ? 1 : 0;
+    if (v.cls != -1) {
+      v.region = law_.locate_sequential(theta.data());
+      return v;
+    }
+    const Vector f = qp_.f + qp_.F * theta;
+    dual.solve(f, rhs, dres);
+    // (started at the margin LP's point: strictly feasible)
+    const qp::PrimalActiveSetResult pri = qp::solve_qp_primal(qp_.H, f, qp_.A, rhs, Vector(lp.x.head(n)));
+    const bool dual_ok = dres.status == qp::QpStatus::optimal;
+    const bool pri_ok = pri.status == qp::QpStatus::optimal;
+    Vector ref;
+    if (dual_ok && pri_ok) {
+      v.gap = (dres.z - pri.z).lpNorm<Eigen::Infinity>() / std::max(1.0, pri.z.lpNorm<Eigen::Infinity>());
+      v.disagree = v.gap > s_.tolerance;
+      const double rd = qp::kkt_residual(qp_.H, f, qp_.A, rhs, dres.z, dres.lambda);
+      ref = v.disagree && pri.kkt_residual < rd ? pri.z : dres.z;
+    } else if (dual_ok || pri_ok) {
+      v.disagree = true;
+      ref = dual_ok ? dres.z : pri.z;
+    } else {
+      v.ref_failed = true;
+    }
+    // The region: first by the optimal active set (and its part with positive multipliers), else by
+    // the sequential search that `empc eval` makes.
+    if (dual_ok) {
+      for (int pass = 0; pass < 2 && v.region < 0; ++pass) {
+        std::vector<int> key;
+        for (int i : dres.active_set)
+          if (pass == 0 || dres.lambda(i) > 1e-12) key.push_back(i);
+        if (const auto it = by_set_.find(key); it != by_set_.end() && law_.contains(it->second, theta.data()))
+          v.region = it->second;
+      }
+    }
+    if (v.region < 0) v.region = law_.locate_sequential(theta.data());
+    if (v.region >= 0 && ref.size() == n) {
+      Vector z(n);
+      law_.apply_law(v.region, theta.data(), z.data());
+      v.error = (z - ref).lpNorm<Eigen::Infinity>() / std::max(1.0, ref.lpNorm<Eigen::Infinity>());
+      if (!std::isfinite(v.error)) v.error = std::numeric_limits<double>::infinity();
+      v.judged = true;
+    }
+    return v;
+  }
+
+private:
+  const mpc::ParametricQp& qp_;
+  const VerifySettings& s_;
+  ExplicitController law_;
+  Matrix J_;
+  Vector rownorm_;
+  std::unordered_map<std::vector<int>, int, VectorHash> by_set_;
+};
+
+}  // namespace
+
+VerifyReport verify_solution(const mpc::ParametricQp& problem, const mpqp::ExplicitSolution& solution,
+                             const VerifySettings& settings) {
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+  problem.validate();
+  require(
+      solution.n == problem.n() && solution.m == problem.m() && solution.p == problem.p(),
+      fmt::format("verify: the solution's sizes (n = {}, m = {}, p = {}) differ from the problem's (n = {}, m = {}, "
+                  "p = {})",
+                  solution.n, solution.m, solution.p, problem.n(), problem.m(), problem.p()));
+  require(settings.samples >= 0, "verify: samples must be non-negative");
+  require(settings.tolerance > 0 && settings.boundary >= 0,
+          "verify: tolerance must be positive, boundary non-negative");
+  for (const auto& pt : settings.points)
+    require(pt.size() == problem.p() && pt.allFinite(), "verify: every point must have p finite entries");
+  VerifyReport rep;
+  sampling_box(problem, rep.sample_lb, rep.sample_ub);
+  const Index p = problem.p();
+
+  // Every parameter to check, in order: samples, then centres, then the caller's points.
+  std::vector<Vector> thetas;
+  std::vector<int> where;  // 0 sample, 1 centre, 2 point
+  std::mt19937_64 gen(settings.seed);
+  std::uniform_real_distribution<double> unif(0.0, 1.0);
+  const bool has_A = problem.theta_A.rows() > 0;
+  for (long s = 0; s < settings.samples; ++s) {
+    Vector th(p);
+    for (int attempt = 0;; ++attempt) {
+      for (Index j = 0; j < p; ++j) th(j) = rep.sample_lb(j) + unif(gen) * (rep.sample_ub(j) - rep.sample_lb(j));
+      if (!has_A || ((problem.theta_A * th - problem.theta_b).array() <= 0).all()) break;
+      if (attempt > 100000) throw Error("verify: the region of interest's theta_A rows leave almost none of its box");
+    }
+    thetas.push_back(th);
+    where.push_back(0);
+  }
+  if (settings.centres)
+    for (const auto& r : solution.regions) {
+      thetas.push_back(r.center);
+      where.push_back(1);
+    }
+  for (const auto& pt : settings.points) {
+    thetas.push_back(pt);
+    where.push_back(2);
+  }
+
+  const Checker checker(problem, solution, settings);
+  std::vector<Verdict> verdicts(thetas.size());
+  const unsigned hw = std::max(1U, std::thread::hardware_concurrency());
+  const int threads = settings.threads > 0 ? settings.threads : static_cast<int>(std::min(hw, 16U));
+  std::atomic<std::size_t> next{0}, done{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto work = [&] {
+    try {
+      qp::DualActiveSetSolver dual(problem.H, problem.A);
+      qp::QpResult res;
+      for (std::size_t j; (j = next.fetch_add(1)) < thetas.size();) {
+        verdicts[j] = checker.check(thetas[j], dual, res);
+        done.fetch_add(1);
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(error_mutex);
+      if (!error) error = std::current_exception();
+      next.store(thetas.size());
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  if (settings.progress) {
+    // The calling thread reports progress while the others work, then joins them.
+    std::thread last(work);
+    double next_report = 1.0;
+    while (done.load() < thetas.size() && !error) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      if (elapsed() >= next_report) {
+        settings.progress(static_cast<long>(done.load()), static_cast<long>(thetas.size()), elapsed());
+        next_report = elapsed() + 1.0;
+      }
+    }
+    last.join();
+  } else {
+    work();
+  }
+  for (auto& th : pool) th.join();
+  if (error) std::rethrow_exception(error);
+
+  std::size_t examples[3][3] = {};  // [kind][where]
+  for (std::size_t j = 0; j < thetas.size(); ++j) {
+    const Verdict& v = verdicts[j];
+    VerifyCounts& c = where[j] == 0 ? rep.samples : where[j] == 1 ? rep.centres : rep.points;
+    ++c.checked;
+    int kind = -1;
+    if (v.cls == -1) {
+      ++c.feasible;
+      if (v.region < 0) {
+        ++c.holes;
+        kind = 0;
+      } else if (v.judged) {
+        rep.max_error = std::max(rep.max_error, v.error);
+        if (!(v.error <= settings.tolerance)) {
+          ++c.wrong;
+          kind = 2;
+        }
+      }
+      if (v.disagree) ++rep.reference_disagreements;
+      if (v.ref_failed) ++rep.reference_failures;
+      rep.max_reference_gap = std::max(rep.max_reference_gap, v.gap);
+    } else if (v.cls == 1) {
+      ++c.infeasible;
+      if (v.region >= 0) {
+        ++c.extra;
+        kind = 1;
+      }
+    } else {
+      ++c.near_boundary;
+      if (v.region >= 0) ++c.answered_near_boundary;
+    }
+    if (kind >= 0 && examples[kind][where[j]]++ < kExamplesPerKind) {
+      static const char* kinds[] = {"hole", "extra", "wrong"};
+      static const char* places[] = {"sample", "centre", "point"};
+      VerifyFailure f;
+      f.kind = kinds[kind];
+      f.where = places[where[j]];
+      f.index = where[j] == 0   ? static_cast<long>(j)
+                : where[j] == 1 ? static_cast<long>(j) - settings.samples
+                                : static_cast<long>(j) - settings.samples -
+                                      (settings.centres ? static_cast<long>(solution.regions.size()) : 0);
+      f.theta = thetas[j];
+      f.margin = v.margin;
+      f.error = v.error;
+      f.region = v.region;
+      rep.failures.push_back(std::move(f));
+    }
+  }
+  rep.seconds = elapsed();
+  return rep;
+}
+
+}  // namespace empc::explicit_
