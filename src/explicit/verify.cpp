@@ -137,14 +137,19 @@ public:
     if (dual_ok && pri_ok) {
       v.gap = (dres.z - pri.z).lpNorm<Eigen::Infinity>() / std::max(1.0, pri.z.lpNorm<Eigen::Infinity>());
       v.disagree = v.gap > s_.tolerance;
-      const double rd = qp::kkt_residual(qp_.H, f, qp_.A, rhs, dres.z, dres.lambda);
-      ref = v.disagree && pri.kkt_residual < rd ? pri.z : dres.z;
     } else if (dual_ok || pri_ok) {
       v.disagree = true;
-      ref = dual_ok ? dres.z : pri.z;
     } else {
       v.ref_failed = true;
     }
+    // The reference: the optimum of an active set that a solver ended with, from its KKT system in
+    // long double, when it satisfies the optimality conditions (the solvers' own answers carry the
+    // rounding of their factorisations, 1e-6 on ill-conditioned sets); else the feasible answer of
+    // lower cost (the QP is strictly convex: |z - z*|^2 <= 2 (cost(z) - cost(z*)) / lambda_min(H)).
+    if (dual_ok) ref = kkt_optimum(dres.active_set, f, rhs);
+    if (pri_ok && ref.size() == 0) ref = kkt_optimum(pri.active_set, f, rhs);
+    if (ref.size() == 0 && (dual_ok || pri_ok))
+      ref = !pri_ok || (dual_ok && better(dres.z, pri.z, f, rhs)) ? dres.z : pri.z;
     // The region: first by the optimal active set (and its part with positive multipliers), else by
     // the sequential search that `empc eval` makes.
     if (dual_ok) {
@@ -168,6 +173,51 @@ public:
   }
 
 private:
+  // The optimum of the QP for active set W from [H A_W'; A_W 0] [z; lambda] = [-f; rhs_W] in long
+  // double (LU with full pivoting), or an empty vector when it is not optimal: a multiplier below
+  // -1e-9 or a constraint violated by more than 1e-9 (relative to the sizes involved).
+  Vector kkt_optimum(const std::vector<int>& W, const Vector& f, const Vector& rhs) const {
+    using LMatrix = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+    using LVector = Eigen::Matrix<long double, Eigen::Dynamic, 1>;
+    const Index n = qp_.n(), k = static_cast<Index>(W.size());
+    LMatrix K = LMatrix::Zero(n + k, n + k);
+    LVector r(n + k);
+    K.topLeftCorner(n, n) = qp_.H.cast<long double>();
+    r.head(n) = -f.cast<long double>();
+    for (Index a = 0; a < k; ++a) {
+      const int i = W[static_cast<std::size_t>(a)];
+      K.block(n + a, 0, 1, n) = qp_.A.row(i).cast<long double>();
+      K.block(0, n + a, n, 1) = qp_.A.row(i).transpose().cast<long double>();
+      r(n + a) = rhs(i);
+    }
+    const Eigen::FullPivLU<LMatrix> lu(K);
+    if (!lu.isInvertible()) return {};
+    const LVector x = lu.solve(r);
+    const Vector z = x.head(n).cast<double>();
+    const double zscale = 1.0 + z.lpNorm<Eigen::Infinity>();
+    for (Index a = 0; a < k; ++a)
+      if (!(x(n + a) * rownorm_(W[static_cast<std::size_t>(a)]) >= -1e-9 * (1.0 + f.lpNorm<Eigen::Infinity>())))
+        return {};
+    for (Index i = 0; i < qp_.m(); ++i)
+      if ((qp_.A.row(i).dot(z) - rhs(i)) / rownorm_(i) > 1e-9 * zscale) return {};
+    return z.allFinite() ? z : Vector();
+  }
+
+  // Whether a is a better solution than b: feasible (within rounding) and of lower cost.
+  bool better(const Vector& a, const Vector& b, const Vector& f, const Vector& rhs) const {
+    auto violation = [&](const Vector& z) {
+      return ((qp_.A * z - rhs).array() / rownorm_.array()).maxCoeff() / (1.0 + z.lpNorm<Eigen::Infinity>());
+    };
+    auto cost = [&](const Vector& z) {
+      using LVector = Eigen::Matrix<long double, Eigen::Dynamic, 1>;
+      const LVector zl = z.cast<long double>();
+      return 0.5L * zl.dot(qp_.H.cast<long double>() * zl) + f.cast<long double>().dot(zl);
+    };
+    const bool fa = violation(a) <= 1e-9, fb = violation(b) <= 1e-9;
+    if (fa != fb) return fa;
+    return cost(a) < cost(b);
+  }
+
   const mpc::ParametricQp& qp_;
   const VerifySettings& s_;
   ExplicitController law_;

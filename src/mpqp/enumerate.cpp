@@ -244,6 +244,7 @@ private:
     }
     // Of the bases of constraints active on the whole region, the lexicographically optimal one.
     for (int i : active_everywhere) {
+      if (k == 0) break;  // (independent of an empty set: the weakly active superset is not stored)
       Matrix Aw(n, k);
       for (Index a = 0; a < k; ++a)
         Aw.col(a) = qp_.A.row(W[static_cast<std::size_t>(a)]).transpose() / norm_(W[static_cast<std::size_t>(a)]);
@@ -258,7 +259,7 @@ private:
           lead = W[static_cast<std::size_t>(a)];
           sign = -alpha(a);
         }
-      if (sign > 0) return;  // bringing i in would improve the lexicographic objective
+      if (sign < 0) return;  // bringing i in would lower the lexicographic objective
     }
     Matrix G(static_cast<Index>(g.size()), p);
     Vector hv(static_cast<Index>(h.size()));

@@ -115,6 +115,7 @@ struct Normalised {
   Vector t_lo, t_hi;                       // a box in t holding every region (infinite where unknown)
   std::vector<int> candidates;             // rows that may enter an active set
   std::vector<std::vector<int>> opposite;  // rows antiparallel to each row (never needed together, see process())
+  std::vector<int> representative;         // the candidate each row duplicates (itself for a candidate)
   bool empty_parameter_set = false;
 };
 
@@ -261,6 +262,8 @@ Normalised normalise(const mpc::ParametricQp& qp) {
 
   // Candidates: non-zero rows, without exact duplicates (same row of M and of d(t)).
   N.opposite.assign(static_cast<std::size_t>(m), {});
+  N.representative.resize(static_cast<std::size_t>(m));
+  for (Index i = 0; i < m; ++i) N.representative[static_cast<std::size_t>(i)] = static_cast<int>(i);
   for (Index i = 0; i < m; ++i) {
     if (N.nu(i) == 0) continue;
     bool duplicate = false;
@@ -269,6 +272,7 @@ Normalised normalise(const mpc::ParametricQp& qp) {
       if (same_m && std::abs(N.dc(i) - N.dc(j)) <= 1e-10 * std::max(1.0, std::abs(N.dc(j))) &&
           (N.D.row(i) - N.D.row(j)).norm() <= 1e-10 * std::max(1.0, N.D.row(j).norm())) {
         duplicate = true;  // the same constraint twice: keep the first
+        N.representative[static_cast<std::size_t>(i)] = j;
         break;
       }
     }
@@ -688,11 +692,11 @@ void Explorer::evaluate(Worker& w) const {
 // linearly dependent on the set's rows, m_i = sum_a alpha_a m_a, makes the region's optimal
 // multipliers non-unique: every basis of the set and such constraints with non-negative
 // multipliers holds a region with the same law, and these regions overlap. Of them, the one kept is
-// the optimal basis of the LP  max sum_j eps^j lambda_j  over those multipliers (eps -> 0, j the
-// constraint index), which is unique for almost every parameter, so the kept regions partition their
-// union: the basis is optimal when no such i improves the objective by entering, i.e. when the
-// reduced cost e_i - sum_a alpha_a e_a is lexicographically negative (its entry of least index is
-// -alpha_a < 0 at some a in the set).
+// the optimal basis of the LP  min sum_j eps^j lambda_j  over those multipliers (eps -> 0, j the
+// constraint index; bounded below, since lambda >= 0), which is unique for almost every parameter, so
+// the kept regions partition their union: the basis is optimal when no such i lowers the objective by
+// entering, i.e. when the reduced cost e_i - sum_a alpha_a e_a is lexicographically positive (its
+// entry of least index is i itself, or -alpha_a > 0 at some a in the set).
 bool Explorer::lexicographically_optimal(Worker& w) const {
   const std::vector<int>& as = w.as;
   const Index k = static_cast<Index>(as.size());
@@ -713,7 +717,7 @@ bool Explorer::lexicographically_optimal(Worker& w) const {
         lead = as[static_cast<std::size_t>(a)];
         entry = -alpha(a);
       }
-    if (entry > 0) return false;
+    if (entry < 0) return false;
   }
   return true;
 }
@@ -1257,8 +1261,11 @@ std::vector<int> Explorer::initial_active_set(bool& feasible) {
   solver.solve(qp_.f + qp_.F * theta, qp_.b + qp_.B * theta, res);
   if (res.status != qp::QpStatus::optimal) return {};
   std::vector<int> as;
+  // (a duplicate in the solver's working set stands for the copy the exploration keeps)
   for (int i : res.active_set)
-    if (N_.nu(i) != 0) as.push_back(i);
+    if (N_.nu(i) != 0) as.push_back(N_.representative[static_cast<std::size_t>(i)]);
+  std::sort(as.begin(), as.end());
+  as.erase(std::unique(as.begin(), as.end()), as.end());
   return as;
 }
 

@@ -24,6 +24,22 @@ double kkt_residual(const Matrix& H, const Vector& f, const Matrix& A, const Vec
   return r;
 }
 
+namespace {
+
+// Whether unit row i is linearly independent of the rows W of U: its distance from their span (the
+// last diagonal entry of a QR factor of [U_W; u_i]') above 1e-8.
+bool independent_of(const Matrix& U, const std::vector<int>& W, Index i) {
+  const Index k = static_cast<Index>(W.size());
+  if (k >= U.cols()) return false;
+  Matrix cols(U.cols(), k + 1);
+  for (Index a = 0; a < k; ++a) cols.col(a) = U.row(W[static_cast<std::size_t>(a)]).transpose();
+  cols.col(k) = U.row(i).transpose();
+  const Eigen::HouseholderQR<Matrix> qr(cols);
+  return std::abs(qr.matrixQR()(k, k)) > 1e-8;
+}
+
+}  // namespace
+
 PrimalActiveSetResult solve_qp_primal(const Matrix& H, const Vector& f, const Matrix& A, const Vector& b,
                                       const Vector& z_start, int max_iterations) {
   const Index n = H.rows(), m = A.rows();
@@ -129,19 +145,30 @@ PrimalActiveSetResult solve_qp_primal(const Matrix& H, const Vector& f, const Ma
       at_minimiser = false;
       continue;
     }
-    // Step along p to the nearest blocking row (ties: the smallest index).
+    // Step along p to the nearest blocking row (ties: the smallest index). A row in the span of the
+    // working rows cannot block in exact arithmetic (p is orthogonal to them); one that seems to, by
+    // rounding (a duplicate of a working row), is left out rather than made dependent.
     double alpha = 1.0;
     Index block = -1;
     const double pscale = p.cwiseAbs().maxCoeff();
-    for (Index i = 0; i < m; ++i) {
-      if (!used[static_cast<std::size_t>(i)] || in_W[static_cast<std::size_t>(i)]) continue;
-      const double up = U.row(i).dot(p);
-      if (!(up > 1e-14 * pscale)) continue;
-      const double ratio = std::max(0.0, c(i) - U.row(i).dot(z)) / up;
-      if (ratio < alpha) {
-        alpha = ratio;
-        block = i;
+    std::vector<char> skip(static_cast<std::size_t>(m), 0);
+    for (;;) {
+      alpha = 1.0;
+      block = -1;
+      for (Index i = 0; i < m; ++i) {
+        if (!used[static_cast<std::size_t>(i)] || in_W[static_cast<std::size_t>(i)] ||
+            skip[static_cast<std::size_t>(i)])
+          continue;
+        const double up = U.row(i).dot(p);
+        if (!(up > 1e-14 * pscale)) continue;
+        const double ratio = std::max(0.0, c(i) - U.row(i).dot(z)) / up;
+        if (ratio < alpha) {
+          alpha = ratio;
+          block = i;
+        }
       }
+      if (block < 0 || independent_of(U, W, block)) break;
+      skip[static_cast<std::size_t>(block)] = 1;
     }
     z += alpha * p;
     if (block >= 0) {
@@ -157,6 +184,7 @@ PrimalActiveSetResult solve_qp_primal(const Matrix& H, const Vector& f, const Ma
   res.active_set = W;
   std::sort(res.active_set.begin(), res.active_set.end());
   res.kkt_residual = kkt_residual(H, f, A, b, res.z, res.lambda);
+  if (res.status == QpStatus::optimal && !(res.kkt_residual <= 1e-8)) res.status = QpStatus::numerical_error;
   res.objective = 0.5 * res.z.dot(H * res.z) + f.dot(res.z);
   return res;
 }

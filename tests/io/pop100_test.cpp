@@ -1,0 +1,47 @@
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "empc/explicit/verify.hpp"
+#include "empc/io/mpqp_json.hpp"
+#include "empc/mpqp/mpqp_solver.hpp"
+
+namespace empc::explicit_ {
+namespace {
+
+// The public POP100 set (../shared/benchmarks/pop100): every problem of fewer than 20 000 regions,
+// verified at 1000 parameters and at every region's centre. (Skipped when the set is not there.)
+class Pop100 : public ::testing::TestWithParam<int> {};
+
+std::string pop100_file(int k) {
+  char name[16];
+  std::snprintf(name, sizeof name, "%03d.json", k);
+  return std::string(EMPC_SHARED_DIR) + "/benchmarks/pop100/" + name;
+}
+
+TEST_P(Pop100, SolvedAndVerified) {
+  const std::string path = pop100_file(GetParam());
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is not there";
+  const auto qp = io::read_mpqp_json(path);
+  mpqp::MpqpSettings ms;
+  ms.region_limit = 20000;
+  const auto sol = mpqp::solve_mpqp(qp, ms);
+  if (sol.status == mpqp::MpqpStatus::region_limit) GTEST_SKIP() << path << " has 20 000 regions or more";
+  ASSERT_EQ(sol.status, mpqp::MpqpStatus::solved);
+  VerifySettings s;
+  s.samples = 1000;
+  s.centres = true;
+  const auto rep = verify_solution(qp, sol, s);
+  EXPECT_TRUE(rep.passed()) << path << ": holes " << rep.samples.holes << ", extra " << rep.samples.extra << ", wrong "
+                            << rep.samples.wrong << "/" << rep.centres.wrong << ", centre infeasible "
+                            << rep.centres.infeasible;
+  EXPECT_EQ(rep.centres.infeasible, 0) << path;
+  EXPECT_EQ(rep.reference_failures, 0) << path;
+}
+
+INSTANTIATE_TEST_SUITE_P(Set, Pop100, ::testing::Range(1, 101));
+
+}  // namespace
+}  // namespace empc::explicit_
