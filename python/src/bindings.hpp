@@ -25,6 +25,7 @@ void bind_qp(py::module_& m);
 void bind_mpc(py::module_& m);
 void bind_mpqp(py::module_& m);
 void bind_explicit(py::module_& m);
+void bind_verify(py::module_& m);
 void bind_codegen(py::module_& m);
 void bind_sim(py::module_& m);
 void bind_io(py::module_& m);

@@ -98,7 +98,9 @@ void bind_mpqp(py::module_& m) {
       .def_readonly("lower_dimensional", &MpqpDiagnostics::lower_dimensional)
       .def_readonly("licq_violations", &MpqpDiagnostics::licq_violations)
       .def_readonly("weakly_active", &MpqpDiagnostics::weakly_active)
+      .def_readonly("equivalent_bases", &MpqpDiagnostics::equivalent_bases)
       .def_readonly("lps_solved", &MpqpDiagnostics::lps_solved)
+      .def_readonly("ldps_solved", &MpqpDiagnostics::ldps_solved)
       .def_readonly("seconds", &MpqpDiagnostics::seconds)
       .def("as_dict", [](const MpqpDiagnostics& d) {
         py::dict out;
@@ -108,7 +110,9 @@ void bind_mpqp(py::module_& m) {
         out["lower_dimensional"] = d.lower_dimensional;
         out["licq_violations"] = d.licq_violations;
         out["weakly_active"] = d.weakly_active;
+        out["equivalent_bases"] = d.equivalent_bases;
         out["lps_solved"] = d.lps_solved;
+        out["ldps_solved"] = d.ldps_solved;
         out["seconds"] = d.seconds;
         return out;
       });
