@@ -1,14 +1,16 @@
 // Benchmarks of the explicit (multi-parametric) QP solver.
 //
-//   empc_mpqp_bench pop100 DIR [--time-limit S] [--threads T] [--json]
+//   empc_mpqp_bench pop100 DIR [--time-limit S] [--threads T] [--verify K] [--json]
 //       solves every *.json mpQP of DIR (the POP100 set: /work/shared/benchmarks/pop100) with a time
 //       limit of S seconds each (default 100) and prints a Markdown table (file, n, m, p, regions,
 //       seconds, status) and the total time.
-//   empc_mpqp_bench fj [NMAX] [--repeat K] [--threads T] [--json]
+//   empc_mpqp_bench fj [NMAX] [--repeat K] [--threads T] [--verify K] [--json]
 //       solves FJ-N = condense(flexible_joint_benchmark(N)) for N = 1..NMAX (default 8) and prints
 //       regions, solve time (median of K runs, default 1), regions per second, active sets tried and
 //       LPs solved.
 // --threads T: worker threads of the solver (default 0: one per hardware thread).
+// --verify K: also checks each solution at K random parameters (explicit_::verify_solution, seed 1)
+//       and adds the columns holes / extra / wrong (and the seconds the check took, not in the solve time).
 // --json adds one JSON object per line (after the table) for scripts.
 #include <fmt/format.h>
 
@@ -20,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "empc/explicit/verify.hpp"
 #include "empc/io/mpqp_json.hpp"
 #include "empc/mpc/mpc_problem.hpp"
 #include "empc/mpqp/mpqp_solver.hpp"
@@ -28,9 +31,31 @@ namespace {
 
 int usage() {
   fmt::print(stderr,
-             "usage: empc_mpqp_bench pop100 DIR [--time-limit S] [--threads T] [--json]\n"
-             "       empc_mpqp_bench fj [NMAX] [--repeat K] [--threads T] [--json]\n");
+             "usage: empc_mpqp_bench pop100 DIR [--time-limit S] [--threads T] [--verify K] [--json]\n"
+             "       empc_mpqp_bench fj [NMAX] [--repeat K] [--threads T] [--verify K] [--json]\n");
   return 2;
+}
+
+// The verification columns: holes / extra / wrong at `samples` random parameters, and its seconds.
+struct Checked {
+  std::string cells = "";  // " | h / e / w | s" or empty
+  std::string json = "";
+  bool passed = true;
+};
+
+Checked check(const empc::mpc::ParametricQp& qp, const empc::mpqp::ExplicitSolution& sol, long samples) {
+  Checked c;
+  if (samples <= 0) return c;
+  empc::explicit_::VerifySettings vs;
+  vs.samples = samples;
+  const auto rep = empc::explicit_::verify_solution(qp, sol, vs);
+  const auto& k = rep.samples;
+  c.cells = fmt::format(" | {} / {} / {} | {:.1f}", k.holes, k.extra, k.wrong, rep.seconds);
+  c.json = fmt::format(
+      R"(,"verified":{},"feasible":{},"holes":{},"extra":{},"wrong":{},"max_error":{:.3g},"verify_seconds":{:.3f})",
+      samples, k.feasible, k.holes, k.extra, k.wrong, rep.max_error, rep.seconds);
+  c.passed = rep.passed();
+  return c;
 }
 
 double median(std::vector<double> v) {
@@ -39,7 +64,7 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-int run_pop100(const std::string& dir, double time_limit, int threads, bool json) {
+int run_pop100(const std::string& dir, double time_limit, int threads, long verify, bool json) {
   std::vector<std::filesystem::path> files;
   for (const auto& e : std::filesystem::directory_iterator(dir))
     if (e.is_regular_file() && e.path().extension() == ".json") files.push_back(e.path());
@@ -51,10 +76,12 @@ int run_pop100(const std::string& dir, double time_limit, int threads, bool json
   empc::mpqp::MpqpSettings settings;
   settings.time_limit = time_limit;
   settings.threads = threads;
-  fmt::print("| file | n | m | p | regions | seconds | status |\n|---|---:|---:|---:|---:|---:|---|\n");
+  fmt::print("| file | n | m | p | regions | seconds | status |{}\n|---|---:|---:|---:|---:|---:|---|{}\n",
+             verify > 0 ? fmt::format(" holes / extra / wrong ({} parameters) | verify s |", verify) : "",
+             verify > 0 ? "---:|---:|" : "");
   std::vector<std::string> lines;
   double total = 0.0;
-  long total_regions = 0, not_solved = 0;
+  long total_regions = 0, not_solved = 0, failed = 0;
   for (const auto& f : files) {
     const auto qp = empc::io::read_mpqp_json(f.string());
     const auto t0 = std::chrono::steady_clock::now();
@@ -64,25 +91,28 @@ int run_pop100(const std::string& dir, double time_limit, int threads, bool json
     total_regions += static_cast<long>(sol.regions.size());
     if (!empc::mpqp::complete(sol.status)) ++not_solved;
     const std::string status(empc::mpqp::to_string(sol.status));
-    fmt::print("| {} | {} | {} | {} | {} | {:.3f} | {} |\n", f.filename().string(), qp.n(), qp.m(), qp.p(),
-               sol.regions.size(), sec, status);
+    const Checked c = check(qp, sol, verify);
+    if (!c.passed) ++failed;
+    fmt::print("| {} | {} | {} | {} | {} | {:.3f} | {}{} |\n", f.filename().string(), qp.n(), qp.m(), qp.p(),
+               sol.regions.size(), sec, status, c.cells);
     std::fflush(stdout);
-    lines.push_back(fmt::format(R"({{"file":"{}","n":{},"m":{},"p":{},"regions":{},"seconds":{:.6f},"status":"{}"}})",
-                                f.filename().string(), qp.n(), qp.m(), qp.p(), sol.regions.size(), sec, status));
+    lines.push_back(fmt::format(R"({{"file":"{}","n":{},"m":{},"p":{},"regions":{},"seconds":{:.6f},"status":"{}"{}}})",
+                                f.filename().string(), qp.n(), qp.m(), qp.p(), sol.regions.size(), sec, status,
+                                c.json));
   }
-  fmt::print("\nTotal: {} problems, {} regions, {:.3f} s; not solved completely: {}\n", files.size(), total_regions,
-             total, not_solved);
+  fmt::print("\nTotal: {} problems, {} regions, {:.3f} s; not solved completely: {}{}\n", files.size(), total_regions,
+             total, not_solved, verify > 0 ? fmt::format("; failing verification: {}", failed) : "");
   if (json)
     for (const auto& l : lines) fmt::print("{}\n", l);
   return 0;
 }
 
-int run_fj(int nmax, int repeat, int threads, bool json) {
+int run_fj(int nmax, int repeat, int threads, long verify, bool json) {
   empc::mpqp::MpqpSettings settings;
   settings.threads = threads;
-  fmt::print("| N | n | m | regions | seconds (median of {}) | regions/s | active sets tried | LPs | status |\n",
-             repeat);
-  fmt::print("|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
+  fmt::print("| N | n | m | regions | seconds (median of {}) | regions/s | active sets tried | LPs | status |{}\n",
+             repeat, verify > 0 ? fmt::format(" holes / extra / wrong ({} parameters) | verify s |", verify) : "");
+  fmt::print("|---:|---:|---:|---:|---:|---:|---:|---:|---|{}\n", verify > 0 ? "---:|---:|" : "");
   std::vector<std::string> lines;
   for (int N = 1; N <= nmax; ++N) {
     const auto cm = empc::mpc::condense(empc::mpc::flexible_joint_benchmark(N));
@@ -96,12 +126,14 @@ int run_fj(int nmax, int repeat, int threads, bool json) {
     const double sec = median(times);
     const auto& d = sol.diagnostics;
     const std::string status(empc::mpqp::to_string(sol.status));
-    fmt::print("| {} | {} | {} | {} | {:.4f} | {:.0f} | {} | {} | {} |\n", N, cm.qp.n(), cm.qp.m(), sol.regions.size(),
-               sec, static_cast<double>(sol.regions.size()) / sec, d.active_sets_tried, d.lps_solved, status);
+    const Checked c = check(cm.qp, sol, verify);
+    fmt::print("| {} | {} | {} | {} | {:.4f} | {:.0f} | {} | {} | {}{} |\n", N, cm.qp.n(), cm.qp.m(),
+               sol.regions.size(), sec, static_cast<double>(sol.regions.size()) / sec, d.active_sets_tried,
+               d.lps_solved, status, c.cells);
     std::fflush(stdout);
     lines.push_back(fmt::format(
-        R"({{"N":{},"n":{},"m":{},"regions":{},"seconds":{:.6f},"active_sets_tried":{},"lps":{},"status":"{}"}})", N,
-        cm.qp.n(), cm.qp.m(), sol.regions.size(), sec, d.active_sets_tried, d.lps_solved, status));
+        R"({{"N":{},"n":{},"m":{},"regions":{},"seconds":{:.6f},"active_sets_tried":{},"lps":{},"status":"{}"{}}})", N,
+        cm.qp.n(), cm.qp.m(), sol.regions.size(), sec, d.active_sets_tried, d.lps_solved, status, c.json));
   }
   if (json)
     for (const auto& l : lines) fmt::print("{}\n", l);
@@ -117,6 +149,7 @@ int main(int argc, char** argv) {
   int repeat = 1;
   double time_limit = 100.0;
   int threads = 0;
+  long verify = 0;
   std::vector<std::string> positional;
   for (int i = 2; i < argc; ++i) {
     if (std::strcmp(argv[i], "--json") == 0) {
@@ -125,6 +158,8 @@ int main(int argc, char** argv) {
       repeat = std::max(1, std::atoi(argv[++i]));
     } else if (std::strcmp(argv[i], "--threads") == 0 && i + 1 < argc) {
       threads = std::max(0, std::atoi(argv[++i]));
+    } else if (std::strcmp(argv[i], "--verify") == 0 && i + 1 < argc) {
+      verify = std::max(0L, std::atol(argv[++i]));
     } else if (std::strcmp(argv[i], "--time-limit") == 0 && i + 1 < argc) {
       time_limit = std::atof(argv[++i]);
     } else if (argv[i][0] == '-') {
@@ -136,13 +171,13 @@ int main(int argc, char** argv) {
   try {
     if (mode == "pop100") {
       if (positional.size() != 1) return usage();
-      return run_pop100(positional[0], time_limit, threads, json);
+      return run_pop100(positional[0], time_limit, threads, verify, json);
     }
     if (mode == "fj") {
       if (positional.size() > 1) return usage();
       const int nmax = positional.empty() ? 8 : std::atoi(positional[0].c_str());
       if (nmax < 1) return usage();
-      return run_fj(nmax, repeat, threads, json);
+      return run_fj(nmax, repeat, threads, verify, json);
     }
   } catch (const std::exception& e) {
     fmt::print(stderr, "error: {}\n", e.what());
