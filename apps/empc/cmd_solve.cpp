@@ -87,6 +87,7 @@ int run_solve(const SolveOptions& o) {
            {"licq_violations", d.licq_violations},
            {"weakly_active", d.weakly_active},
            {"equivalent_bases", d.equivalent_bases},
+           {"non_finite_laws", d.non_finite_laws},
            {"lps_solved", d.lps_solved},
            {"ldps_solved", d.ldps_solved},
            {"output", o.output}};
@@ -104,6 +105,11 @@ int run_solve(const SolveOptions& o) {
   if (s.status == mpqp::MpqpStatus::no_feasible_parameter)
     fmt::print(stderr, "empc: {}: no parameter of the region of interest admits a feasible solution (status {})\n",
                o.input, mpqp::to_string(s.status));
+  else if (s.status == mpqp::MpqpStatus::numerical_error)
+    fmt::print(stderr,
+               "empc: {}: {} region(s) had a law or description that is not finite and were not stored: the "
+               "partition may be incomplete (status {})\n",
+               o.input, d.non_finite_laws, mpqp::to_string(s.status));
   else if (s.status == mpqp::MpqpStatus::time_limit || s.status == mpqp::MpqpStatus::region_limit)
     fmt::print(stderr, "empc: {}: stopped at the {}: the partition is incomplete ({} regions)\n", o.input,
                s.status == mpqp::MpqpStatus::time_limit ? "time limit" : "region limit", d.regions);

@@ -13,9 +13,10 @@
 
 #include "empc/core/error.hpp"
 #include "empc/explicit/explicit_controller.hpp"
-#include "empc/qp/primal_active_set.hpp"
 #include "empc/qp/lp_solver.hpp"
+#include "empc/qp/primal_active_set.hpp"
 #include "empc/qp/qp_solver.hpp"
+#include "explicit/box_index.hpp"
 
 namespace empc::explicit_ {
 
@@ -95,7 +96,7 @@ struct Verdict {
 class Checker {
 public:
   Checker(const mpc::ParametricQp& qp, const mpqp::ExplicitSolution& sol, const VerifySettings& s)
-      : qp_(qp), s_(s), law_(sol, sol.n) {
+      : qp_(qp), s_(s), law_(sol, sol.n), index_(sol, law_) {
     const Index m = qp.m(), n = qp.n();
     // The margin LP's rows: [a_i / |a_i|, -1] (z, t) <= (b + B theta)_i / |a_i|, and t >= -1.
     rownorm_ = Vector::Ones(m);
@@ -124,7 +125,7 @@ public:
     v.margin = lp.status == qp::LpStatus::optimal ? lp.objective : std::numeric_limits<double>::infinity();
     v.cls = v.margin < -s_.boundary ? -1 : v.margin > s_.boundary ? 1 : 0;
     if (v.cls != -1) {
-      v.region = law_.locate_sequential(theta.data());
+      v.region = index_.locate(theta);
       return v;
     }
     const Vector f = qp_.f + qp_.F * theta;
@@ -161,7 +162,7 @@ public:
           v.region = it->second;
       }
     }
-    if (v.region < 0) v.region = law_.locate_sequential(theta.data());
+    if (v.region < 0) v.region = index_.locate(theta);
     if (v.region >= 0 && ref.size() == n) {
       Vector z(n);
       law_.apply_law(v.region, theta.data(), z.data());
@@ -221,6 +222,7 @@ private:
   const mpc::ParametricQp& qp_;
   const VerifySettings& s_;
   ExplicitController law_;
+  BoxIndex index_;  // the sequential search's answers, located through boxes
   Matrix J_;
   Vector rownorm_;
   std::unordered_map<std::vector<int>, int, VectorHash> by_set_;

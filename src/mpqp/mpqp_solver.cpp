@@ -481,6 +481,7 @@ private:
   void evaluate(Worker& w) const;
   bool lexicographically_optimal(Worker& w) const;
   void make_region(Worker& w, Outcome& out) const;
+  void store_region(Worker& w, Outcome& out) const;
   void primal_law(const Matrix& Aa, const std::vector<int>& as, Matrix& K, Vector& k) const;
   std::vector<int> initial_active_set(bool& feasible);
   void minimal_rows(Worker& w) const;
@@ -526,7 +527,7 @@ void Explorer::process(Worker& w, const std::uint64_t* key, Outcome& out) const 
     // Every constraint whose row touches the region: dropping the multiplier rows, adding the
     // primal rows. Rows proved to stay clear of the region are the only ones left out.
     minimal_rows(w);
-    if (cand.verdict == V::region) make_region(w, out);
+    if (cand.verdict == V::region) store_region(w, out);
     for (int q : w.adjacent) {
       const RowKind kind = cand.kind[static_cast<std::size_t>(q)];
       if (kind != RowKind::parameter) flip(cand.index[static_cast<std::size_t>(q)], kind == RowKind::primal);
@@ -536,7 +537,7 @@ void Explorer::process(Worker& w, const std::uint64_t* key, Outcome& out) const 
   }
   if (cand.verdict == V::region) {
     minimal_rows(w);
-    make_region(w, out);
+    store_region(w, out);
   }
   // Subsets: drop one constraint.
   for (int i : w.as) out.flips.push_back(i);
@@ -1145,6 +1146,18 @@ void Explorer::minimal_rows(Worker& w) const {
   }
 }
 
+// make_region, unless an entry of the region or its law is not finite: then the region is not stored
+// and the failure is counted (the solve ends with status numerical_error).
+void Explorer::store_region(Worker& w, Outcome& out) const {
+  make_region(w, out);
+  const CriticalRegion& r = out.region;
+  if (r.E.allFinite() && r.e.allFinite() && r.K.allFinite() && r.k.allFinite() && r.center.allFinite() &&
+      std::isfinite(r.radius))
+    return;
+  out.has_region = false;
+  ++w.diag.non_finite_laws;
+}
+
 void Explorer::make_region(Worker& w, Outcome& out) const {
   const Candidate& cand = w.cand;
   const std::vector<int>& as = w.as;
@@ -1403,6 +1416,7 @@ ExplicitSolution Explorer::run() {
     d.licq_violations += w.diag.licq_violations;
     d.weakly_active += w.diag.weakly_active;
     d.equivalent_bases += w.diag.equivalent_bases;
+    d.non_finite_laws += w.diag.non_finite_laws;
     d.lps_solved += w.diag.lps_solved;
     d.ldps_solved += w.diag.ldps_solved;
   }
@@ -1467,6 +1481,7 @@ ExplicitSolution Explorer::run() {
     }
   });
   sol_.diagnostics.regions = static_cast<long>(sol_.regions.size());
+  if (sol_.diagnostics.non_finite_laws > 0) sol_.status = MpqpStatus::numerical_error;
   sol_.diagnostics.seconds = elapsed();
   return std::move(sol_);
 }

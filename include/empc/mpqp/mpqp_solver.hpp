@@ -28,7 +28,7 @@ enum class MpqpStatus : int {
   time_limit = 2,              ///< stopped at the time limit: the partition is incomplete
   region_limit = 3,            ///< stopped at the region limit: the partition is incomplete
   no_feasible_parameter = -1,  ///< no parameter of the region of interest admits a feasible z
-  numerical_error = -2,
+  numerical_error = -2,  ///< a region's law or description was not finite (diagnostics.non_finite_laws); incomplete
 };
 std::string_view to_string(MpqpStatus status);
 /// Whether the status means the partition covers the whole feasible set.
@@ -80,6 +80,9 @@ struct MpqpDiagnostics {
   /// regions skipped because another basis of the same active constraints is the lexicographically
   /// optimal one (constraints active on the whole region and linearly dependent; docs/mpqp.md)
   long equivalent_bases = 0;
+  /// regions not stored because an entry of their description or law was not finite (a numerical
+  /// failure: the solve ends with status numerical_error, the partition may be incomplete)
+  long non_finite_laws = 0;
   long lps_solved = 0;
   long ldps_solved = 0;  ///< least-distance emptiness tests
   double seconds = 0.0;  ///< wall time of the solve
