@@ -154,7 +154,7 @@ def main(outdir):
     lqr = empc.simulate(spec, "lqr")
     diff = np.max(np.abs(explicit.u - online.u))
     print(f"explicit vs online MPC: max |du| = {diff:.2e}; explicit metrics:",
-          {k: round(v, 4) for k, v in explicit.metrics.as_dict().items()})
+          {k: round(v, 4) for k, v in explicit.metrics.as_dict().items() if isinstance(v, (int, float))})
     assert diff < 1e-6
     plot.time_response([lqr, online, explicit], labels=["DLQR", "online MPC", "explicit MPC"],
                        path=out / "closed_loop.png", title="Double integrator: 2 m step")

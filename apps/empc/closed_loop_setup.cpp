@@ -7,6 +7,7 @@
 
 #include "empc/core/error.hpp"
 #include "empc/io/setup.hpp"
+#include "empc/mpc/fingerprint.hpp"
 #include "empc/mpqp/mpqp_solver.hpp"
 
 namespace empc::cli {
@@ -14,6 +15,16 @@ namespace empc::cli {
 nlohmann::ordered_json metrics_json(const sim::Metrics& m) {
   using json = nlohmann::ordered_json;
   auto num = [](double x) { return std::isfinite(x) ? json(x) : json(nullptr); };
+  json limits = json::array();
+  for (const auto& l : m.limits)
+    limits.push_back({{"name", l.name},
+                      {"kind", l.kind},
+                      {"soft", l.soft},
+                      {"lower", num(l.lower)},
+                      {"upper", num(l.upper)},
+                      {"count", l.count},
+                      {"max_excess", l.max_excess},
+                      {"first_time", num(l.first_time)}});
   return json{{"rise_time", num(m.rise_time)},
               {"settling_time", num(m.settling_time)},
               {"overshoot_percent", m.overshoot_percent},
@@ -22,8 +33,32 @@ nlohmann::ordered_json metrics_json(const sim::Metrics& m) {
               {"max_abs_du", m.max_abs_du},
               {"constraint_violations", m.constraint_violations},
               {"max_violation", m.max_violation},
+              {"first_violation_time", num(m.first_violation_time)},
+              {"soft_violations", m.soft_violations},
+              {"max_soft_violation", m.max_soft_violation},
+              {"limits", limits},
               {"tracking_rms", m.tracking_rms},
-              {"controller_failures", m.controller_failures}};
+              {"controller_failures", m.controller_failures},
+              {"first_failure_time", num(m.first_failure_time)},
+              {"failed", m.failed()}};
+}
+
+int closed_loop_status(const sim::Metrics& m, const std::string& controller, bool accept) {
+  if (m.controller_failures > 0)
+    std::fprintf(stderr,
+                 "empc: warning: the %s controller failed at %d step(s), first at t = %.4g s (an infeasible QP, a "
+                 "parameter outside every region or a non-finite output)\n",
+                 controller.c_str(), m.controller_failures, m.first_failure_time);
+  for (const auto& l : m.limits)
+    if (l.count > 0)
+      std::fprintf(stderr, "empc: warning: %s limit %s exceeded at %d sample(s), first at t = %.4g s, by up to %.4g\n",
+                   l.soft ? "soft" : "hard", l.name.c_str(), l.count, l.first_time, l.max_excess);
+  if (!m.failed()) return 0;
+  if (accept) {
+    std::fprintf(stderr, "empc: note: accepted (--accept-failures)\n");
+    return 0;
+  }
+  return kLoopFailed;
 }
 
 explicit_::SolutionFile explicit_solution(const io::Spec& spec, const std::string& solution_path) {
@@ -44,6 +79,18 @@ explicit_::SolutionFile explicit_solution(const io::Spec& spec, const std::strin
                        fmt::format("the solution was made at dt = {} s, the spec {} samples at {} s (solve the spec "
                                    "at this sampling time, or pass --set model.dt={} / --period {})",
                                    f.dt, spec.path, spec.discrete.dt, f.dt, f.dt));
+    // The same sizes are not the same problem: weights, limits, horizon or blocking may differ.
+    if (f.problem.empty()) {
+      std::fprintf(stderr,
+                   "empc: warning: %s does not record the MPC problem it was made for (an older file): its weights "
+                   "and limits are not checked against %s\n",
+                   solution_path.c_str(), spec.path.c_str());
+    } else if (const std::string key = mpc::first_difference(f.problem, mpc::fingerprint(spec.mpc)); !key.empty()) {
+      throw InputError(solution_path, "problem",
+                       fmt::format("the solution was made for another {} than the spec {} has (solve the spec again, "
+                                   "or run the spec it was made from)",
+                                   key, spec.path));
+    }
     return f;
   }
   mpqp::MpqpSettings s;
@@ -59,8 +106,8 @@ explicit_::SolutionFile explicit_solution(const io::Spec& spec, const std::strin
 std::unique_ptr<sim::Controller> make_controller(const io::Spec& spec, const std::string& kind,
                                                  const std::string& solution_path) {
   if (kind == "lqr") return io::make_lqr(spec);
-  if (kind == "mpc") return io::make_online_mpc(spec);
-  return io::make_explicit_mpc(explicit_solution(spec, solution_path));
+  if (kind == "mpc") return io::with_failure_policy(spec, io::make_online_mpc(spec));
+  return io::with_failure_policy(spec, io::make_explicit_mpc(explicit_solution(spec, solution_path)));
 }
 
 }  // namespace empc::cli

@@ -15,6 +15,15 @@ namespace empc::cli {
 /// The closed-loop metrics (non-finite values as null).
 nlohmann::ordered_json metrics_json(const sim::Metrics& m);
 
+/// Exit status of a closed-loop command whose run failed (a controller failure or a hard-limit
+/// violation) and was not accepted with --accept-failures.
+inline constexpr int kLoopFailed = 1;
+
+/// Warns on stderr about the run's controller failures and hard-limit violations (the count, the first
+/// time and the worst limits by name; soft-limit excesses as a note) and returns its exit status:
+/// kLoopFailed when the loop failed and `accept` is false, else 0.
+int closed_loop_status(const sim::Metrics& m, const std::string& controller, bool accept);
+
 /// The explicit solution of the spec for `--controller explicit`: read from `solution_path`, or (empty
 /// path) solved now with the spec's time and region limits; an incomplete solve prints a warning on
 /// stderr.

@@ -50,7 +50,7 @@ constexpr long kTraceByDefault = 1'000'000;
 struct RunOptions {
   std::string spec, controller = "lqr", solution, reference, plant, sensor, output, locate;
   std::string period, duration, priority = "80", cpu;
-  bool no_mlock = false, json = false;
+  bool no_mlock = false, json = false, accept_failures = false;
   std::vector<std::string> sets;
 };
 
@@ -173,7 +173,7 @@ int run_run(const RunOptions& o) {
     regions = static_cast<long>(file.solution.regions.size());
     auto explicit_mpc = io::make_explicit_mpc(file);
     if (locate == "sequential") explicit_mpc->set_point_location(sim::ExplicitMpcController::PointLocation::sequential);
-    controller = std::move(explicit_mpc);
+    controller = io::with_failure_policy(spec, std::move(explicit_mpc));
   } else {
     controller = make_controller(spec, o.controller, "");
   }
@@ -221,7 +221,7 @@ int run_run(const RunOptions& o) {
            {"scheduling", scheduling_json(rep.scheduling)},
            {"metrics", has_metrics ? metrics_json(metrics) : json(nullptr)}};
     std::cout << j.dump(2) << "\n";
-    return 0;
+    return has_metrics ? closed_loop_status(metrics, controller->name(), o.accept_failures) : 0;
   }
   const std::string name = regions >= 0 ? fmt::format("explicit ({} regions, {})", regions,
                                                       locate == "walk" ? "neighbour walk" : "sequential search")
@@ -247,14 +247,16 @@ int run_run(const RunOptions& o) {
   fmt::print("  budget used      max compute {:.3g} % of the period, max tick work {:.3g} %\n",
              100 * rep.compute_budget, 100 * rep.work_budget);
   if (has_metrics) {
-    fmt::print("  closed loop      tracking RMS {:.4g}, violations {} (max {:.3g}), controller fails {}\n",
-               metrics.tracking_rms, metrics.constraint_violations, metrics.max_violation, metrics.controller_failures);
+    fmt::print(
+        "  closed loop      tracking RMS {:.4g}, violations {} hard (max {:.3g}), {} soft, controller fails {}\n",
+        metrics.tracking_rms, metrics.constraint_violations, metrics.max_violation, metrics.soft_violations,
+        metrics.controller_failures);
     fmt::print("                   rise {:.4g} s, settling {:.4g} s, overshoot {:.4g} %, max |u| {:.4g}\n",
                metrics.rise_time, metrics.settling_time, metrics.overshoot_percent, metrics.max_abs_u);
   } else {
     fmt::print("  closed loop      not recorded (more than {} periods; -o keeps the trace)\n", kTraceByDefault);
   }
-  return 0;
+  return has_metrics ? closed_loop_status(metrics, controller->name(), o.accept_failures) : 0;
 }
 
 const Command run_command(15, [](CLI::App& app, CLI::App*& sub) -> Runner {
@@ -274,6 +276,8 @@ const Command run_command(15, [](CLI::App& app, CLI::App*& sub) -> Runner {
   sub->add_flag("--no-mlock", o->no_mlock, "Do not try to lock the process's memory (mlockall)");
   sub->add_option("--cpu", o->cpu, "Pin the loop to this CPU");
   sub->add_flag("--json", o->json, "Print one JSON object on stdout");
+  sub->add_flag("--accept-failures", o->accept_failures,
+                "Exit 0 even when the controller failed or a hard limit was exceeded (default: exit 1)");
   sub->add_option("-o,--output", o->output, "Write the trace with per-tick timings as CSV");
   sub->add_option("--set", o->sets, "Override a spec entry: KEY=VALUE (TOML dotted key and value)");
   return [o] { return run_run(*o); };

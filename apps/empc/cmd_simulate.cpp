@@ -27,6 +27,7 @@ using json = nlohmann::ordered_json;
 struct SimulateOptions {
   std::string spec, controller = "lqr", reference, plant, sensor, output, solution, duration;
   bool json = false;
+  bool accept_failures = false;
   std::vector<std::string> sets;
 };
 
@@ -47,8 +48,9 @@ int run_simulate(const SimulateOptions& o) {
   const auto controller = make_controller(spec, o.controller, o.solution);
   const auto settings = io::simulation_settings(spec);
   const sim::Trace trace = sim::simulate(*plant, *sensor, *controller, ref, io::tracked_count(spec), settings);
-  const sim::Metrics metrics = sim::compute_metrics(trace, io::metric_settings(spec));
-  if (!o.output.empty()) trace.write_csv(o.output, spec.mpc.state_names, spec.mpc.output_names);
+  const sim::MetricSettings limits = io::metric_settings(spec);
+  const sim::Metrics metrics = sim::compute_metrics(trace, limits);
+  if (!o.output.empty()) trace.write_csv(o.output, spec.mpc.state_names, spec.mpc.output_names, &limits);
   if (o.json) {
     json j{{"spec", o.spec},
            {"controller", controller->name()},
@@ -67,10 +69,16 @@ int run_simulate(const SimulateOptions& o) {
                metrics.rise_time, metrics.settling_time, metrics.overshoot_percent);
     fmt::print("  peak |alpha|     {:.4g} rad\n  max |u|          {:.4g}\n  max |du|         {:.4g}\n",
                metrics.peak_abs_alpha, metrics.max_abs_u, metrics.max_abs_du);
-    fmt::print("  violations       {} (max {:.3g})\n  tracking RMS     {:.4g}\n  controller fails {}\n",
-               metrics.constraint_violations, metrics.max_violation, metrics.tracking_rms, metrics.controller_failures);
+    fmt::print("  violations       {} hard (max {:.3g}), {} soft (max {:.3g})\n", metrics.constraint_violations,
+               metrics.max_violation, metrics.soft_violations, metrics.max_soft_violation);
+    for (const auto& l : metrics.limits)
+      fmt::print("    {:<20} {}{} samples{}\n", l.name, l.soft ? "soft, " : "", l.count,
+                 l.count > 0 ? fmt::format(", max excess {:.3g}, first at {:.4g} s", l.max_excess, l.first_time) : "");
+    fmt::print("  tracking RMS     {:.4g}\n  controller fails {}{}\n", metrics.tracking_rms,
+               metrics.controller_failures,
+               metrics.controller_failures > 0 ? fmt::format(" (first at {:.4g} s)", metrics.first_failure_time) : "");
   }
-  return 0;
+  return closed_loop_status(metrics, controller->name(), o.accept_failures);
 }
 
 const Command simulate_command(10, [](CLI::App& app, CLI::App*& sub) -> Runner {
@@ -85,6 +93,8 @@ const Command simulate_command(10, [](CLI::App& app, CLI::App*& sub) -> Runner {
   sub->add_option("--sensor", o->sensor, "ideal or encoder")->check(CLI::IsMember({"ideal", "encoder"}));
   sub->add_option("--duration", o->duration, "Simulated time [s] (default: the spec's simulation.duration)");
   sub->add_flag("--json", o->json, "Print one JSON object on stdout");
+  sub->add_flag("--accept-failures", o->accept_failures,
+                "Exit 0 even when the controller failed or a hard limit was exceeded (default: exit 1)");
   sub->add_option("-o,--output", o->output, "Write the trace as CSV");
   sub->add_option("--set", o->sets, "Override a spec entry: KEY=VALUE (TOML dotted key and value)");
   return [o] { return run_simulate(*o); };

@@ -261,15 +261,24 @@ void step_closed_loop(Context& ctx) {
 
   // One run: writes the trace and returns its JSON; with `online` also runs the online QP on the same
   // loop and records the largest input difference (the explicit law must give the QP's inputs).
+  // With `dlqr`, also the largest input difference from that DLQR run (the report says whether the two
+  // coincide from it).
   auto loop = [&](const io::Spec& sc, sim::Controller& c, const Case& cs, const std::string& file, bool step,
-                  const io::Spec* online) {
+                  const io::Spec* online, const sim::Trace* dlqr = nullptr, sim::Trace* keep = nullptr) {
     const Run r = run_loop(sc, s, c, cs.reference, cs.duration, plant, sensor, true);
     ctx.write_trace(file, r.trace);
     json j = loop_json(s, r, step, out);
     j["trace"] = file;
+    if (keep) *keep = r.trace;
+    if (dlqr) {
+      double du = 0;
+      for (std::size_t k = 0; k < std::min(r.trace.u.size(), dlqr->u.size()); ++k)
+        du = std::max(du, (r.trace.u[k] - dlqr->u[k]).cwiseAbs().maxCoeff());
+      j["dlqr_max_input_difference"] = du;
+    }
     if (online) {
       j["compute"] = compute_times(r.trace);
-      auto on = io::make_online_mpc(*online);
+      auto on = io::with_failure_policy(*online, io::make_online_mpc(*online));
       const Run ro = run_loop(*online, s, *on, cs.reference, cs.duration, plant, sensor, true);
       double du = 0;
       for (std::size_t k = 0; k < std::min(r.trace.u.size(), ro.trace.u.size()); ++k)
@@ -284,13 +293,14 @@ void step_closed_loop(Context& ctx) {
     json runs = json::array();
     const bool step = c.name == "step";
     auto lqr = io::make_lqr(s);
-    json jl = loop(s, *lqr, c, fmt::format("closed_loop_{}_dlqr.csv", c.name), step, nullptr);
+    sim::Trace dlqr;
+    json jl = loop(s, *lqr, c, fmt::format("closed_loop_{}_dlqr.csv", c.name), step, nullptr, nullptr, &dlqr);
     jl["controller"] = "dlqr";
     jl["label"] = "DLQR";
     runs.push_back(jl);
     for (const ExplicitLaw& L : ctx.laws) {
-      auto ex = io::make_explicit_mpc(L.file);
-      json je = loop(L.spec, *ex, c, fmt::format("closed_loop_{}_N{}.csv", c.name, L.horizon), step, &L.spec);
+      auto ex = io::with_failure_policy(L.spec, io::make_explicit_mpc(L.file));
+      json je = loop(L.spec, *ex, c, fmt::format("closed_loop_{}_N{}.csv", c.name, L.horizon), step, &L.spec, &dlqr);
       je["controller"] = "explicit";
       je["label"] = fmt::format("explicit MPC, N = {}", L.horizon);
       je["N"] = L.horizon;
@@ -299,9 +309,8 @@ void step_closed_loop(Context& ctx) {
     cases.push_back({{"name", c.name}, {"reference", c.reference}, {"duration", c.duration}, {"runs", runs}});
   }
 
-  // With the spec's weights the limits stay inactive on these references, so explicit MPC and DLQR
-  // coincide. The tuning of step 5 whose DLQR violates a limit shows what the constraints do: its
-  // explicit law (first horizon of step 6) on the same plant, on step 5's reference.
+  // The tuning of step 5 whose DLQR violates a limit shows what the constraints do: its explicit law
+  // (first horizon of step 6) on the same plant, on step 5's reference.
   json constrained = nullptr;
   if (ctx.violating_Q.size() && !ctx.options.horizons.empty()) {
     const int N = ctx.options.horizons.front();
@@ -322,7 +331,7 @@ void step_closed_loop(Context& ctx) {
     jl["controller"] = "dlqr";
     jl["label"] = "DLQR";
     runs.push_back(jl);
-    auto ex = io::make_explicit_mpc(file);
+    auto ex = io::with_failure_policy(sq, io::make_explicit_mpc(file));
     json je = loop(sq, *ex, c, fmt::format("closed_loop_constrained_step_N{}.csv", N), true, &sq);
     je["controller"] = "explicit";
     je["label"] = fmt::format("explicit MPC, N = {}", N);

@@ -32,14 +32,16 @@ UNIT = ""  # of the angles: " [rad]" for the flexible joint
 
 
 class Trace:
-    """Columns of a trace CSV (t, states, xhat_*, y_*, u0.., r, status) as numpy arrays."""
+    """Columns of a trace CSV (t, states, xhat_*, y_*, u0.., r, status, hard_excess, soft_excess,
+    violated) as numpy arrays; the text column `violated` (the limits a row exceeds) is left out."""
 
     def __init__(self, path, columns):
         with open(path, encoding="utf-8") as f:
             header = f.readline().strip().split(",")
             rows = [line.rstrip("\n").split(",") for line in f if line.strip()]
-        data = np.array([[float(v) if v != "" else math.nan for v in row] for row in rows])
-        self.col = {name: data[:, i] for i, name in enumerate(header)}
+        keep = [i for i, name in enumerate(header) if name != "violated"]
+        data = np.array([[float(row[i]) if row[i] != "" else math.nan for i in keep] for row in rows])
+        self.col = {header[i]: data[:, j] for j, i in enumerate(keep)}
         self.t = self.col["t"]
         prefix = columns.get("output_prefix", "y_")
         outputs = columns["outputs"]

@@ -1,6 +1,9 @@
 // empc design: report.md from the summary (tables of each step and the figures, linked relatively).
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -181,8 +184,14 @@ std::string report_markdown(const Context& ctx) {
     r += "\nNo tuning makes the DLQR exceed a limit on this step: try a larger `--constraint-reference`.\n";
   } else {
     const json& c = c5["cases"][c5["selected"].get<std::size_t>()];
-    r += fmt::format("\nThe figure shows {}: the DLQR exceeds a limit ({}), the MPC none.\n",
-                     c["label"].get<std::string>(), violations(c["dlqr"]["violations"]));
+    const int mpc_violations = c["mpc"]["metrics"]["constraint_violations"].get<int>();
+    const int mpc_failures = c["mpc"]["metrics"]["controller_failures"].get<int>();
+    r += fmt::format("\nThe figure shows {}: the DLQR exceeds a limit ({}), the MPC {}.\n",
+                     c["label"].get<std::string>(), violations(c["dlqr"]["violations"]),
+                     mpc_violations == 0 && mpc_failures == 0
+                         ? std::string("none")
+                         : fmt::format("too: {} samples beyond a hard limit ({}) and {} failed steps", mpc_violations,
+                                       violations(c["mpc"]["violations"]), mpc_failures));
     r += "\nThe same MPC for N = 1..10:\n\n";
     r += header({"N", "peak tracked output", "settling [s]", "limits exceeded", "infeasible steps"});
     for (const auto& x : c5["horizon_sweep"])
@@ -224,8 +233,22 @@ std::string report_markdown(const Context& ctx) {
           c["N"].get<int>(), c["paper_regions"].get<long>(),
           c["real_time"]["paper_multiply_adds_estimate"].get<double>(),
           c["real_time"]["paper_multiply_adds_estimate"].get<double>() / c["real_time"]["dt"].get<double>());
-  r += "\n\nOn this machine the sequential search fits in the sampling time with a wide margin; the paper's "
-       "(Simulink embedded function, Real-Time Workshop) did not for N = 5.\n";
+  {
+    // what the table says about the sampling time: the smallest margin over the horizons
+    double margin = std::numeric_limits<double>::infinity();
+    for (const auto& c : e["cases"])
+      if (c["real_time"]["dt_over_worst_case"].is_number())
+        margin = std::min(margin, c["real_time"]["dt_over_worst_case"].get<double>());
+    if (std::isfinite(margin))
+      r += fmt::format(
+          "\n\nOn this machine the sequential search's worst case {} the sampling time (the smallest dt / "
+          "bound above is {}); the paper's (Simulink embedded function, Real-Time Workshop) did not fit "
+          "for N = 5.\n",
+          margin >= 10  ? "fits in, with a margin of ten or more,"
+          : margin >= 1 ? "fits in"
+                        : "does not fit in",
+          num(margin));
+  }
   r += figure("explicit.png", "explicit MPC");
 
   // 7
@@ -255,12 +278,39 @@ std::string report_markdown(const Context& ctx) {
   r += figure("closed_loop_step.png", "step");
   r += figure("closed_loop_ramp.png", "ramp");
   r += figure("closed_loop_sine.png", "sine");
+  {
+    // What the runs above show, from their numbers.
+    long fails = 0, hard = 0;
+    double diff = 0, umax = 0;
+    for (const auto& c : cl["cases"])
+      for (const auto& run : c["runs"]) {
+        fails += run["metrics"]["controller_failures"].get<long>();
+        hard += run["metrics"]["constraint_violations"].get<long>();
+        umax = std::max(umax, run["metrics"]["max_abs_u"].get<double>());
+        if (run.contains("dlqr_max_input_difference"))
+          diff = std::max(diff, run["dlqr_max_input_difference"].get<double>());
+      }
+    if (fails > 0 || hard > 0)
+      r += fmt::format(
+          "\nOn these references the controllers failed at {} steps and exceeded a hard limit at {} "
+          "samples in all (the tables above say which and where).\n",
+          fails, hard);
+    else if (diff <= 1e-6 * (1.0 + umax))
+      r += fmt::format(
+          "\nWith the spec's weights no limit is reached on these references: the explicit MPC and the "
+          "DLQR give the same inputs (largest difference {}).\n",
+          num(diff, 2));
+    else
+      r += fmt::format(
+          "\nWith the spec's weights the limits are reached on these references: the explicit MPC's "
+          "inputs differ from the DLQR's by up to {}, with no failure and no limit exceeded.\n",
+          num(diff, 2));
+  }
   if (!cl["constrained"].is_null()) {
     const json& c = cl["constrained"];
     r += fmt::format(
-        "\nWith the spec's weights the limits stay inactive on these references, so the explicit MPC "
-        "and the DLQR coincide. With {} (step 5) they matter: its explicit law for N = {} ({} regions, "
-        "{} s) on the same plant:\n\n",
+        "\nWith {} (step 5) the limits matter: its explicit law for N = {} ({} regions, {} s) on the same "
+        "plant:\n\n",
         c["weight"].get<std::string>(), num(c["N"]), num(c["regions"]), num(c["solve_seconds"]));
     loop_table(c);
     r += figure("closed_loop_constrained_step.png", "constrained step");

@@ -29,7 +29,8 @@ void Context::write_trace(const std::string& name, const sim::Trace& trace) {
   // Outputs are prefixed so that the columns stay unique when outputs and states share names.
   std::vector<std::string> outputs;
   for (const auto& n : spec.mpc.output_names) outputs.push_back("y_" + n);
-  trace.write_csv(path(name), spec.mpc.state_names, outputs);
+  const sim::MetricSettings limits = io::metric_settings(spec);
+  trace.write_csv(path(name), spec.mpc.state_names, outputs, &limits);
   files.push_back(name);
 }
 
@@ -397,7 +398,7 @@ void step_constraints(Context& ctx) {
     const io::Spec sw = with_weight(s, w);
     auto lqr = io::make_lqr(sw);
     const Run rl = run_loop(sw, s, *lqr, ref, T, "linear", "ideal", true);
-    auto mpc = io::make_online_mpc(sw);
+    auto mpc = io::with_failure_policy(sw, io::make_online_mpc(sw));
     const Run rm = run_loop(sw, s, *mpc, ref, T, "linear", "ideal", true);
     const std::string fl = "constraints_dlqr_" + w.role + ".csv", fm = "constraints_mpc_" + w.role + ".csv";
     ctx.write_trace(fl, rl.trace);
@@ -433,7 +434,7 @@ void step_constraints(Context& ctx) {
       sn.mpc.move_blocks.clear();
       sn.mpc.Q = ctx.violating_Q;
       if (ctx.violating_role != "spec") sn.mpc.P.resize(0, 0);
-      auto mpc = io::make_online_mpc(sn);
+      auto mpc = io::with_failure_policy(sn, io::make_online_mpc(sn));
       const Run rm = run_loop(sn, s, *mpc, ref, T, "linear", "ideal", true);
       double peak = -INFINITY;
       for (const auto& y : rm.trace.y) peak = std::max(peak, y(tracked_output(s)));

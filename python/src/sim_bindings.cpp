@@ -31,6 +31,23 @@ struct PyTrace {
 
 py::object metrics_or_none(const PyTrace& t) { return t.metrics ? py::cast(*t.metrics) : py::none(); }
 
+py::list limits_list(const sim::Metrics& m) {
+  py::list out;
+  for (const auto& l : m.limits) {
+    py::dict d;
+    d["name"] = l.name;
+    d["kind"] = l.kind;
+    d["soft"] = l.soft;
+    d["lower"] = l.lower;
+    d["upper"] = l.upper;
+    d["count"] = l.count;
+    d["max_excess"] = l.max_excess;
+    d["first_time"] = l.first_time;
+    out.append(d);
+  }
+  return out;
+}
+
 py::dict metrics_dict(const sim::Metrics& m) {
   py::dict d;
   d["rise_time"] = m.rise_time;
@@ -41,8 +58,14 @@ py::dict metrics_dict(const sim::Metrics& m) {
   d["max_abs_du"] = m.max_abs_du;
   d["constraint_violations"] = m.constraint_violations;
   d["max_violation"] = m.max_violation;
+  d["first_violation_time"] = m.first_violation_time;
+  d["soft_violations"] = m.soft_violations;
+  d["max_soft_violation"] = m.max_soft_violation;
+  d["limits"] = limits_list(m);
   d["tracking_rms"] = m.tracking_rms;
   d["controller_failures"] = m.controller_failures;
+  d["first_failure_time"] = m.first_failure_time;
+  d["failed"] = m.failed();
   return d;
 }
 
@@ -78,7 +101,7 @@ PyTrace simulate_spec(const io::Spec& spec_in, const py::object& controller_arg,
     if (kind == "lqr") {
       owned = io::make_lqr(spec);
     } else if (kind == "mpc") {
-      owned = io::make_online_mpc(spec);
+      owned = io::with_failure_policy(spec, io::make_online_mpc(spec));
     } else if (kind == "explicit") {
       explicit_::SolutionFile file;
       if (solution.is_none()) {
@@ -93,7 +116,7 @@ PyTrace simulate_spec(const io::Spec& spec_in, const py::object& controller_arg,
       } else {
         file = solution.cast<explicit_::SolutionFile>();
       }
-      owned = io::make_explicit_mpc(file);
+      owned = io::with_failure_policy(spec, io::make_explicit_mpc(file));
     } else {
       throw Error("simulate: controller must be \"lqr\", \"mpc\", \"explicit\" or a Controller, got \"" + kind + "\"");
     }
@@ -234,6 +257,10 @@ void bind_sim(py::module_& m) {
       .def_readwrite("u_max", &MetricSettings::u_max)
       .def_readwrite("du_min", &MetricSettings::du_min)
       .def_readwrite("du_max", &MetricSettings::du_max)
+      .def_readwrite("x_min", &MetricSettings::x_min)
+      .def_readwrite("x_max", &MetricSettings::x_max)
+      .def_readwrite("soft_states", &MetricSettings::soft_states)
+      .def_readwrite("soft_outputs", &MetricSettings::soft_outputs)
       .def_readwrite("tolerance", &MetricSettings::tolerance);
 
   py::class_<Metrics>(m, "Metrics", "Step-response metrics of a trace (times in s; NaN: not reached).")
@@ -243,10 +270,18 @@ void bind_sim(py::module_& m) {
       .def_readonly("peak_abs_alpha", &Metrics::peak_abs_alpha)
       .def_readonly("max_abs_u", &Metrics::max_abs_u)
       .def_readonly("max_abs_du", &Metrics::max_abs_du)
-      .def_readonly("constraint_violations", &Metrics::constraint_violations)
+      .def_readonly("constraint_violations", &Metrics::constraint_violations,
+                    "samples at which a hard limit (input, rate, state or output) is exceeded")
       .def_readonly("max_violation", &Metrics::max_violation)
+      .def_readonly("first_violation_time", &Metrics::first_violation_time)
+      .def_readonly("soft_violations", &Metrics::soft_violations)
+      .def_readonly("max_soft_violation", &Metrics::max_soft_violation)
+      .def_property_readonly("limits", &limits_list, "one dict per limited signal: name, kind, soft, lower, upper, "
+                                                     "count, max_excess, first_time")
       .def_readonly("tracking_rms", &Metrics::tracking_rms)
       .def_readonly("controller_failures", &Metrics::controller_failures)
+      .def_readonly("first_failure_time", &Metrics::first_failure_time)
+      .def_property_readonly("failed", &Metrics::failed, "a controller failure or a hard-limit violation")
       .def("as_dict", &metrics_dict)
       .def("__repr__",
            [](const Metrics& mt) { return "<empc.Metrics " + py::str(metrics_dict(mt)).cast<std::string>() + ">"; });

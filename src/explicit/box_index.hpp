@@ -20,6 +20,9 @@ public:
   BoxIndex(const mpqp::ExplicitSolution& solution, const ExplicitController& law);
   /// The first region (by index) holding theta within the law's tolerance, or -1.
   int locate(const Vector& theta) const;
+  /// Region r's box: p lower and p upper bounds.
+  const double* lower(int r) const { return &lo_[static_cast<std::size_t>(r) * static_cast<std::size_t>(p_)]; }
+  const double* upper(int r) const { return &hi_[static_cast<std::size_t>(r) * static_cast<std::size_t>(p_)]; }
 
 private:
   struct Node {

@@ -153,6 +153,11 @@ std::string serialize_solution(const SolutionFile& f) {
   if (f.du_min.size() > 0) j["du_min"] = to_json(f.du_min);
   if (f.du_max.size() > 0) j["du_max"] = to_json(f.du_max);
   j["dt"] = f.dt;
+  if (!f.problem.empty()) {
+    nlohmann::ordered_json pr = nlohmann::ordered_json::object();
+    for (const auto& part : f.problem) pr[part.key] = part.hash;
+    j["problem"] = pr;
+  }
   const auto& d = s.diagnostics;
   j["diagnostics"] = {{"regions", d.regions},
                       {"active_sets_tried", d.active_sets_tried},
@@ -160,6 +165,8 @@ std::string serialize_solution(const SolutionFile& f) {
                       {"lower_dimensional", d.lower_dimensional},
                       {"licq_violations", d.licq_violations},
                       {"weakly_active", d.weakly_active},
+                      {"equivalent_bases", d.equivalent_bases},
+                      {"non_finite_laws", d.non_finite_laws},
                       {"lps_solved", d.lps_solved},
                       {"ldps_solved", d.ldps_solved},
                       {"seconds", d.seconds}};
@@ -266,7 +273,7 @@ SolutionFile parse_solution(std::string_view text, const std::string& path) {
   const JsonReader r(j, path, {"kind",        "source",   "name",         "status",          "n",        "m",
                                "p",           "n_output", "output_names", "parameter_names", "theta_lb", "theta_ub",
                                "theta_A",     "theta_b",  "layout",       "u_min",           "u_max",    "dt",
-                               "diagnostics", "regions",  "du_min",       "du_max"});
+                               "diagnostics", "regions",  "du_min",       "du_max",          "problem"});
   SolutionFile f;
   f.kind = r.string("kind", "");
   if (f.kind != "mpc" && f.kind != "mpqp") r.fail("kind", "must be \"mpc\" or \"mpqp\"");
@@ -319,9 +326,17 @@ SolutionFile parse_solution(std::string_view text, const std::string& path) {
       r.fail(key, fmt::format("expected {} entries (one per entry of u_prev), got {}", f.layout.nu_prev, v->size()));
   }
   f.dt = r.number("dt");
+  if (r.has("problem")) {
+    const auto& pr = r.at("problem");
+    if (!pr.is_object()) r.fail("problem", "expected an object of hashes");
+    for (const auto& [key, value] : pr.items()) {
+      if (!value.is_string()) r.fail("problem", fmt::format("'{}': expected a hash string", key));
+      f.problem.push_back({key, value.get<std::string>()});
+    }
+  }
   const JsonReader dg(r.at("diagnostics"), path,
                       {"regions", "active_sets_tried", "active_sets_accepted", "lower_dimensional", "licq_violations",
-                       "weakly_active", "lps_solved", "ldps_solved", "seconds"},
+                       "weakly_active", "equivalent_bases", "non_finite_laws", "lps_solved", "ldps_solved", "seconds"},
                       "diagnostics");
   auto& d = s.diagnostics;
   d.regions = dg.integer("regions", 0, 1L << 40);
@@ -330,6 +345,8 @@ SolutionFile parse_solution(std::string_view text, const std::string& path) {
   d.lower_dimensional = dg.integer("lower_dimensional", 0, 1L << 50);
   d.licq_violations = dg.integer("licq_violations", 0, 1L << 50);
   d.weakly_active = dg.integer("weakly_active", 0, 1L << 50);
+  if (dg.has("equivalent_bases")) d.equivalent_bases = dg.integer("equivalent_bases", 0, 1L << 50);
+  if (dg.has("non_finite_laws")) d.non_finite_laws = dg.integer("non_finite_laws", 0, 1L << 50);
   d.lps_solved = dg.integer("lps_solved", 0, 1L << 50);
   d.ldps_solved = dg.integer("ldps_solved", 0, 1L << 50);
   d.seconds = dg.number("seconds");

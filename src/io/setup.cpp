@@ -50,6 +50,22 @@ std::unique_ptr<sim::ExplicitMpcController> make_explicit_mpc(const explicit_::S
   return std::make_unique<sim::ExplicitMpcController>(std::move(law), f.layout, f.u_min, f.u_max);
 }
 
+std::unique_ptr<sim::Controller> with_failure_policy(const Spec& spec, std::unique_ptr<sim::Controller> primary) {
+  const auto& m = spec.mpc;
+  std::unique_ptr<sim::Controller> backup;
+  const bool bounded = m.x_min.size() > 0 || m.x_max.size() > 0 || m.y_min.size() > 0 || m.y_max.size() > 0;
+  if (spec.on_failure == sim::FailurePolicy::lqr || (spec.on_failure == sim::FailurePolicy::soft && !bounded)) {
+    backup = make_lqr(spec);
+  } else if (spec.on_failure == sim::FailurePolicy::soft) {
+    mpc::MpcProblem soft = m;
+    soft.soft_states = m.x_min.size() > 0 || m.x_max.size() > 0;
+    soft.soft_outputs = m.y_min.size() > 0 || m.y_max.size() > 0;
+    backup = std::make_unique<sim::OnlineMpcController>(mpc::condense(soft), m.u_min, m.u_max);
+  }
+  return std::make_unique<sim::BackupController>(std::move(primary), std::move(backup), spec.on_failure, m.u_min,
+                                                 m.u_max, m.du_min, m.du_max);
+}
+
 explicit_::SolutionFile solution_file_for(const Spec& spec, const mpc::CondensedMpc& cm, mpqp::ExplicitSolution sol) {
   explicit_::SolutionFile f;
   f.solution = std::move(sol);
@@ -69,6 +85,7 @@ explicit_::SolutionFile solution_file_for(const Spec& spec, const mpc::Condensed
     f.du_max = spec.mpc.du_max;
   }
   f.dt = spec.discrete.dt;
+  f.problem = mpc::fingerprint(spec.mpc);
   return f;
 }
 
@@ -94,6 +111,13 @@ sim::MetricSettings metric_settings(const Spec& spec) {
   m.u_max = spec.mpc.u_max;
   m.du_min = spec.mpc.du_min;
   m.du_max = spec.mpc.du_max;
+  m.x_min = spec.mpc.x_min;
+  m.x_max = spec.mpc.x_max;
+  m.soft_states = spec.mpc.soft_states;
+  m.soft_outputs = spec.mpc.soft_outputs;
+  m.state_names = spec.mpc.state_names;
+  m.output_names = spec.mpc.output_names;
+  m.input_names = spec.mpc.input_names;
   return m;
 }
 

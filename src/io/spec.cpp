@@ -360,7 +360,7 @@ Spec parse_spec(std::string_view text, const std::string& path, const std::vecto
   const TableReader ct(
       top.table("mpc"), "mpc", path,
       {"horizon", "Q", "R", "terminal", "track", "u_min", "u_max", "du_min", "du_max", "x_min", "x_max", "y_min",
-       "y_max", "soft", "soft_quadratic_weight", "soft_linear_weight", "move_blocks", "region"});
+       "y_max", "soft", "soft_quadratic_weight", "soft_linear_weight", "move_blocks", "region", "on_failure"});
   auto& m = spec.mpc;
   m.model = spec.discrete;
   if (!ct.has("horizon")) ct.fail("horizon", "missing (the prediction horizon N is required)");
@@ -454,6 +454,11 @@ Spec parse_spec(std::string_view text, const std::string& path, const std::vecto
   m.state_names = state_names;
   m.input_names = input_names;
   m.output_names = output_names;
+  {
+    const std::string policy = ct.string("on_failure", "soft", {"soft", "lqr", "hold"});
+    for (auto p : {sim::FailurePolicy::hold, sim::FailurePolicy::lqr, sim::FailurePolicy::soft})
+      if (policy == sim::to_string(p)) spec.on_failure = p;
+  }
   try {
     m.validate();
   } catch (const Error& e) {

@@ -248,16 +248,26 @@ CondensedMpc condense(const MpcProblem& problem) {
   if (problem.x_lb.size() != 0) qp.theta_lb.segment(lay.x_offset, nx) = problem.x_lb;
   if (problem.x_ub.size() != 0) qp.theta_ub.segment(lay.x_offset, nx) = problem.x_ub;
   if (problem.x_lb.size() == 0 || problem.x_ub.size() == 0) {
+    // A soft bound can be exceeded in closed loop, so its default region of interest reaches beyond
+    // it: the interval twice as wide about the same centre (a bound with one side free stays so).
+    auto widened = [](double& a, double& b, bool soft) {
+      if (!soft || !std::isfinite(a) || !std::isfinite(b)) return;
+      const double w = 0.5 * (b - a);
+      a -= w;
+      b += w;
+    };
     Vector lo = Vector::Constant(nx, -kInf), hi = Vector::Constant(nx, kInf);
     for (Index k = 0; k < nx; ++k) {
       lo(k) = entry_or(problem.x_min, k, -kInf);
       hi(k) = entry_or(problem.x_max, k, kInf);
+      widened(lo(k), hi(k), problem.soft_states);
     }
     for (Index j = 0; j < ny; ++j) {
       double c = 0.0;
       const Index k = single_state_of_output(sys, j, c);
-      if (k >= 0)
-        intersect_scaled(lo(k), hi(k), entry_or(problem.y_min, j, -kInf), entry_or(problem.y_max, j, kInf), c);
+      double a = entry_or(problem.y_min, j, -kInf), b = entry_or(problem.y_max, j, kInf);
+      widened(a, b, problem.soft_outputs);
+      if (k >= 0) intersect_scaled(lo(k), hi(k), a, b, c);
     }
     if (problem.x_lb.size() == 0) qp.theta_lb.segment(lay.x_offset, nx) = lo;
     if (problem.x_ub.size() == 0) qp.theta_ub.segment(lay.x_offset, nx) = hi;

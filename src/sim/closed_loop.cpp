@@ -37,6 +37,64 @@ void check_bounds(const Vector& lo, const Vector& hi, Index n, const std::string
         throw Error(fmt::format("{}_min[{}] = {} exceeds {}_max[{}] = {}", what, i, lo[i], what, i, hi[i]));
 }
 
+// Every limited signal of the settings, by name: inputs, rates, states (the true state), outputs,
+// and how far a trace's row exceeds each.
+struct Limited {
+  std::vector<LimitViolations> limits;        // counts zero
+  std::vector<std::pair<int, Index>> signal;  // (0 input, 1 rate, 2 state, 3 output; entry)
+
+  // The excess of signal s at row k over its limits (-inf where the row has no such value: the
+  // last row has no input).
+  double excess(const Trace& trace, std::size_t s, std::size_t k) const {
+    const auto [kind, i] = signal[s];
+    double v;
+    if (kind <= 1) {
+      if (k >= trace.u.size()) return -INFINITY;
+      v = trace.u[k][i];
+      if (kind == 1) v -= k > 0 ? trace.u[k - 1][i] : (trace.u0.size() > 0 ? trace.u0[i] : 0.0);
+    } else if (kind == 2) {
+      if (k >= trace.x.size()) return -INFINITY;
+      v = trace.x[k][i];
+    } else {
+      v = trace.y[k][i];
+    }
+    return std::max(limits[s].lower - v, v - limits[s].upper);
+  }
+};
+
+Limited limited_signals(const MetricSettings& settings, Index nu, Index nx, Index ny) {
+  check_bounds(settings.x_min, settings.x_max, nx, "compute_metrics: x");
+  auto name_of = [](const std::vector<std::string>& names, const char* fallback, Index i) {
+    return i < static_cast<Index>(names.size()) && !names[static_cast<std::size_t>(i)].empty()
+               ? names[static_cast<std::size_t>(i)]
+               : fmt::format("{}{}", fallback, i);
+  };
+  Limited out;
+  auto add = [&](int kind, const Vector& lo, const Vector& hi, Index count, const std::vector<std::string>& names,
+                 const char* fallback, bool soft) {
+    static const char* prefix[] = {"u", "du", "x", "y"};
+    static const char* kinds[] = {"input", "rate", "state", "output"};
+    for (Index i = 0; i < count; ++i) {
+      const double l = lo.size() > 0 ? lo[i] : -INFINITY, h = hi.size() > 0 ? hi[i] : INFINITY;
+      if (!std::isfinite(l) && !std::isfinite(h)) continue;
+      LimitViolations v;
+      v.name = fmt::format("{}[{}]", prefix[kind], name_of(names, fallback, i));
+      v.kind = kinds[kind];
+      v.index = i;
+      v.lower = l;
+      v.upper = h;
+      v.soft = soft;
+      out.limits.push_back(v);
+      out.signal.emplace_back(kind, i);
+    }
+  };
+  add(0, settings.u_min, settings.u_max, nu, settings.input_names, "u", false);
+  add(1, settings.du_min, settings.du_max, nu, settings.input_names, "u", false);
+  add(2, settings.x_min, settings.x_max, nx, settings.state_names, "x", settings.soft_states);
+  add(3, settings.y_min, settings.y_max, ny, settings.output_names, "y", settings.soft_outputs);
+  return out;
+}
+
 }  // namespace
 
 void SimulationSettings::validate(Index nx, Index nu) const {
@@ -138,7 +196,7 @@ std::vector<std::string> column_names(const std::vector<std::string>& given, Ind
 }  // namespace
 
 void Trace::write_csv(const std::string& path, const std::vector<std::string>& state_names,
-                      const std::vector<std::string>& output_names) const {
+                      const std::vector<std::string>& output_names, const MetricSettings* limits) const {
   const std::size_t rows = t.size();
   require(rows > 0, fmt::format("{}: cannot write an empty trace", path));
   require(x.size() == rows && x_hat.size() == rows && y.size() == rows && r.size() == rows,
@@ -163,7 +221,13 @@ void Trace::write_csv(const std::string& path, const std::vector<std::string>& s
   for (const auto& n : xs) column("xhat_", n);
   for (const auto& n : ys) column("", n);
   for (Index i = 0; i < nu; ++i) column("u", std::to_string(i));
-  out += ",r,status\n";
+  out += ",r,status";
+  Limited lim;
+  if (limits != nullptr) {
+    lim = limited_signals(*limits, nu, nx, ny);
+    out += ",hard_excess,soft_excess,violated";
+  }
+  out += '\n';
 
   auto append = [&out](const Vector& v, Index n, std::size_t row, const char* what) {
     if (v.size() != n)
@@ -187,6 +251,25 @@ void Trace::write_csv(const std::string& path, const std::vector<std::string>& s
     out += format_double(r[k]);
     out += ',';
     if (k < status.size()) out += std::to_string(status[k]);
+    if (limits != nullptr) {
+      // the largest excess over a hard and a soft limit (0: none) and the limits exceeded
+      double hard = 0.0, soft = 0.0;
+      std::string names;
+      for (std::size_t s = 0; s < lim.limits.size(); ++s) {
+        const double e = lim.excess(*this, s, k);
+        if (!(e > limits->tolerance)) continue;
+        double& worst = lim.limits[s].soft ? soft : hard;
+        worst = std::max(worst, e);
+        if (!names.empty()) names += ';';
+        names += lim.limits[s].name;
+      }
+      out += ',';
+      out += format_double(hard);
+      out += ',';
+      out += format_double(soft);
+      out += ',';
+      out += names;
+    }
     out += '\n';
   }
   write_file_atomic(path, out);
@@ -281,31 +364,41 @@ Metrics compute_metrics(const Trace& trace, const MetricSettings& settings) {
   }
   m.tracking_rms = std::sqrt(sq / static_cast<double>(rows));
 
-  const auto limit_excess = [](double v, const Vector& lo, const Vector& hi, Index i) {
-    double e = -std::numeric_limits<double>::infinity();
-    if (lo.size() > 0) e = std::max(e, lo[i] - v);
-    if (hi.size() > 0) e = std::max(e, v - hi[i]);
-    return e;
-  };
+  const Index nx = trace.x.empty() ? 0 : trace.x[0].size();
+  const Limited lim = limited_signals(settings, nu, nx, ny);
+  m.limits = lim.limits;
   for (std::size_t k = 0; k < rows; ++k) {
-    double worst = -std::numeric_limits<double>::infinity();
-    for (Index i = 0; i < ny; ++i)
-      worst = std::max(worst, limit_excess(trace.y[k][i], settings.y_min, settings.y_max, i));
     if (k < trace.u.size()) {
       for (Index i = 0; i < nu; ++i) {
         const double u = trace.u[k][i];
         const double u_prev = k > 0 ? trace.u[k - 1][i] : (trace.u0.size() > 0 ? trace.u0[i] : 0.0);
-        const double du = u - u_prev;
         m.max_abs_u = std::max(m.max_abs_u, std::abs(u));
-        m.max_abs_du = std::max(m.max_abs_du, std::abs(du));
-        worst = std::max(worst, limit_excess(u, settings.u_min, settings.u_max, i));
-        worst = std::max(worst, limit_excess(du, settings.du_min, settings.du_max, i));
+        m.max_abs_du = std::max(m.max_abs_du, std::abs(u - u_prev));
       }
-      if (trace.status[k] != static_cast<int>(ControlStatus::ok)) ++m.controller_failures;
+      if (trace.status[k] != static_cast<int>(ControlStatus::ok)) {
+        if (m.controller_failures == 0) m.first_failure_time = t[k];
+        ++m.controller_failures;
+      }
     }
-    if (worst > settings.tolerance) {
+    double hard = 0.0, soft = 0.0;
+    for (std::size_t s = 0; s < m.limits.size(); ++s) {
+      const double excess = lim.excess(trace, s, k);
+      if (!(excess > settings.tolerance)) continue;
+      LimitViolations& l = m.limits[s];
+      if (l.count == 0) l.first_time = t[k];
+      ++l.count;
+      l.max_excess = std::max(l.max_excess, excess);
+      double& worst = l.soft ? soft : hard;
+      worst = std::max(worst, excess);
+    }
+    if (hard > 0.0) {
+      if (m.constraint_violations == 0) m.first_violation_time = t[k];
       ++m.constraint_violations;
-      m.max_violation = std::max(m.max_violation, worst);
+      m.max_violation = std::max(m.max_violation, hard);
+    }
+    if (soft > 0.0) {
+      ++m.soft_violations;
+      m.max_soft_violation = std::max(m.max_soft_violation, soft);
     }
   }
   return m;

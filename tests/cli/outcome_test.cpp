@@ -221,9 +221,10 @@ TEST(Outcome, UnboundedRegionOfInterestIsAllowed) {
   EXPECT_DOUBLE_EQ(rows[3][0], 1.0);
 }
 
-TEST(Outcome, SimulateWithAnIncompleteSolutionCountsFailuresInsteadOfCrashing) {
-  // A region-limited law leaves holes; the closed loop holds the input there and counts it. The
-  // online MPC on the same problem never fails, so the failures come from the holes.
+TEST(Outcome, SimulateWithAnIncompleteSolutionCountsFailuresLoudly) {
+  // A region-limited law leaves holes; the closed loop falls back there, counts it, warns and exits 1
+  // (0 with --accept-failures). The online MPC on the same problem never fails, so the failures come
+  // from the holes.
   const std::vector<std::string> track{"--set", "mpc.track=[\"y1\"]"};
   const auto sol = scratch_dir() / "di_holes.solution";
   std::vector<std::string> solve{"solve", bad_file("base.toml"), "--region-limit", "2", "-o", sol.string()};
@@ -234,8 +235,16 @@ TEST(Outcome, SimulateWithAnIncompleteSolutionCountsFailuresInsteadOfCrashing) {
   std::vector<std::string> explicit_sim = sim;
   explicit_sim.insert(explicit_sim.end(), {"--controller", "explicit", "--solution", sol.string()});
   CliResult r = run_cli(explicit_sim);
+  ASSERT_EQ(r.status, 1) << r.err;
+  const nlohmann::json m = parse_json(r)["metrics"];
+  EXPECT_GT(m.value("controller_failures", 0), 0) << r.out;
+  EXPECT_TRUE(m.value("failed", false));
+  EXPECT_TRUE(m["first_failure_time"].is_number());
+  EXPECT_NE(r.err.find("empc: warning: the explicit controller failed at"), std::string::npos) << r.err;
+  explicit_sim.push_back("--accept-failures");
+  r = run_cli(explicit_sim);
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_GT(parse_json(r)["metrics"].value("controller_failures", 0), 0) << r.out;
+  EXPECT_NE(r.err.find("accepted"), std::string::npos) << r.err;
   sim.insert(sim.end(), {"--controller", "mpc"});
   r = run_cli(sim);
   ASSERT_EQ(r.status, 0) << r.err;

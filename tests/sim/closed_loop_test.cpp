@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <numbers>
 #include <sstream>
@@ -445,6 +446,75 @@ TEST(Metrics, RejectsInconsistentInput) {
   bad.r.pop_back();
   EXPECT_THROW(compute_metrics(bad, MetricSettings{}), Error);
   EXPECT_THROW(compute_metrics(Trace{}, MetricSettings{}), Error);
+}
+
+}  // namespace
+}  // namespace empc::sim
+
+namespace empc::sim {
+namespace {
+
+// Every limit of the settings is reported by name, with its count, largest excess and first time;
+// states count, soft limits apart, and the first controller failure is timed.
+TEST(Metrics, EveryLimitByNameStatesAndSoftApart) {
+  Trace tr;
+  tr.t = {0, 0.1, 0.2, 0.3};
+  tr.x = {(Vector(2) << 0.0, 0.0).finished(), (Vector(2) << 0.5, 0.7).finished(), (Vector(2) << 0.9, 0.4).finished(),
+          (Vector(2) << 1.2, 0.1).finished()};
+  for (const auto& x : tr.x) tr.y.push_back((Vector(1) << x(0) - x(1)).finished());  // y = x0 - x1
+  tr.r = {1, 1, 1, 1};
+  tr.u0 = Vector::Zero(1);
+  tr.u = {Vector::Constant(1, 0.5), Vector::Constant(1, 0.5), Vector::Constant(1, 0.5)};
+  tr.status = {0, 1, 1};
+  MetricSettings ms;
+  ms.alpha_output = -1;
+  ms.x_min = Vector::Constant(2, -1.0);
+  ms.x_max = (Vector(2) << 1.0, 0.6).finished();  // x1 over at t = 0.1 (0.1); x0 over at t = 0.3 (0.2)
+  ms.y_min = Vector::Constant(1, -0.3);
+  ms.y_max = Vector::Constant(1, 0.3);  // y = -0.2, 0.5, 1.1: over at 0.2 (0.2) and 0.3 (0.8)
+  ms.soft_outputs = true;
+  ms.state_names = {"x1", "v2"};
+  ms.output_names = {"deflection"};
+  const Metrics m = compute_metrics(tr, ms);
+  ASSERT_EQ(m.limits.size(), 3u);
+  EXPECT_EQ(m.limits[0].name, "x[x1]");
+  EXPECT_EQ(m.limits[0].count, 1);
+  EXPECT_NEAR(m.limits[0].max_excess, 0.2, 1e-12);
+  EXPECT_DOUBLE_EQ(m.limits[0].first_time, 0.3);
+  EXPECT_EQ(m.limits[1].name, "x[v2]");
+  EXPECT_EQ(m.limits[1].count, 1);
+  EXPECT_NEAR(m.limits[1].max_excess, 0.1, 1e-12);
+  EXPECT_DOUBLE_EQ(m.limits[1].first_time, 0.1);
+  EXPECT_FALSE(m.limits[1].soft);
+  EXPECT_EQ(m.limits[2].name, "y[deflection]");
+  EXPECT_TRUE(m.limits[2].soft);
+  EXPECT_EQ(m.limits[2].count, 2);
+  EXPECT_NEAR(m.limits[2].max_excess, 0.8, 1e-12);
+  EXPECT_DOUBLE_EQ(m.limits[2].first_time, 0.2);
+  EXPECT_EQ(m.constraint_violations, 2);  // hard: rows 1 and 3
+  EXPECT_NEAR(m.max_violation, 0.2, 1e-12);
+  EXPECT_DOUBLE_EQ(m.first_violation_time, 0.1);
+  EXPECT_EQ(m.soft_violations, 2);
+  EXPECT_NEAR(m.max_soft_violation, 0.8, 1e-12);
+  EXPECT_EQ(m.controller_failures, 2);
+  EXPECT_DOUBLE_EQ(m.first_failure_time, 0.1);
+  EXPECT_TRUE(m.failed());
+  // The CSV carries the same per row.
+  const auto path = std::filesystem::temp_directory_path() / "empc_metrics_limits.csv";
+  tr.x_hat = tr.x;
+  tr.write_csv(path.string(), ms.state_names, {"deflection"}, &ms);
+  std::ifstream in(path);
+  std::string header, row0, row1, row2, row3;
+  std::getline(in, header);
+  std::getline(in, row0);
+  std::getline(in, row1);
+  std::getline(in, row2);
+  std::getline(in, row3);
+  EXPECT_NE(header.find(",hard_excess,soft_excess,violated"), std::string::npos) << header;
+  EXPECT_EQ(row0.substr(row0.size() - 5), ",0,0,");  // no excess, no names
+  EXPECT_NE(row1.find("x[v2]"), std::string::npos) << row1;
+  EXPECT_NE(row3.find("x[x1];y[deflection]"), std::string::npos) << row3;
+  std::filesystem::remove(path);
 }
 
 }  // namespace

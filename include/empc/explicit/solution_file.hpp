@@ -11,6 +11,7 @@
 
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/mpc/mpc_problem.hpp"
+#include "empc/mpc/fingerprint.hpp"
 #include "empc/mpqp/mpqp_solver.hpp"
 
 namespace empc::explicit_ {
@@ -28,6 +29,9 @@ struct SolutionFile {
   Vector u_min, u_max;          ///< for "mpc": input bounds (empty: none)
   Vector du_min, du_max;        ///< for "mpc": move-rate bounds on u0 - u_prev (empty: none; optional in files)
   double dt = 0.0;              ///< for "mpc": sampling time
+  /// for "mpc": the fingerprint of the MPC problem it was computed for (mpc/fingerprint.hpp; empty in
+  /// files written before it was recorded)
+  std::vector<mpc::FingerprintPart> problem;
 };
 
 std::string serialize_solution(const SolutionFile& file);

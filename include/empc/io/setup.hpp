@@ -7,6 +7,7 @@
 #include "empc/explicit/solution_file.hpp"
 #include "empc/io/spec.hpp"
 #include "empc/model/lqr.hpp"
+#include "empc/sim/backup_controller.hpp"
 #include "empc/sim/closed_loop.hpp"
 #include "empc/sim/mpc_controllers.hpp"
 
@@ -18,6 +19,10 @@ std::unique_ptr<sim::Sensor> make_sensor(const Spec& spec, const std::string& ki
 std::unique_ptr<sim::LqrController> make_lqr(const Spec& spec);
 std::unique_ptr<sim::OnlineMpcController> make_online_mpc(const Spec& spec);
 std::unique_ptr<sim::ExplicitMpcController> make_explicit_mpc(const explicit_::SolutionFile& solution);
+/// `primary` (an MPC controller of the spec) with the spec's policy on failure (`mpc.on_failure`,
+/// sim/backup_controller.hpp): hold, the saturated DLQR, or the online MPC of the spec's problem with
+/// every state and output bound softened (a problem without such bounds falls back to the DLQR).
+std::unique_ptr<sim::Controller> with_failure_policy(const Spec& spec, std::unique_ptr<sim::Controller> primary);
 /// The solution-file record of an explicit solution of the spec's MPC problem.
 explicit_::SolutionFile solution_file_for(const Spec& spec, const mpc::CondensedMpc& cm, mpqp::ExplicitSolution sol);
 

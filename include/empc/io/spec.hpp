@@ -9,6 +9,7 @@
 #include "empc/model/flexible_joint.hpp"
 #include "empc/model/lti.hpp"
 #include "empc/mpc/mpc_problem.hpp"
+#include "empc/sim/backup_controller.hpp"
 
 namespace empc::io {
 
@@ -39,6 +40,8 @@ struct Spec {
   model::LtiSystem continuous;
   model::DiscreteLti discrete;  ///< the model at dt
   mpc::MpcProblem mpc;          ///< fully built (model = discrete)
+  /// what the MPC controllers (online and explicit) do when they fail (`mpc.on_failure`)
+  sim::FailurePolicy on_failure = sim::FailurePolicy::soft;
   SimulationSpec simulation;
   ExplicitSpec explicit_solver;
 };

@@ -21,6 +21,8 @@ struct SimulationSettings {
   void validate(Index nx, Index nu) const;
 };
 
+struct MetricSettings;
+
 /// One row per control step k (t_k = k dt), k = 0 .. K, the last row without input: t, x, x_hat, y
 /// and r have K + 1 entries, u, status and compute_ns have K (= steps()).
 struct Trace {
@@ -37,9 +39,11 @@ struct Trace {
   std::size_t steps() const { return u.size(); }
   /// Writes t, x_*, xhat_*, y_*, u_*, r, status as CSV (atomically). Names default to x0.., y0..;
   /// the estimate's columns are named xhat_<state name>, the inputs u0... The last row (t_K) leaves
-  /// the u and status columns empty.
+  /// the u and status columns empty. With `limits`, three more columns: the row's largest excess over
+  /// a hard and over a soft limit (0: none) and the names of the limits it exceeds, ';'-separated (as
+  /// compute_metrics counts them).
   void write_csv(const std::string& path, const std::vector<std::string>& state_names = {},
-                 const std::vector<std::string>& output_names = {}) const;
+                 const std::vector<std::string>& output_names = {}, const MetricSettings* limits = nullptr) const;
 };
 
 /// Runs the loop from t = 0 to duration. The reference is the same for every tracked output entry
@@ -48,11 +52,27 @@ Trace simulate(Plant& plant, Sensor& sensor, Controller& controller, const Refer
                const SimulationSettings& settings);
 
 struct MetricSettings {
-  Index tracked_output = 0;             ///< output index whose step response is measured
-  Index alpha_output = 1;               ///< output index of the deflection (peak |alpha|); -1: none
-  Vector y_min, y_max;                  ///< output limits for the violation count (empty: none)
-  Vector u_min, u_max, du_min, du_max;  ///< input limits (empty: none)
-  double tolerance = 1e-6;              ///< a violation must exceed this
+  Index tracked_output = 0;                        ///< output index whose step response is measured
+  Index alpha_output = 1;                          ///< output index of the deflection (peak |alpha|); -1: none
+  Vector y_min, y_max;                             ///< output limits for the violation count (empty: none)
+  Vector u_min, u_max, du_min, du_max;             ///< input limits (empty: none)
+  Vector x_min, x_max;                             ///< state limits, on the true state (empty: none)
+  bool soft_states = false, soft_outputs = false;  ///< those limits are soft: counted apart
+  /// Names of the limited signals in the report (empty or short: x0.., y0.., u0..).
+  std::vector<std::string> state_names, output_names, input_names;
+  double tolerance = 1e-6;  ///< a violation must exceed this
+};
+
+/// The violations of one limited signal over a trace.
+struct LimitViolations {
+  std::string name;                            ///< "u[NAME]", "du[NAME]", "x[NAME]" or "y[NAME]"
+  std::string kind;                            ///< "input", "rate", "state" or "output"
+  Index index = 0;                             ///< entry of u, x or y
+  double lower = -INFINITY, upper = INFINITY;  ///< the limits (infinite: that side is free)
+  bool soft = false;
+  int count = 0;            ///< samples at which the signal exceeds a limit by more than the tolerance
+  double max_excess = 0.0;  ///< the largest excess among them
+  double first_time = NAN;  ///< the time of the first of them [s] (NaN: none)
 };
 
 struct Metrics {
@@ -67,10 +87,19 @@ struct Metrics {
   double overshoot_percent = 0;
   double peak_abs_alpha = 0;
   double max_abs_u = 0, max_abs_du = 0;  ///< du_0 = u_0 - trace.u0 (zeros when trace.u0 is empty)
-  int constraint_violations = 0;         ///< samples at which some output/input/rate limit is exceeded
-  double max_violation = 0;              ///< largest excess over a limit among the counted violations
-  double tracking_rms = 0;               ///< RMS of y_tracked - r over the trace
-  int controller_failures = 0;           ///< steps whose status was not ok
+  /// Samples (rows of the trace) at which some hard limit of an input, rate, state or output is exceeded.
+  int constraint_violations = 0;
+  double max_violation = 0;           ///< largest excess over a hard limit among them
+  double first_violation_time = NAN;  ///< [s] (NaN: none)
+  int soft_violations = 0;            ///< samples at which some soft limit is exceeded
+  double max_soft_violation = 0;
+  /// One entry per limited signal, in the order inputs, rates, states, outputs (count 0 included).
+  std::vector<LimitViolations> limits;
+  double tracking_rms = 0;          ///< RMS of y_tracked - r over the trace
+  int controller_failures = 0;      ///< steps whose status was not ok
+  double first_failure_time = NAN;  ///< [s] (NaN: none)
+  /// Whether the loop failed: a controller failure or a hard-limit violation.
+  bool failed() const { return controller_failures > 0 || constraint_violations > 0; }
 };
 
 Metrics compute_metrics(const Trace& trace, const MetricSettings& settings);
