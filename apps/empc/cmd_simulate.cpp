@@ -67,8 +67,8 @@ int run_simulate(const SimulateOptions& o) {
                sensor_kind, ref.to_string(), spec.simulation.duration, spec.discrete.dt);
     fmt::print("  rise time        {:.4g} s\n  settling time    {:.4g} s\n  overshoot        {:.4g} %\n",
                metrics.rise_time, metrics.settling_time, metrics.overshoot_percent);
-    fmt::print("  peak |alpha|     {:.4g} rad\n  max |u|          {:.4g}\n  max |du|         {:.4g}\n",
-               metrics.peak_abs_alpha, metrics.max_abs_u, metrics.max_abs_du);
+    if (spec.flexible_joint) fmt::print("  peak |alpha|     {:.4g} rad\n", metrics.peak_abs_alpha);
+    fmt::print("  max |u|          {:.4g}\n  max |du|         {:.4g}\n", metrics.max_abs_u, metrics.max_abs_du);
     fmt::print("  violations       {} hard (max {:.3g}), {} soft (max {:.3g})\n", metrics.constraint_violations,
                metrics.max_violation, metrics.soft_violations, metrics.max_soft_violation);
     for (const auto& l : metrics.limits)

@@ -26,10 +26,6 @@ namespace {
 
 using json = nlohmann::ordered_json;
 
-bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
 // Progress on stderr for long solves: one line, rewritten in place on a terminal.
 struct SolveOptions {
   std::string input, output;
@@ -49,7 +45,7 @@ int run_solve(const SolveOptions& o) {
     progress_shown = true;
     progress_line(r, p, s);
   };
-  const bool is_json = ends_with(o.input, ".json");
+  const bool is_json = o.input.ends_with(".json");
   if (is_json && !o.sets.empty()) throw Error("--set applies to TOML specs, not to mpQP files");
   if (is_json) {
     const mpc::ParametricQp qp = io::read_mpqp_json(o.input);

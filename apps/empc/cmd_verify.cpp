@@ -38,10 +38,6 @@ struct VerifyOptions {
   std::vector<std::string> sets;
 };
 
-bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
 json counts_json(const explicit_::VerifyCounts& c) {
   return json{{"checked", c.checked},       {"feasible", c.feasible},
               {"infeasible", c.infeasible}, {"near_boundary", c.near_boundary},
@@ -66,7 +62,7 @@ int run_verify(const VerifyOptions& o) {
                        fmt::format("the problem it was made from ('{}') is not there: give PROBLEM", file.source));
   }
   mpc::ParametricQp qp;
-  if (ends_with(problem_path, ".json")) {
+  if (problem_path.ends_with(".json")) {
     if (!o.sets.empty()) throw Error("--set applies to TOML specs, not to mpQP files");
     qp = io::read_mpqp_json(problem_path);
   } else {

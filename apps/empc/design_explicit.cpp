@@ -18,6 +18,7 @@
 #include "design.hpp"
 #include "empc/core/atomic_file.hpp"
 #include "empc/core/error.hpp"
+#include "empc/explicit/certify.hpp"
 #include "empc/explicit/merge.hpp"
 #include "empc/explicit/timing.hpp"
 #include "empc/io/setup.hpp"
@@ -210,6 +211,25 @@ void step_explicit(Context& ctx) {
                                              ? json(nullptr)
                                              : json(static_cast<double>(cost.max_multiply_adds) * paper.get<double>() /
                                                     static_cast<double>(law.n_regions()))}};
+    // Recursive feasibility on the nominal model (empc certify).
+    if (mpqp::complete(sol.status)) {
+      const explicit_::CertifyReport cert = explicit_::certify(L.file, L.spec.discrete);
+      json witness = nullptr;
+      if (!cert.listed.empty())
+        witness = {
+            {"region", cert.listed.front().region},
+            {"theta", std::vector<double>(cert.listed.front().witness.data(),
+                                          cert.listed.front().witness.data() + cert.listed.front().witness.size())},
+            {"successor",
+             std::vector<double>(cert.listed.front().successor.data(),
+                                 cert.listed.front().successor.data() + cert.listed.front().successor.size())}};
+      row["certificate"] = {
+          {"certified", cert.certified},         {"leaving_regions", cert.leaving},
+          {"leaving_share", cert.leaving_share}, {"leaving_parameter_share", cert.leaving_parameter_share},
+          {"boundary_rows", cert.boundary_rows}, {"witness", witness}};
+    } else {
+      row["certificate"] = nullptr;
+    }
     std::fprintf(stderr,
                  "      N = %d: %ld regions (%s) in %.2f s, merged to %ld in %.2f s, sequential worst case %.0f us\n",
                  N, static_cast<long>(law.n_regions()), std::string(mpqp::to_string(sol.status)).c_str(),

@@ -241,13 +241,37 @@ std::string report_markdown(const Context& ctx) {
         margin = std::min(margin, c["real_time"]["dt_over_worst_case"].get<double>());
     if (std::isfinite(margin))
       r += fmt::format(
-          "\n\nOn this machine the sequential search's worst case {} the sampling time (the smallest dt / "
-          "bound above is {}); the paper's (Simulink embedded function, Real-Time Workshop) did not fit "
-          "for N = 5.\n",
-          margin >= 10  ? "fits in, with a margin of ten or more,"
-          : margin >= 1 ? "fits in"
-                        : "does not fit in",
+          "\n\nOn this machine the sequential search's worst case {} (the smallest dt / bound above is {}); "
+          "the paper's (Simulink embedded function, Real-Time Workshop) did not fit for N = 5.\n",
+          margin >= 10  ? "fits in the sampling time with a margin of ten or more"
+          : margin >= 1 ? "fits in the sampling time"
+                        : "does not fit in the sampling time",
           num(margin));
+  }
+  {
+    // Recursive feasibility of each law (empc certify), and the smallest horizon that has it.
+    r += "\nRecursive feasibility on the nominal model (`empc certify`: does every region's next step stay in the "
+         "law's domain?):\n\n";
+    r += header(
+        {"N", "certified", "regions that can leave", "their share of the domain", "parameters whose next step leaves"});
+    int smallest = -1;
+    for (const auto& c : e["cases"]) {
+      const json& ct = c["certificate"];
+      if (ct.is_null()) {
+        r += row({num(c["N"]), "- (incomplete)", "-", "-", "-"});
+        continue;
+      }
+      if (ct["certified"].get<bool>() && smallest < 0) smallest = c["N"].get<int>();
+      r += row({num(c["N"]), ct["certified"].get<bool>() ? "yes" : "no", num(ct["leaving_regions"]),
+                fmt::format("{:.1f} %", 100.0 * ct["leaving_share"].get<double>()),
+                fmt::format("{:.1f} %", 100.0 * ct["leaving_parameter_share"].get<double>())});
+    }
+    r += smallest >= 0 ? fmt::format("\nThe smallest horizon studied whose law is certified: N = {}.\n", smallest)
+                       : std::string(
+                             "\nNone of the horizons studied is certified: near the feasible set's boundary "
+                             "the next step can leave it (without a terminal constraint the MPC is not "
+                             "recursively feasible there); the tables of step 7 show whether the closed "
+                             "loops reach those states.\n");
   }
   r += figure("explicit.png", "explicit MPC");
 

@@ -13,6 +13,7 @@
 
 #include "empc/core/error.hpp"
 #include "empc/explicit/explicit_controller.hpp"
+#include "empc/mpqp/feasible_extent.hpp"
 #include "empc/qp/lp_solver.hpp"
 #include "empc/qp/primal_active_set.hpp"
 #include "empc/qp/qp_solver.hpp"
@@ -42,43 +43,21 @@ struct VectorHash {
 // the feasible parameters (two LPs over (z, theta)), widened by a tenth on each side so that
 // infeasible parameters are drawn too.
 void sampling_box(const mpc::ParametricQp& qp, Vector& lo, Vector& hi) {
-  const Index n = qp.n(), m = qp.m(), p = qp.p();
+  const Index p = qp.p();
+  Vector a, b;
+  mpqp::feasible_extent(qp, a, b, true);
   lo = qp.theta_lb;
   hi = qp.theta_ub;
-  if (lo.allFinite() && hi.allFinite()) return;
-  std::vector<std::pair<Index, double>> bounds;  // (+-(j+1), value): theta_j <= v or -theta_j <= -v
-  for (Index j = 0; j < p; ++j) {
-    if (std::isfinite(qp.theta_ub(j))) bounds.emplace_back(j + 1, qp.theta_ub(j));
-    if (std::isfinite(qp.theta_lb(j))) bounds.emplace_back(-(j + 1), -qp.theta_lb(j));
-  }
-  const Index q = static_cast<Index>(bounds.size()), k = qp.theta_A.rows();
-  Matrix J = Matrix::Zero(m + q + k, n + p);
-  Vector h(m + q + k);
-  J.topLeftCorner(m, n) = qp.A;
-  J.topRightCorner(m, p) = -qp.B;
-  h.head(m) = qp.b;
-  for (Index i = 0; i < q; ++i) {
-    const auto [j, v] = bounds[static_cast<std::size_t>(i)];
-    J(m + i, n + std::abs(j) - 1) = j > 0 ? 1.0 : -1.0;
-    h(m + i) = v;
-  }
-  if (k > 0) {
-    J.bottomRightCorner(k, p) = qp.theta_A;
-    h.tail(k) = qp.theta_b;
-  }
   for (Index j = 0; j < p; ++j) {
     if (std::isfinite(lo(j)) && std::isfinite(hi(j))) continue;
-    Vector c = Vector::Zero(n + p);
-    c(n + j) = 1.0;
-    const qp::LpResult a = qp::solve_lp(c, J, h), b = qp::solve_lp(-c, J, h);
-    if (a.status != qp::LpStatus::optimal || b.status != qp::LpStatus::optimal)
+    if (!std::isfinite(a(j)) || !std::isfinite(b(j)))
       throw Error(
           fmt::format("verify: parameter {} ({}) has no finite bound and the feasible set does not bound "
                       "it: give it one in the region of interest",
                       j, j < static_cast<Index>(qp.parameter_names.size()) ? qp.parameter_names[j] : "theta"));
-    const double a0 = a.x(n + j), b0 = b.x(n + j), pad = 0.1 * std::max(b0 - a0, 1e-6);
-    if (!std::isfinite(lo(j))) lo(j) = a0 - pad;
-    if (!std::isfinite(hi(j))) hi(j) = b0 + pad;
+    const double pad = 0.1 * std::max(b(j) - a(j), 1e-6);
+    if (!std::isfinite(lo(j))) lo(j) = a(j) - pad;
+    if (!std::isfinite(hi(j))) hi(j) = b(j) + pad;
   }
 }
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "empc/mpqp/feasible_extent.hpp"
 #include "empc/qp/lp_solver.hpp"
 
 namespace empc::mpqp {
@@ -20,7 +21,7 @@ public:
     c_ = Vector::Zero(p);
     r_ = Vector::Ones(p);
     Vector ext_lo = Vector::Constant(p, -kInf), ext_hi = Vector::Constant(p, kInf);
-    if (!(qp.theta_lb.allFinite() && qp.theta_ub.allFinite())) extent(ext_lo, ext_hi);
+    if (!(qp.theta_lb.allFinite() && qp.theta_ub.allFinite())) feasible_extent(qp, ext_lo, ext_hi, true);
     for (Index j = 0; j < p; ++j) {
       const double lo = qp.theta_lb(j), hi = qp.theta_ub(j);
       if (std::isfinite(lo) && std::isfinite(hi)) {
@@ -119,38 +120,6 @@ public:
   }
 
 private:
-  // The feasible extent of each parameter: two LPs over (z, theta).
-  void extent(Vector& lo, Vector& hi) const {
-    const Index n = qp_.n(), m = qp_.m(), p = qp_.p();
-    std::vector<std::pair<Index, double>> b;
-    for (Index j = 0; j < p; ++j) {
-      if (std::isfinite(qp_.theta_ub(j))) b.emplace_back(j + 1, qp_.theta_ub(j));
-      if (std::isfinite(qp_.theta_lb(j))) b.emplace_back(-(j + 1), -qp_.theta_lb(j));
-    }
-    const Index q = static_cast<Index>(b.size()), k = qp_.theta_A.rows();
-    Matrix J = Matrix::Zero(m + q + k, n + p);
-    Vector h(m + q + k);
-    J.topLeftCorner(m, n) = qp_.A;
-    J.topRightCorner(m, p) = -qp_.B;
-    h.head(m) = qp_.b;
-    for (Index i = 0; i < q; ++i) {
-      J(m + i, n + std::abs(b[static_cast<std::size_t>(i)].first) - 1) =
-          b[static_cast<std::size_t>(i)].first > 0 ? 1 : -1;
-      h(m + i) = b[static_cast<std::size_t>(i)].second;
-    }
-    if (k > 0) {
-      J.bottomRightCorner(k, p) = qp_.theta_A;
-      h.tail(k) = qp_.theta_b;
-    }
-    for (Index j = 0; j < p; ++j) {
-      Vector c = Vector::Zero(n + p);
-      c(n + j) = 1;
-      const auto a = qp::solve_lp(c, J, h), z = qp::solve_lp(-c, J, h);
-      if (a.status == qp::LpStatus::optimal) lo(j) = a.x(n + j);
-      if (z.status == qp::LpStatus::optimal) hi(j) = z.x(n + j);
-    }
-  }
-
   // Linear independence of the unit rows of M, as the solver tests it: the pivots of their Gram
   // matrix (the squared diagonal of a QR factor) above 1e-10.
   bool independent(const std::vector<int>& W) const {

@@ -17,7 +17,10 @@
 #include "empc/core/error.hpp"
 #include "empc/qp/lp_solver.hpp"
 #include "empc/qp/qp_solver.hpp"
+#include "empc/mpqp/feasible_extent.hpp"
+#include "mpqp/active_set_pool.hpp"
 #include "mpqp/ldp.hpp"
+#include "mpqp/work_pool.hpp"
 
 namespace empc::mpqp {
 
@@ -35,66 +38,6 @@ std::string_view to_string(MpqpStatus status) {
 namespace {
 
 constexpr double kZero = 1e-12;
-
-std::uint64_t mix64(std::uint64_t x) {  // the splitmix64 finaliser
-  x ^= x >> 30;
-  x *= 0xBF58476D1CE4E5B9ULL;
-  x ^= x >> 27;
-  x *= 0x94D049BB133111EBULL;
-  return x ^ (x >> 31);
-}
-
-// Every active set met so far, as bit masks of a fixed number of words in one pool, with an
-// open-addressing hash index (linear probing, load <= 1/2): no allocation per set.
-class ActiveSetPool {
-public:
-  explicit ActiveSetPool(Index m) : words_(static_cast<std::size_t>((m + 63) / 64)), index_(1024, -1) {}
-  std::size_t words() const { return words_; }
-  /// Adds the mask (words() words) unless present; returns its id and whether it was new.
-  std::pair<int, bool> insert(const std::uint64_t* key) {
-    if (2 * (size_ + 1) > index_.size()) grow();
-    std::size_t slot = hash(key) & (index_.size() - 1);
-    while (index_[slot] >= 0) {
-      if (std::equal(key, key + words_, get(index_[slot]))) return {index_[slot], false};
-      slot = (slot + 1) & (index_.size() - 1);
-    }
-    const int id = static_cast<int>(size_++);
-    pool_.insert(pool_.end(), key, key + words_);
-    index_[slot] = id;
-    return {id, true};
-  }
-  const std::uint64_t* get(int id) const { return pool_.data() + static_cast<std::size_t>(id) * words_; }
-  /// The id of the mask, or -1 when it was never added.
-  int find(const std::uint64_t* key) const {
-    std::size_t slot = hash(key) & (index_.size() - 1);
-    while (index_[slot] >= 0) {
-      if (std::equal(key, key + words_, get(index_[slot]))) return index_[slot];
-      slot = (slot + 1) & (index_.size() - 1);
-    }
-    return -1;
-  }
-  std::size_t size() const { return size_; }
-
-private:
-  std::size_t hash(const std::uint64_t* key) const {
-    std::uint64_t h = 0x9E3779B97F4A7C15ULL;
-    for (std::size_t i = 0; i < words_; ++i) h = mix64(h ^ key[i]);
-    return static_cast<std::size_t>(h);
-  }
-  void grow() {
-    std::vector<int, detail::HugePageAllocator<int>> bigger(2 * index_.size(), -1);
-    for (std::size_t id = 0; id < size_; ++id) {
-      std::size_t slot = hash(get(static_cast<int>(id))) & (bigger.size() - 1);
-      while (bigger[slot] >= 0) slot = (slot + 1) & (bigger.size() - 1);
-      bigger[slot] = static_cast<int>(id);
-    }
-    index_.swap(bigger);
-  }
-  std::size_t words_;
-  std::vector<std::uint64_t, detail::HugePageAllocator<std::uint64_t>> pool_;
-  std::vector<int, detail::HugePageAllocator<int>> index_;
-  std::size_t size_ = 0;
-};
 
 // Origin of a row of a candidate region's H-description.
 enum class RowKind : int { parameter = 0, dual = 1, primal = 2 };
@@ -146,40 +89,7 @@ Normalised normalise(const mpc::ParametricQp& qp) {
   // The extent of every parameter over the feasible set: it scales the parameters without a box, and
   // for all of them it gives the box of the redundancy test of step 5 (often much smaller than the
   // parameters' box).
-  {
-    const Index n = qp.n();
-    std::vector<Index> bound_rows;
-    for (Index j = 0; j < p; ++j) {
-      if (std::isfinite(qp.theta_ub(j))) bound_rows.push_back(j);
-      if (std::isfinite(qp.theta_lb(j))) bound_rows.push_back(-j - 1);
-    }
-    const Index q = static_cast<Index>(bound_rows.size()), k = qp.theta_A.rows();
-    Matrix J = Matrix::Zero(m + q + k, n + p);
-    Vector h(m + q + k);
-    J.topLeftCorner(m, n) = qp.A;
-    J.topRightCorner(m, p) = -qp.B;
-    h.head(m) = qp.b;
-    for (Index i = 0; i < q; ++i) {
-      const Index j = bound_rows[static_cast<std::size_t>(i)];
-      if (j >= 0) {
-        J(m + i, n + j) = 1, h(m + i) = qp.theta_ub(j);
-      } else {
-        J(m + i, n - j - 1) = -1, h(m + i) = -qp.theta_lb(-j - 1);
-      }
-    }
-    if (k > 0) {
-      J.bottomRightCorner(k, p) = qp.theta_A;
-      h.tail(k) = qp.theta_b;
-    }
-    for (Index j = 0; j < p; ++j) {
-      Vector cost = Vector::Zero(n + p);
-      cost(n + j) = 1;
-      const auto lo = qp::solve_lp(cost, J, h);
-      const auto hi = qp::solve_lp(-cost, J, h);
-      if (lo.status == qp::LpStatus::optimal) implicit_lo(j) = lo.x(n + j);
-      if (hi.status == qp::LpStatus::optimal) implicit_hi(j) = hi.x(n + j);
-    }
-  }
+  feasible_extent(qp, implicit_lo, implicit_hi);
   N.t_lo = Vector::Constant(p, -std::numeric_limits<double>::infinity());
   N.t_hi = Vector::Constant(p, std::numeric_limits<double>::infinity());
   for (Index j = 0; j < p; ++j) {
@@ -312,111 +222,6 @@ struct Candidate {
   // Constraints whose row in the region is constant and zero: a multiplier zero on the whole region,
   // or an inactive constraint active on the whole region. Their flips are always explored.
   std::vector<int> constant_touching;
-};
-
-int thread_count(int requested) {
-  if (requested > 0) return std::min(requested, 64);
-  const unsigned hw = std::thread::hardware_concurrency();
-  return static_cast<int>(std::clamp(hw, 1U, 16U));
-}
-
-// A fixed set of threads that runs batches of independent items: run(count, fn) calls
-// fn(worker, item) for every item < count, the calling thread taking part as worker 0, and returns
-// when all are done. Small batches run on the calling thread alone. The exploration runs one batch
-// per level of its search, often hundreds of short ones, so both sides spin briefly (tens of
-// microseconds) before they sleep: a sleeping thread takes far longer than that to wake.
-class WorkPool {
-public:
-  explicit WorkPool(int threads) {
-    for (int t = 1; t < threads; ++t) threads_.emplace_back([this, t] { loop(t); });
-  }
-  ~WorkPool() {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      quit_.store(true);
-    }
-    wake_.notify_all();
-    for (auto& th : threads_) th.join();
-  }
-  WorkPool(const WorkPool&) = delete;
-  WorkPool& operator=(const WorkPool&) = delete;
-
-  void run(std::size_t count, const std::function<void(int, std::size_t)>& fn) {
-    start(count, fn);
-    finish();
-  }
-  /// Starts a batch on the pool's own threads and returns at once; the caller may do other work,
-  /// then must call finish(), which takes part in the batch as worker 0 and waits for its end. `fn`
-  /// must live until then. Small batches wait for finish() and run on the caller alone.
-  void start(std::size_t count, const std::function<void(int, std::size_t)>& fn) {
-    started_ = !threads_.empty() && count >= 8;
-    if (!started_) {
-      fn_ = &fn;
-      count_ = count;
-      next_.store(0);
-      return;
-    }
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      fn_ = &fn;
-      count_ = count;
-      next_.store(0);
-      busy_.store(static_cast<int>(threads_.size()));
-      generation_.fetch_add(1);
-    }
-    wake_.notify_all();
-  }
-  void finish() {
-    if (fn_ == nullptr) return;
-    work(0);
-    if (started_) {
-      spin([&] { return busy_.load() == 0; });
-      std::unique_lock<std::mutex> lock(mutex_);
-      done_.wait(lock, [&] { return busy_.load() == 0; });
-    }
-    fn_ = nullptr;
-  }
-
-private:
-  // Spins until `ready()` or about 50 microseconds have passed.
-  template <class Ready>
-  static void spin(Ready ready) {
-    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(50);
-    while (!ready()) {
-      for (int k = 0; k < 64 && !ready(); ++k) std::this_thread::yield();
-      if (std::chrono::steady_clock::now() > until) return;
-    }
-  }
-  void work(int worker) {
-    for (std::size_t j; (j = next_.fetch_add(1)) < count_;) (*fn_)(worker, j);
-  }
-  void loop(int worker) {
-    std::uint64_t seen = 0;
-    for (;;) {
-      spin([&] { return quit_.load() || generation_.load() != seen; });
-      {
-        std::unique_lock<std::mutex> lock(mutex_);
-        wake_.wait(lock, [&] { return quit_.load() || generation_.load() != seen; });
-        if (quit_.load()) return;
-        seen = generation_.load();
-      }
-      work(worker);
-      if (busy_.fetch_sub(1) == 1) {
-        std::lock_guard<std::mutex> lock(mutex_);
-        done_.notify_one();
-      }
-    }
-  }
-  std::vector<std::thread> threads_;
-  std::mutex mutex_;
-  std::condition_variable wake_, done_;
-  const std::function<void(int, std::size_t)>* fn_ = nullptr;
-  std::size_t count_ = 0;
-  std::atomic<std::size_t> next_{0};
-  std::atomic<int> busy_{0};
-  std::atomic<std::uint64_t> generation_{0};
-  std::atomic<bool> quit_{false};
-  bool started_ = false;
 };
 
 // The per-thread part of the exploration: workspaces and counters.

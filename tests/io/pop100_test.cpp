@@ -2,17 +2,20 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <string>
 
 #include "empc/explicit/verify.hpp"
 #include "empc/io/mpqp_json.hpp"
+#include "empc/mpqp/enumerate.hpp"
 #include "empc/mpqp/mpqp_solver.hpp"
 
 namespace empc::explicit_ {
 namespace {
 
 // The public POP100 set (../shared/benchmarks/pop100): every problem of fewer than 20 000 regions,
-// verified at 1000 parameters and at every region's centre. (Skipped when the set is not there.)
+// verified at 1000 parameters and at every region's centre, and against an exhaustive enumeration
+// where one finishes within a second. (Skipped when the set is not there.)
 class Pop100 : public ::testing::TestWithParam<int> {};
 
 std::string pop100_file(int k) {
@@ -39,6 +42,24 @@ TEST_P(Pop100, SolvedAndVerified) {
                             << rep.centres.infeasible;
   EXPECT_EQ(rep.centres.infeasible, 0) << path;
   EXPECT_EQ(rep.reference_failures, 0) << path;
+  // Where an exhaustive enumeration finishes within a second, its regions are the solver's, active set
+  // for active set (up to sets within a factor 100 of the full-dimensionality tolerance), and its
+  // regions' centres pass.
+  mpqp::EnumerationSettings es;
+  es.time_limit = 1.0;
+  const mpqp::Enumeration en = mpqp::enumerate_regions(qp, es);
+  if (!en.complete) return;
+  std::map<std::vector<int>, double> solver;
+  for (const auto& r : sol.regions) solver[r.active_set] = r.radius;
+  long missing = 0;
+  for (const auto& r : en.regions) missing += !solver.count(r.active_set) && r.radius > 1e-5;
+  EXPECT_EQ(missing, 0) << path;
+  EXPECT_NEAR(static_cast<double>(en.regions.size()), static_cast<double>(sol.regions.size()), 2.0) << path;
+  VerifySettings at;
+  at.samples = 0;
+  for (const auto& r : en.regions) at.points.push_back(r.center);
+  const auto cen = verify_solution(qp, sol, at);
+  EXPECT_EQ(cen.points.holes + cen.points.wrong, 0) << path;
 }
 
 INSTANTIATE_TEST_SUITE_P(Set, Pop100, ::testing::Range(1, 101));

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "empc/model/lqr.hpp"
 #include "empc/mpqp/mpqp_solver.hpp"
 #include "empc/sim/closed_loop.hpp"
@@ -102,6 +104,52 @@ TEST(ExplicitMpc, WalkAndSequentialSearchGiveTheSameClosedLoop) {
       ASSERT_NEAR(a.u[k](0), b.u[k](0), 1e-9) << spec << " step " << k;
     }
   }
+}
+
+}  // namespace
+}  // namespace empc::sim
+
+namespace empc::sim {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Soft output bounds: the region of interest reaches beyond them (docs/mpc.md), so the explicit law
+// answers where the online MPC uses its slack. From a deflection beyond its (soft) bound the two
+// closed loops are the same, with no failure; with the bounds hard the online MPC is infeasible there.
+TEST(ExplicitMpc, SoftOutputsEqualOnlineMpcBeyondTheBounds) {
+  auto problem = fj(3);
+  problem.soft_outputs = true;
+  const auto cm = mpc::condense(problem);
+  EXPECT_NEAR(cm.qp.theta_ub(1), 2 * 0.61, 1e-12);  // alpha's interval twice as wide
+  EXPECT_NEAR(cm.qp.theta_lb(0), -2 * 0.87, 1e-12);
+  const auto sol = mpqp::solve_mpqp(cm.qp);
+  ASSERT_EQ(sol.status, mpqp::MpqpStatus::solved);
+  ExplicitMpcController xmpc(explicit_::ExplicitController(sol, cm.nu), cm.layout, problem.u_min, problem.u_max);
+  OnlineMpcController mpc(cm, problem.u_min, problem.u_max);
+  SimulationSettings s = loop_settings(problem, 2.0);
+  s.x0 = (Vector(4) << 0.0, 0.7, 0.0, 0.0).finished();  // alpha 0.7 > 0.61
+  const Reference ref = Reference::parse("step:0.5");
+  LinearPlant p1(problem.model), p2(problem.model);
+  IdealSensor s1, s2;
+  const Trace a = simulate(p1, s1, xmpc, ref, 1, s);
+  const Trace b = simulate(p2, s2, mpc, ref, 1, s);
+  ASSERT_EQ(a.steps(), b.steps());
+  for (std::size_t k = 0; k < a.steps(); ++k) {
+    ASSERT_EQ(a.status[k], 0) << "step " << k;
+    ASSERT_EQ(b.status[k], 0) << "step " << k;
+    ASSERT_NEAR(a.u[k](0), b.u[k](0), 1e-7) << "step " << k;
+  }
+  // With the region of interest at the soft bounds themselves, the explicit law has no region there.
+  auto narrow = problem;
+  narrow.x_lb = (Vector(4) << -0.87, -0.61, -kInf, -kInf).finished();
+  narrow.x_ub = -narrow.x_lb;
+  const auto cn = mpc::condense(narrow);
+  ExplicitMpcController nmpc(explicit_::ExplicitController(mpqp::solve_mpqp(cn.qp), cn.nu), cn.layout, narrow.u_min,
+                             narrow.u_max);
+  Vector u;
+  EXPECT_EQ(nmpc.compute(s.x0, Vector::Zero(1), Vector::Constant(1, 0.5), u), ControlStatus::infeasible);
+  EXPECT_EQ(mpc.compute(s.x0, Vector::Zero(1), Vector::Constant(1, 0.5), u), ControlStatus::ok);
 }
 
 }  // namespace
