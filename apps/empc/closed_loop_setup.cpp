@@ -43,6 +43,11 @@ nlohmann::ordered_json metrics_json(const sim::Metrics& m) {
               {"failed", m.failed()}};
 }
 
+std::string metric_text(double value, const std::string& unit) {
+  if (!std::isfinite(value)) return "-";
+  return unit.empty() ? fmt::format("{:.4g}", value) : fmt::format("{:.4g} {}", value, unit);
+}
+
 int closed_loop_status(const sim::Metrics& m, const std::string& controller, bool accept) {
   if (m.controller_failures > 0)
     std::fprintf(stderr,

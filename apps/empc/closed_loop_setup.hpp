@@ -15,6 +15,10 @@ namespace empc::cli {
 /// The closed-loop metrics (non-finite values as null).
 nlohmann::ordered_json metrics_json(const sim::Metrics& m);
 
+/// A metric for the text report: "{:.4g}" and the unit, or "-" when it is undefined (not finite, e.g.
+/// the settling time of a run that never settles).
+std::string metric_text(double value, const std::string& unit = "");
+
 /// Exit status of a closed-loop command whose run failed (a controller failure or a hard-limit
 /// violation) and was not accepted with --accept-failures.
 inline constexpr int kLoopFailed = 1;

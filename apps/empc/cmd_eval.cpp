@@ -19,10 +19,17 @@
 namespace empc::cli {
 namespace {
 
-int run_eval(const std::string& path) {
+int run_eval(const std::string& path, bool list_parameters) {
   const explicit_::SolutionFile file = explicit_::load_solution(path);
   const explicit_::ExplicitController law(file.solution, file.n_output);
   const Index p = law.n_parameter();
+  if (list_parameters) {
+    for (Index j = 0; j < p; ++j)
+      std::cout << (j < static_cast<Index>(file.solution.parameter_names.size()) ? file.solution.parameter_names[j]
+                                                                                 : fmt::format("theta{}", j + 1))
+                << "\n";
+    return 0;
+  }
   std::string line;
   std::vector<double> theta;
   Vector out(law.n_output());
@@ -61,9 +68,18 @@ int run_eval(const std::string& path) {
 
 const Command eval_command(40, [](CLI::App& app, CLI::App*& sub) -> Runner {
   auto path = std::make_shared<std::string>();
+  auto list = std::make_shared<bool>(false);
   sub = app.add_subcommand("eval", "Evaluate a solution on parameter vectors read from stdin");
-  sub->add_option("solution", *path, "Solution file")->required();
-  return [path] { return run_eval(*path); };
+  sub->add_option("solution", *path, "Solution file (.json, as written by solve or design)")->required();
+  sub->add_flag("--parameters", *list, "Print the solution's parameter names, one per line in input order, and exit");
+  sub->footer(
+      "Input (stdin): one parameter vector per line, its values separated by spaces, commas, semicolons or\n"
+      "tabs, in the order of the solution's parameters (--parameters lists them). For an MPC spec the order\n"
+      "is the states, then u_prev (the previous input, when du is limited), then the reference r; e.g. for\n"
+      "the flexible joint: theta alpha dtheta dalpha u_prev r. Blank lines are skipped.\n"
+      "Output (stdout): one line per vector, the law's inputs u0.. separated by commas, or 'infeasible' where\n"
+      "no region holds the vector. A malformed line stops with 'empc: error: <stdin>: line N: ...', exit 2.\n");
+  return [path, list] { return run_eval(*path, *list); };
 });
 
 }  // namespace

@@ -226,8 +226,8 @@ int run_run(const RunOptions& o) {
   const std::string name = regions >= 0 ? fmt::format("explicit ({} regions, {})", regions,
                                                       locate == "walk" ? "neighbour walk" : "sequential search")
                                         : controller->name();
-  fmt::print("{} on the {} plant ({} sensor), reference {}, horizon {}\n", name, plant_kind, sensor_kind,
-             ref.to_string(), spec.mpc.horizon);
+  fmt::print("{} on the {} plant ({} sensor), reference {}{}\n", name, plant_kind, sensor_kind, ref.to_string(),
+             o.controller == "lqr" ? "" : fmt::format(", horizon {}", spec.mpc.horizon));
   fmt::print(
       "  period {} s for {} s: {} of {} periods served, {} deadline misses ({} late wake-ups), {} periods "
       "skipped\n",
@@ -247,12 +247,12 @@ int run_run(const RunOptions& o) {
   fmt::print("  budget used      max compute {:.3g} % of the period, max tick work {:.3g} %\n",
              100 * rep.compute_budget, 100 * rep.work_budget);
   if (has_metrics) {
-    fmt::print(
-        "  closed loop      tracking RMS {:.4g}, violations {} hard (max {:.3g}), {} soft, controller fails {}\n",
-        metrics.tracking_rms, metrics.constraint_violations, metrics.max_violation, metrics.soft_violations,
-        metrics.controller_failures);
-    fmt::print("                   rise {:.4g} s, settling {:.4g} s, overshoot {:.4g} %, max |u| {:.4g}\n",
-               metrics.rise_time, metrics.settling_time, metrics.overshoot_percent, metrics.max_abs_u);
+    fmt::print("  closed loop      tracking RMS {}, violations {} hard (max {:.3g}), {} soft, controller fails {}\n",
+               metric_text(metrics.tracking_rms), metrics.constraint_violations, metrics.max_violation,
+               metrics.soft_violations, metrics.controller_failures);
+    fmt::print("                   rise {}, settling {}, overshoot {}, max |u| {}\n",
+               metric_text(metrics.rise_time, "s"), metric_text(metrics.settling_time, "s"),
+               metric_text(metrics.overshoot_percent, "%"), metric_text(metrics.max_abs_u));
   } else {
     fmt::print("  closed loop      not recorded (more than {} periods; -o keeps the trace)\n", kTraceByDefault);
   }

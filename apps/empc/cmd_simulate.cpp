@@ -63,18 +63,21 @@ int run_simulate(const SimulateOptions& o) {
            {"metrics", metrics_json(metrics)}};
     std::cout << j.dump(2) << "\n";
   } else {
-    fmt::print("{} on the {} plant ({} sensor), reference {}, {} s at dt = {} s\n", controller->name(), plant_kind,
-               sensor_kind, ref.to_string(), spec.simulation.duration, spec.discrete.dt);
-    fmt::print("  rise time        {:.4g} s\n  settling time    {:.4g} s\n  overshoot        {:.4g} %\n",
-               metrics.rise_time, metrics.settling_time, metrics.overshoot_percent);
-    if (spec.flexible_joint) fmt::print("  peak |alpha|     {:.4g} rad\n", metrics.peak_abs_alpha);
-    fmt::print("  max |u|          {:.4g}\n  max |du|         {:.4g}\n", metrics.max_abs_u, metrics.max_abs_du);
+    fmt::print("{} on the {} plant ({} sensor), reference {}, {} s at dt = {} s{}\n", controller->name(), plant_kind,
+               sensor_kind, ref.to_string(), spec.simulation.duration, spec.discrete.dt,
+               o.controller == "lqr" ? "" : fmt::format(", horizon {}", spec.mpc.horizon));
+    fmt::print("  rise time        {}\n  settling time    {}\n  overshoot        {}\n",
+               metric_text(metrics.rise_time, "s"), metric_text(metrics.settling_time, "s"),
+               metric_text(metrics.overshoot_percent, "%"));
+    if (spec.flexible_joint) fmt::print("  peak |alpha|     {}\n", metric_text(metrics.peak_abs_alpha, "rad"));
+    fmt::print("  max |u|          {}\n  max |du|         {}\n", metric_text(metrics.max_abs_u),
+               metric_text(metrics.max_abs_du));
     fmt::print("  violations       {} hard (max {:.3g}), {} soft (max {:.3g})\n", metrics.constraint_violations,
                metrics.max_violation, metrics.soft_violations, metrics.max_soft_violation);
     for (const auto& l : metrics.limits)
       fmt::print("    {:<20} {}{} samples{}\n", l.name, l.soft ? "soft, " : "", l.count,
                  l.count > 0 ? fmt::format(", max excess {:.3g}, first at {:.4g} s", l.max_excess, l.first_time) : "");
-    fmt::print("  tracking RMS     {:.4g}\n  controller fails {}{}\n", metrics.tracking_rms,
+    fmt::print("  tracking RMS     {}\n  controller fails {}{}\n", metric_text(metrics.tracking_rms),
                metrics.controller_failures,
                metrics.controller_failures > 0 ? fmt::format(" (first at {:.4g} s)", metrics.first_failure_time) : "");
   }

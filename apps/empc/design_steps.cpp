@@ -26,11 +26,8 @@ void Context::write(const std::string& name, std::string_view text) {
 }
 
 void Context::write_trace(const std::string& name, const sim::Trace& trace) {
-  // Outputs are prefixed so that the columns stay unique when outputs and states share names.
-  std::vector<std::string> outputs;
-  for (const auto& n : spec.mpc.output_names) outputs.push_back("y_" + n);
   const sim::MetricSettings limits = io::metric_settings(spec);
-  trace.write_csv(path(name), spec.mpc.state_names, outputs, &limits);
+  trace.write_csv(path(name), spec.mpc.state_names, spec.mpc.output_names, &limits);
   files.push_back(name);
 }
 

@@ -58,7 +58,8 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    app.exit(e);
+    // One line, as every other misuse: the option and the reason.
+    std::fprintf(stderr, "empc: error: %s (see --help)\n", e.what());
     return kMisuse;
   }
   try {

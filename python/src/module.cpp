@@ -22,6 +22,19 @@ Matrix stack_rows(const std::vector<Vector>& rows, Index cols) {
   return out;
 }
 
+Matrix matrix_arg(const py::object& value) {
+  if (!py::isinstance<py::bool_>(value) && (py::isinstance<py::float_>(value) || py::isinstance<py::int_>(value)))
+    return Matrix::Constant(1, 1, value.cast<double>());
+  if (py::isinstance<py::array>(value) && py::reinterpret_borrow<py::array>(value).ndim() == 0)
+    return Matrix::Constant(1, 1, value.attr("item")().cast<double>());
+  try {
+    return value.cast<Matrix>();
+  } catch (const py::cast_error&) {
+    throw Error("expected a matrix (a 2-D array of numbers) or a number, got " +
+                py::str(py::type::of(value).attr("__name__")).cast<std::string>());
+  }
+}
+
 void bind_core(py::module_& m) {
   // empc::Error -> empc.Error (a ValueError); empc::InputError -> empc.InputError (an empc.Error)
   // with the attributes file, key and reason. Translators run last-registered first.
@@ -44,18 +57,15 @@ void bind_core(py::module_& m) {
 
 void bind_model(py::module_& m) {
   using namespace empc::model;
-  py::class_<LtiSystem>(m, "LtiSystem", "Continuous-time LTI system dx/dt = A x + B u, y = C x + D u.")
-      .def(py::init([](const Matrix& A, const Matrix& B, const py::object& C, const py::object& D) {
-             const Matrix Cm = C.is_none() ? Matrix(Matrix::Identity(A.rows(), A.cols())) : C.cast<Matrix>();
-             const Matrix Dm = D.is_none() ? Matrix(Matrix::Zero(Cm.rows(), B.cols())) : D.cast<Matrix>();
+  auto lti = py::class_<LtiSystem>(m, "LtiSystem", "Continuous-time LTI system dx/dt = A x + B u, y = C x + D u.")
+      .def(py::init([](const py::object& a, const py::object& b, const py::object& C, const py::object& D) {
+             const Matrix A = matrix_arg(a), B = matrix_arg(b);
+             const Matrix Cm = C.is_none() ? Matrix(Matrix::Identity(A.rows(), A.cols())) : matrix_arg(C);
+             const Matrix Dm = D.is_none() ? Matrix(Matrix::Zero(Cm.rows(), B.cols())) : matrix_arg(D);
              return LtiSystem(A, B, Cm, Dm);
            }),
            py::arg("A"), py::arg("B"), py::arg("C") = py::none(), py::arg("D") = py::none(),
            "C defaults to the identity (all states measured), D to zero.")
-      .def_readwrite("A", &LtiSystem::A)
-      .def_readwrite("B", &LtiSystem::B)
-      .def_readwrite("C", &LtiSystem::C)
-      .def_readwrite("D", &LtiSystem::D)
       .def_property_readonly("nx", &LtiSystem::nx)
       .def_property_readonly("nu", &LtiSystem::nu)
       .def_property_readonly("ny", &LtiSystem::ny)
@@ -65,17 +75,14 @@ void bind_model(py::module_& m) {
                " ny=" + std::to_string(s.ny()) + ">";
       });
 
-  py::class_<DiscreteLti>(m, "DiscreteLti", "Discrete-time LTI system x+ = A x + B u, y = C x + D u, period dt.")
-      .def(py::init([](const Matrix& A, const Matrix& B, const py::object& C, const py::object& D, double dt) {
-             const Matrix Cm = C.is_none() ? Matrix(Matrix::Identity(A.rows(), A.cols())) : C.cast<Matrix>();
-             const Matrix Dm = D.is_none() ? Matrix(Matrix::Zero(Cm.rows(), B.cols())) : D.cast<Matrix>();
+  auto dlti = py::class_<DiscreteLti>(m, "DiscreteLti", "Discrete-time LTI system x+ = A x + B u, y = C x + D u, period dt.")
+      .def(py::init([](const py::object& a, const py::object& b, const py::object& C, const py::object& D, double dt) {
+             const Matrix A = matrix_arg(a), B = matrix_arg(b);
+             const Matrix Cm = C.is_none() ? Matrix(Matrix::Identity(A.rows(), A.cols())) : matrix_arg(C);
+             const Matrix Dm = D.is_none() ? Matrix(Matrix::Zero(Cm.rows(), B.cols())) : matrix_arg(D);
              return DiscreteLti(A, B, Cm, Dm, dt);
            }),
            py::arg("A"), py::arg("B"), py::arg("C") = py::none(), py::arg("D") = py::none(), py::arg("dt"))
-      .def_readwrite("A", &DiscreteLti::A)
-      .def_readwrite("B", &DiscreteLti::B)
-      .def_readwrite("C", &DiscreteLti::C)
-      .def_readwrite("D", &DiscreteLti::D)
       .def_readwrite("dt", &DiscreteLti::dt)
       .def_property_readonly("nx", &DiscreteLti::nx)
       .def_property_readonly("nu", &DiscreteLti::nu)
@@ -85,6 +92,13 @@ void bind_model(py::module_& m) {
         return "<empc.DiscreteLti nx=" + std::to_string(s.nx()) + " nu=" + std::to_string(s.nu()) +
                " ny=" + std::to_string(s.ny()) + " dt=" + std::to_string(s.dt) + ">";
       });
+
+  for (const auto& [name, member] : {std::pair{"A", &LtiSystem::A}, std::pair{"B", &LtiSystem::B},
+                                     std::pair{"C", &LtiSystem::C}, std::pair{"D", &LtiSystem::D}})
+    def_matrix<LtiSystem>(lti, name, member);
+  for (const auto& [name, member] : {std::pair{"A", &DiscreteLti::A}, std::pair{"B", &DiscreteLti::B},
+                                     std::pair{"C", &DiscreteLti::C}, std::pair{"D", &DiscreteLti::D}})
+    def_matrix<DiscreteLti>(dlti, name, member);
 
   m.def("discretize_zoh", &discretize_zoh, py::arg("sys"), py::arg("dt"),
         "Zero-order-hold discretisation: exp([A B; 0 0] dt) = [Ad Bd; 0 I].");
@@ -131,9 +145,20 @@ void bind_model(py::module_& m) {
       .def_readonly("P", &LqrGain::P)
       .def_readonly("closed_loop_eigenvalues", &LqrGain::closed_loop_eigenvalues)
       .def_readonly("residual", &LqrGain::residual);
-  m.def("solve_dare", &solve_dare, py::arg("A"), py::arg("B"), py::arg("Q"), py::arg("R"),
-        "Stabilising solution P of the discrete algebraic Riccati equation.");
-  m.def("dlqr", &dlqr, py::arg("A"), py::arg("B"), py::arg("Q"), py::arg("R"), "Discrete LQR gain.");
+  // Scalars are 1 x 1 matrices (matrix_arg), e.g. R = 1.0 for a single input.
+  m.def(
+      "solve_dare",
+      [](const py::object& A, const py::object& B, const py::object& Q, const py::object& R) {
+        return solve_dare(matrix_arg(A), matrix_arg(B), matrix_arg(Q), matrix_arg(R));
+      },
+      py::arg("A"), py::arg("B"), py::arg("Q"), py::arg("R"),
+      "Stabilising solution P of the discrete algebraic Riccati equation.");
+  m.def(
+      "dlqr",
+      [](const py::object& A, const py::object& B, const py::object& Q, const py::object& R) {
+        return dlqr(matrix_arg(A), matrix_arg(B), matrix_arg(Q), matrix_arg(R));
+      },
+      py::arg("A"), py::arg("B"), py::arg("Q"), py::arg("R"), "Discrete LQR gain.");
   m.def("is_stabilisable", &is_stabilisable, py::arg("A"), py::arg("B"), py::arg("tol") = 1e-9);
 }
 

@@ -31,13 +31,10 @@ void bind_mpc(py::module_& m) {
                " p=" + std::to_string(q.p()) + ">";
       });
 
-  py::class_<MpcProblem>(m, "MpcProblem", "The MPC specification (see include/empc/mpc/mpc_problem.hpp).")
+  auto problem = py::class_<MpcProblem>(m, "MpcProblem", "The MPC specification (see include/empc/mpc/mpc_problem.hpp).")
       .def(py::init<>())
       .def_readwrite("model", &MpcProblem::model)
       .def_readwrite("horizon", &MpcProblem::horizon)
-      .def_readwrite("Q", &MpcProblem::Q)
-      .def_readwrite("R", &MpcProblem::R)
-      .def_readwrite("P", &MpcProblem::P)
       .def_readwrite("tracked_outputs", &MpcProblem::tracked_outputs)
       .def_readwrite("u_min", &MpcProblem::u_min)
       .def_readwrite("u_max", &MpcProblem::u_max)
@@ -65,6 +62,10 @@ void bind_mpc(py::module_& m) {
       .def_property_readonly("nu", &MpcProblem::nu)
       .def_property_readonly("ny", &MpcProblem::ny)
       .def("validate", &MpcProblem::validate);
+  // Weights assigned from scalars too: mp.R = 0.1 for a single input.
+  def_matrix<MpcProblem>(problem, "Q", &MpcProblem::Q);
+  def_matrix<MpcProblem>(problem, "R", &MpcProblem::R);
+  def_matrix<MpcProblem>(problem, "P", &MpcProblem::P);
 
   py::class_<ParameterLayout>(m, "ParameterLayout", "Where x, u_prev and r live in theta (offset -1: absent).")
       .def(py::init<>())

@@ -111,3 +111,25 @@ def test_lqr_trace_matches_a_numpy_rollout(fj_spec_path):
     np.testing.assert_allclose(tr.t, np.arange(tr.steps + 1) * 0.02, atol=1e-12)
     assert tr.x.shape == (51, 4) and tr.y.shape == (51, 2) and tr.u.shape == (50, 1) and tr.r.shape == (51,)
     np.testing.assert_allclose(tr.y, tr.x[:, :2])
+
+
+def test_scalar_weights_and_models_are_one_by_one_matrices():
+    # as python-control: R = 1.0 for a single input, the same gain as [[1.0]]
+    d = empc.discretize_zoh(empc.flexible_joint_paper_eq7(), 0.02)
+    Q = np.diag([1.0, 1.0, 0.0, 0.0])
+    K_scalar = empc.dlqr(d.A, d.B, Q, 1.0).K
+    K_matrix = empc.dlqr(d.A, d.B, Q, np.array([[1.0]])).K
+    np.testing.assert_allclose(K_scalar, K_matrix, rtol=0, atol=0)
+    np.testing.assert_allclose(empc.solve_dare(d.A, d.B, Q, 2), empc.solve_dare(d.A, d.B, Q, [[2.0]]))
+    # a scalar plant x+ = 0.9 x + u: P solves P = 0.81 P - 0.81 P^2 / (1 + P) + 1 (Q = R = 1)
+    P = empc.solve_dare(0.9, 1.0, 1.0, 1.0)[0, 0]
+    assert abs(P - (0.81 * P - 0.81 * P * P / (1 + P) + 1)) < 1e-12
+    s = empc.DiscreteLti(0.9, 1, None, None, 0.1)
+    assert s.A.shape == (1, 1) and s.C.shape == (1, 1)
+    mp = empc.flexible_joint_benchmark(4)
+    mp.R = 0.5
+    assert mp.R.shape == (1, 1) and mp.R[0, 0] == 0.5
+    mp.Q[0, 0] = 7.0  # still a view into the problem
+    assert mp.Q[0, 0] == 7.0
+    with pytest.raises(empc.Error, match="a matrix"):
+        empc.dlqr(d.A, d.B, Q, "one")

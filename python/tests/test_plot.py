@@ -119,3 +119,65 @@ def test_partition_time_response_and_counts_write_pngs(tmp_path, fj3, fj_spec_pa
         plot.region_counts({})
     with pytest.raises(ValueError):
         plot.slice_polygons(sol, dims=(1, 1))
+
+
+def test_time_response_draws_the_chosen_signals_with_units(tmp_path, fj_spec_path):
+    spec = empc.load_spec(fj_spec_path)
+    tr = empc.simulate(spec, "mpc")
+    fig = plot.time_response(tr, signals=["theta", "x:dtheta", "u"], path=tmp_path / "signals.png")
+    assert [ax.get_ylabel() for ax in fig.axes] == ["theta [rad]", "dtheta [rad/s]", "u [V]"]
+    assert fig.axes[-1].get_xlabel() == "t [s]"
+    # the state's samples, not the output's
+    np.testing.assert_array_equal(fig.axes[1].lines[0].get_ydata(), tr.x[:, 2])
+    assert_png(tmp_path / "signals.png")
+    fig = plot.time_response(tr, signals=["alpha"], units={"alpha": "deg"})
+    assert fig.axes[0].get_ylabel() == "alpha [deg]"
+    with pytest.raises(ValueError, match="no signal 'omega'.*dtheta"):
+        plot.time_response(tr, signals=["omega"])
+
+
+def test_partition_law_and_cost_slices_over_named_parameters(tmp_path, fj3):
+    cm, sol = fj3
+    fixed = {"dtheta": 0.0, "dalpha": 0.0, "u_prev": 0.0, "r": 0.3}
+    fig = plot.partition(sol, x="theta", y="alpha", fixed=fixed, units={"theta": "rad"},
+                         path=tmp_path / "part.png")
+    assert fig.axes[0].get_xlabel() == "theta [rad]"
+    by_index = plot.slice_polygons(sol, (0, 1), {2: 0.0, 3: 0.0, 4: 0.0, 5: 0.3})
+    assert len(fig.axes[0].collections[0].get_paths()) == len(by_index)
+    assert_png(tmp_path / "part.png")
+
+    # the law's map: every grid value is the controller's answer there (NaN outside)
+    box = ((-1.0, 1.0), (-1.0, 1.0))
+    fig = plot.law(sol, x="theta", y="r", fixed={"alpha": 0.01}, box=box, resolution=30, path=tmp_path / "law.png")
+    mesh = fig.axes[0].collections[0]
+    values = np.ma.filled(mesh.get_array(), np.nan).ravel()
+    ctl = empc.ExplicitController(sol, 1)
+    assert 100 < np.isfinite(values).sum() < 900  # feasible and infeasible parts of the box
+    xs, ys = np.linspace(-1.0, 1.0, 30), np.linspace(-1.0, 1.0, 30)
+    theta = np.zeros(6)
+    theta[1] = 0.01
+    for k in (0, 77, 450, 899):
+        theta[0], theta[5] = xs[k % 30], ys[k // 30]
+        status, u = ctl.evaluate(theta)
+        if status == "found":
+            assert abs(values[k] - u[0]) < 1e-12
+        else:
+            assert np.isnan(values[k])
+    assert_png(tmp_path / "law.png")
+
+    # the cost surface against the online QP's optimum at one point
+    fig = plot.cost(sol, cm, x="theta", y="alpha", fixed={"r": 0.2}, resolution=3, surface=True,
+                    box=((-0.1, 0.1), (-0.01, 0.01)), path=tmp_path / "cost.png")
+    assert fig.axes[0].name == "3d"
+    assert_png(tmp_path / "cost.png")
+    qp = cm.qp
+    theta = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.2])  # the grid's centre point
+    res = empc.solve_qp(qp.H, qp.f + qp.F @ theta, qp.A, qp.b + qp.B @ theta)
+    z = res.z
+    expected = 0.5 * z @ qp.H @ z + (qp.f + qp.F @ theta) @ z
+    zs = fig.axes[0].collections[0]._vec[2]  # surface vertices' z values
+    assert np.min(np.abs(zs - expected)) < 1e-8 * max(1.0, abs(expected))
+    with pytest.raises(ValueError, match="not a parameter"):
+        plot.partition(sol, x="omega", y="alpha")
+    with pytest.raises(ValueError, match="both x and y"):
+        plot.law(sol, x="theta")

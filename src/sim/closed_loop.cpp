@@ -219,7 +219,7 @@ void Trace::write_csv(const std::string& path, const std::vector<std::string>& s
   };
   for (const auto& n : xs) column("", n);
   for (const auto& n : xs) column("xhat_", n);
-  for (const auto& n : ys) column("", n);
+  for (const auto& n : ys) column(output_names.empty() ? "" : "y_", n);
   for (Index i = 0; i < nu; ++i) column("u", std::to_string(i));
   out += ",r,status";
   Limited lim;

@@ -227,7 +227,7 @@ TEST(TraceCsv, WritesHeaderRowsAndEmptyFinalInput) {
   const Trace tr = simulate(plant, sensor, controller, Reference::parse("step:1"), 2, s);
   const std::string dir = ::testing::TempDir();
   const std::string path = dir + "/empc_sim_trace.csv";
-  tr.write_csv(path, {"theta", "alpha"}, {"y_theta"});
+  tr.write_csv(path, {"theta", "alpha"}, {"theta"});  // outputs get the prefix y_
   const std::vector<std::string> lines = lines_of(read_file(path));
   ASSERT_EQ(lines.size(), 4u);
   EXPECT_EQ(lines[0], "t,theta,alpha,xhat_theta,xhat_alpha,y_theta,u0,u1,r,status");

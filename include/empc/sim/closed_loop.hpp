@@ -37,8 +37,9 @@ struct Trace {
   std::vector<double> compute_ns;  ///< controller compute time per step
 
   std::size_t steps() const { return u.size(); }
-  /// Writes t, x_*, xhat_*, y_*, u_*, r, status as CSV (atomically). Names default to x0.., y0..;
-  /// the estimate's columns are named xhat_<state name>, the inputs u0... The last row (t_K) leaves
+  /// Writes t, <state names>, xhat_<state names>, y_<output names>, u0.., r, status as CSV
+  /// (atomically), the columns of RealtimeReport::write_csv. Names default to x0.. and y0.. (then
+  /// without the prefix y_). The last row (t_K) leaves
   /// the u and status columns empty. With `limits`, three more columns: the row's largest excess over
   /// a hard and over a soft limit (0: none) and the names of the limits it exceeds, ';'-separated (as
   /// compute_metrics counts them).
