@@ -122,9 +122,12 @@ void step_explicit(Context& ctx) {
     const explicit_::ExplicitController merged = explicit_::merge_regions(law, mset, &rep);
 
     // Timings on random parameters of the region of interest (unbounded coordinates over the regions'
-    // extent). The sequential search's worst case is bounded by its cost (every row of every region):
-    // the time per half-space test is measured on the longest path we can construct, a parameter in
-    // the last region (every other region is scanned and rejected first).
+    // extent), one call per parameter. The sequential search's worst case is bounded by its cost
+    // (every row of every region): the time per half-space test is measured on the costliest paths
+    // found, the parameters with the most half-space tests among the random ones and points of the last
+    // region (a full scan: every other region is rejected first), timed as the medians are: one call
+    // per parameter, each after one of the random parameters (untimed), so that caches and branch
+    // predictors are left as a stream of parameters leaves them.
     Vector lo, hi;
     explicit_::sampling_box(sol, lo, hi);
     const Index p = law.n_parameter();
@@ -153,18 +156,41 @@ void step_explicit(Context& ctx) {
     const auto seq_merged =
         explicit_::time_calls(n, 1, [&](long k) { sink = sink + double(merged.evaluate(at(k), a.data())); });
     const auto cost = law.sequential_cost(), cost_merged = merged.sequential_cost();
-    json last = nullptr;
+    json costliest = nullptr;
     double ns_per_test = 0;
-    if (law.n_regions() > 0) {
-      const Vector c = sol.regions.back().center;
-      const auto st =
-          explicit_::time_calls(200, 5, [&](long) { sink = sink + double(law.evaluate(c.data(), a.data())); });
-      const long tests = sequential_tests(law, c.data());
-      ns_per_test = tests > 0 ? st.median_ns / static_cast<double>(tests) : 0.0;
-      last = timing_json(st);
-      last["region"] = law.locate_sequential(c.data());
-      last["halfspace_tests"] = tests;
-      last["ns_per_halfspace_test"] = ns_per_test;
+    if (law.n_regions() > 0 && n > 0) {
+      const auto& last_region = sol.regions.back();
+      std::normal_distribution<double> gauss;
+      std::vector<std::pair<long, Vector>> pool;  // (tests, parameter)
+      for (const auto& th : samples) pool.emplace_back(sequential_tests(law, th.data()), th);
+      for (long k = 0; k < std::min<long>(n, 256); ++k) {
+        Vector d(p);
+        for (Index j = 0; j < p; ++j) d(j) = gauss(rng);
+        Vector th = last_region.center + (0.5 * last_region.radius / std::max(d.norm(), 1e-300)) * d;
+        pool.emplace_back(sequential_tests(law, th.data()), std::move(th));
+      }
+      const std::size_t keep = std::min<std::size_t>(64, pool.size());
+      std::partial_sort(pool.begin(), pool.begin() + static_cast<std::ptrdiff_t>(keep), pool.end(),
+                        [](const auto& x, const auto& y) { return x.first > y.first; });
+      const long fewest = pool[keep - 1].first, most = pool.front().first;
+      std::vector<double> ns;
+      ns.reserve(static_cast<std::size_t>(n));
+      for (long k = 0; k < n; ++k) {
+        sink = sink + double(law.evaluate(at(k), a.data()));  // an unrelated parameter first, untimed
+        const Vector& th = pool[static_cast<std::size_t>(k) % keep].second;
+        const auto t0 = std::chrono::steady_clock::now();
+        sink = sink + double(law.evaluate(th.data(), a.data()));
+        const auto t1 = std::chrono::steady_clock::now();
+        ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+      }
+      const explicit_::TimingStats st = explicit_::summarize_ns(ns);
+      // the fewest tests among them: an upper estimate of the time per test
+      ns_per_test = fewest > 0 ? st.median_ns / static_cast<double>(fewest) : 0.0;
+      costliest = timing_json(st);
+      costliest["parameters"] = keep;
+      costliest["halfspace_tests_min"] = fewest;
+      costliest["halfspace_tests_max"] = most;
+      costliest["ns_per_halfspace_test"] = ns_per_test;
     }
     const double bound_ns = ns_per_test * static_cast<double>(cost.max_halfspace_tests);
     const double bound_merged_ns = ns_per_test * static_cast<double>(cost_merged.max_halfspace_tests);
@@ -195,13 +221,15 @@ void step_explicit(Context& ctx) {
         {"cost", {{"sequential", cost_json(cost)}, {"merged_sequential", cost_json(cost_merged)}}},
         {"timing",
          {{"sequential", timing_json(seq)},
-          {"sequential_last_region", last},
+          {"sequential_costliest", costliest},
           {"merged_sequential", timing_json(seq_merged)}}},
         {"samples", {{"total", n}, {"inside", inside}, {"merged_mismatches", mismatches}}}};
     row["real_time"] = {
         {"dt", dt},
         {"sequential_median_ns", seq.median_ns},
-        {"sequential_last_region_ns", last.is_null() ? json(nullptr) : last["median_ns"]},
+        {"sequential_p99_ns", seq.p99_ns},
+        {"sequential_costliest_ns", costliest.is_null() ? json(nullptr) : costliest["median_ns"]},
+        {"sequential_costliest_p99_ns", costliest.is_null() ? json(nullptr) : costliest["p99_ns"]},
         {"sequential_worst_case_ns", bound_ns},
         {"merged_sequential_worst_case_ns", bound_merged_ns},
         {"sequential_fits_in_dt", bound_ns * 1e-9 < dt},
@@ -326,7 +354,24 @@ void step_closed_loop(Context& ctx) {
       je["N"] = L.horizon;
       runs.push_back(je);
     }
-    cases.push_back({{"name", c.name}, {"reference", c.reference}, {"duration", c.duration}, {"runs", runs}});
+    json cs{{"name", c.name}, {"reference", c.reference}, {"duration", c.duration}, {"runs", runs}};
+    // What the plant and the sensor change: the last law on its own model (linear plant, ideal sensor),
+    // and the largest difference of the tracked output from it.
+    if ((plant != "linear" || sensor != "ideal") && !ctx.laws.empty()) {
+      const ExplicitLaw& L = ctx.laws.back();
+      auto ex = io::with_failure_policy(L.spec, io::make_explicit_mpc(L.file));
+      const Run ideal = run_loop(L.spec, s, *ex, c.reference, c.duration, "linear", "ideal", true);
+      const std::string file = fmt::format("closed_loop_{}_N{}_model.csv", c.name, L.horizon);
+      ctx.write_trace(file, ideal.trace);
+      json jm = loop_json(s, ideal, step, out);
+      jm["trace"] = file;
+      jm["N"] = L.horizon;
+      jm["plant"] = "linear";
+      jm["sensor"] = "ideal";
+      jm["label"] = fmt::format("explicit MPC, N = {}, linear plant, ideal sensor", L.horizon);
+      cs["model_run"] = jm;
+    }
+    cases.push_back(cs);
   }
 
   // The tuning of step 5 whose DLQR violates a limit shows what the constraints do: its explicit law

@@ -13,6 +13,7 @@ import math
 import os
 import sys
 import tempfile
+import textwrap
 import traceback
 
 try:
@@ -26,6 +27,8 @@ except ImportError as e:  # the caller (empc design) reports it and carries on w
 
 DPI = 110
 UNIT = ""  # of the angles: " [rad]" for the flexible joint
+U_UNIT = ""  # of the input: " [V]" (the motor voltage) for the flexible joint
+RATE_UNIT = ""  # of the angular rates: " [rad/s]" for the flexible joint
 
 
 # ---- input ---------------------------------------------------------------------------------------
@@ -63,8 +66,10 @@ class Design:
         self.dir = folder
         with open(os.path.join(folder, "summary.json"), encoding="utf-8") as f:
             self.s = json.load(f)
-        global UNIT
-        UNIT = " [rad]" if self.s["model"].get("flexible_joint") else ""
+        global UNIT, U_UNIT, RATE_UNIT
+        fj = bool(self.s["model"].get("flexible_joint"))
+        UNIT, U_UNIT, RATE_UNIT = (" [rad]", " [V]", " [rad/s]") if fj else ("", "", "")
+        self.flexible_joint = fj
         self.columns = self.s["trace_columns"]
         self._cache = {}
 
@@ -127,20 +132,37 @@ def new_figure(rows, cols=1, figsize=(8.0, 7.0), sharex=True):
     return fig, axes
 
 
+def wrap(title, width=105):
+    """A figure title broken into lines of at most `width` characters."""
+    return "\n".join(textwrap.fill(line, width) for line in title.split("\n"))
+
+
 def finish(fig, axes, title):
     for ax in np.ravel(axes):
         ax.grid(True, alpha=0.3)
-    fig.suptitle(title, fontsize="medium")
+    fig.suptitle(wrap(title), fontsize="medium")
     fig.tight_layout()
 
 
-def response_axes(d, traces, labels, title, styles=None, show_limits=True, show_du=False):
-    """Tracked output with the reference, the second output (alpha), the input (and its rate)."""
+def response_axes(d, traces, labels, title, styles=None, show_limits=True, show_du=False, differences=None):
+    """Tracked output with the reference, the second output (alpha), the input (and its rate).
+
+    ``differences``: curves (t, values, label, style) drawn in a panel of their own under the tracked
+    output, for runs whose curves coincide at the scale of the output. The legend sits above the
+    panels, off the data."""
     s = d.s
     first = traces[0]
-    rows = 2 + (first.second is not None) + show_du
-    fig, axes = new_figure(rows, 1, figsize=(8.0, 2.2 * rows + 0.6))
+    rows = 2 + (first.second is not None) + show_du + bool(differences)
+    fig, axes = new_figure(rows, 1, figsize=(8.0, 2.2 * rows + 0.6 + 0.17 * (len(traces) + 1)))
     ax = [a[0] for a in axes]
+    ax_diff = None
+    if differences:
+        ax_diff = ax.pop(1)
+        for t, v, label, st in differences:
+            ax_diff.plot(t, v, label=label, **st)
+        ax_diff.axhline(0.0, color="0.6", linewidth=0.7)
+        ax_diff.set_ylabel(f"difference{UNIT}")
+        ax_diff.legend(loc="upper right", fontsize="x-small", framealpha=0.85)
     for k, (tr, label) in enumerate(zip(traces, labels)):
         st = dict(styles[k]) if styles else {}
         ax[0].plot(tr.t, tr.tracked, label=label, **st)
@@ -157,20 +179,23 @@ def response_axes(d, traces, labels, title, styles=None, show_limits=True, show_
     if first.second is not None:
         ax[i].set_ylabel(f"{first.second_name}{UNIT}")
         i += 1
-    ax[i].set_ylabel("u")
+    ax[i].set_ylabel(f"u{U_UNIT}")
     if show_du:
-        ax[i + 1].set_ylabel("du = u_k - u_k-1")
+        ax[i + 1].set_ylabel(f"du = u_k - u_(k-1){U_UNIT}")
     ax[-1].set_xlabel("t [s]")
+    if ax_diff is not None:
+        ax.insert(1, ax_diff)
+        i += 1
     if show_limits:
         t_out = s["trace_columns"]["tracked_output"]
         limit_lines(ax[0], *limits(s, "y", t_out))
         if first.second is not None:
             a = s["trace_columns"].get("alpha_output", 1)
-            limit_lines(ax[1], *limits(s, "y", a if a is not None and a >= 0 else 1))
+            limit_lines(ax[1 + (ax_diff is not None)], *limits(s, "y", a if a is not None and a >= 0 else 1))
         limit_lines(ax[i], *limits(s, "u", 0))
         if show_du:
             limit_lines(ax[i + 1], *limits(s, "du", 0))
-    ax[0].legend(loc="best", fontsize="small")
+    ax[0].legend(loc="lower left", bbox_to_anchor=(0.0, 1.08), ncol=1, fontsize="x-small", frameon=False)
     finish(fig, axes, title)
     return fig, ax
 
@@ -218,23 +243,35 @@ def dlqr_tuning(d):
         traces.append(d.trace(c["trace"]))
         labels.append(f"{c['label']}: overshoot {m['overshoot_percent']:.1f} %, rise {fmt_metric(m['rise_time'], ' s')}")
         styles.append({"linewidth": 2.0 if c["role"] == "spec" else 1.3})
+    note = ""
     if j.get("paper_dt"):
         p = j["paper_dt"]
-        traces.append(d.trace(p["trace"]))
-        labels.append(f"{p['label']}: overshoot {p['metrics']['overshoot_percent']:.1f} %")
-        styles.append({"linestyle": "--", "linewidth": 1.0, "color": "0.35"})
+        fine = d.trace(p["trace"])
+        same = next((d.trace(c["trace"]) for c in j["cases"] if c["role"] == "CtC"), None)
+        gap = ""
+        if same is not None:
+            dv = np.interp(same.t, fine.t, fine.tracked) - same.tracked
+            gap = f", within {np.nanmax(np.abs(dv)):.2g} {UNIT.strip(' []')} of the 20 ms curve".replace("  ", " ")
+        traces.append(fine)
+        pm = p["metrics"]
+        labels.append(f"{p['label']}: overshoot {pm['overshoot_percent']:.1f} %{gap}")
+        styles.append({"linestyle": (0, (2, 2)), "linewidth": 1.6, "color": "k"})
+        if d.flexible_joint:
+            note = (f"\npaper Fig. 3 (Q = C'C, dt = 2 ms): 10 % overshoot, settling 1 s; here "
+                    f"{pm['overshoot_percent']:.2g} %, settling {fmt_metric(pm.get('settling_time'), ' s')}")
     fig, _ = response_axes(d, traces, labels, f"Step 2: DLQR tuning, R = 1, {j['reference']} at dt = {j['dt']} s "
-                           "(paper Fig. 3 and 4)", styles)
+                           f"(paper Fig. 3 and 4){note}", styles)
     d.save(fig, "dlqr_tuning.png")
 
 
 def horizon(d):
     h = d.s["horizon"]
-    fig = Figure(figsize=(11.0, 4.8))
+    fig = Figure(figsize=(11.0, 5.6))
     gs = fig.add_gridspec(2, 2, width_ratios=[1.7, 1.0])
     ax_y = fig.add_subplot(gs[0, 0])
     ax_u = fig.add_subplot(gs[1, 0], sharex=ax_y)
-    ax_g = fig.add_subplot(gs[:, 1])
+    ax_g = fig.add_subplot(gs[0, 1])
+    ax_d = fig.add_subplot(gs[1, 1], sharex=ax_g)
     cmap = matplotlib.colormaps["viridis"]
     cases = h["cases"]
     for k, c in enumerate(cases):
@@ -247,23 +284,23 @@ def horizon(d):
     step_u(ax_u, base, color="k", linewidth=1.6, linestyle="--")
     ax_y.plot(base.t, base.r, color="0.5", linewidth=0.8)
     ax_y.set_ylabel(f"{base.tracked_name}{UNIT}")
-    ax_u.set_ylabel("u")
+    ax_u.set_ylabel(f"u{U_UNIT}")
     ax_u.set_xlabel("t [s]")
     ax_y.legend(fontsize="x-small", ncol=2, loc="lower right")
     ns = [c["N"] for c in cases]
-    ax_g.semilogy(ns, [c["gain_distance"] for c in cases], "o-", label="|K_N - K_LQR| / |K_LQR|")
-    ax_g.semilogy(ns, [c["response_distance_max"] for c in cases], "s-", label="max |y_N - y_LQR| (tracked output)")
+    ax_g.plot(ns, [c["gain_distance"] for c in cases], "o-", color="C0")
+    ax_g.set_ylabel("|K_N - K_LQR| / |K_LQR|")
     dare = h["dare_terminal_max_gain_distance"]
-    ax_g.text(0.03, 0.03, f"with P = DARE (Eq. 14) the unconstrained MPC\nis the DLQR for every N: "
-              f"gain distance <= {dare:.1g}", transform=ax_g.transAxes, fontsize="x-small", va="bottom")
-    ax_g.set_xlabel("horizon N")
-    ax_g.set_xticks(ns)
-    ax_g.legend(fontsize="x-small")
-    ax_g.set_title("distance to the DLQR", fontsize="small")
-    for ax in (ax_y, ax_u, ax_g):
+    ax_g.set_title(f"distance to the DLQR (with P = DARE, Eq. 14,\nthe MPC is the DLQR for every N: "
+                   f"gain distance <= {dare:.1g})", fontsize="small")
+    ax_d.plot(ns, [c["response_distance_max"] for c in cases], "s-", color="C1")
+    ax_d.set_ylabel(f"max |{base.tracked_name}_N - {base.tracked_name}_LQR|{UNIT}")
+    ax_d.set_xlabel("horizon N")
+    ax_d.set_xticks(ns)
+    for ax in (ax_y, ax_u, ax_g, ax_d):
         ax.grid(True, alpha=0.3)
-    fig.suptitle(f"Step 3: unconstrained MPC, terminal weight P = Q, N = 1..10, against the DLQR, {h['reference']}, "
-                 f"dt = {h['dt']} s (paper Fig. 5)", fontsize="medium")
+    fig.suptitle(wrap(f"Step 3: unconstrained MPC, terminal weight P = Q, N = 1..10, against the DLQR, {h['reference']}, "
+                      f"dt = {h['dt']} s (paper Fig. 5)", 150), fontsize="medium")
     fig.tight_layout()
     d.save(fig, "horizon.png")
 
@@ -294,9 +331,22 @@ def sampling_time(d):
         ax_y.plot(tr.t, tr.r, color="0.5", linewidth=0.8)
         ax_y.set_title(f"prediction time N dt = {tp:g} s", fontsize="small")
         ax_y.set_ylabel(f"{tr.tracked_name}{UNIT}")
-        ax_u.set_ylabel("u")
+        ax_u.set_ylabel(f"u{U_UNIT}")
         ax_u.set_xlabel("t [s]")
         ax_y.legend(fontsize="x-small", loc="lower right")
+        # The first input of each run is a spike (the whole step error at once); the scale follows the
+        # rest, and the spike's value is written where it leaves the axes.
+        spikes, rest = [], []
+        for c in cases:
+            u = d.trace(c["trace"]).u
+            if len(u) > 2:
+                spikes.append(float(u[0]))
+                rest.append(float(np.nanmax(np.abs(u[2:]))))
+        if rest and max(rest) > 0 and max(abs(v) for v in spikes) > 1.5 * max(rest):
+            top = 1.25 * max(rest)
+            ax_u.set_ylim(-top, top)
+            ax_u.set_title(f"first inputs {', '.join(f'{v:.3g}' for v in spikes)}{U_UNIT}: off scale", loc="right",
+                           fontsize="x-small", color="0.35", pad=2)
     finish(fig, axes, f"Step 4: the same prediction time at two sampling times, unconstrained, P = Q, "
            f"{j['reference']} (paper Fig. 6)")
     d.save(fig, "sampling_time.png")
@@ -334,8 +384,8 @@ def constraints(d):
         a_.plot(tl.t, tl.r, color="k", linestyle="--", linewidth=0.9, label="r")
     ax[0].set_ylabel(f"{tl.tracked_name}{UNIT}")
     ax[1].set_ylabel(f"{tl.second_name}{UNIT}")
-    ax[2].set_ylabel("u")
-    ax[3].set_ylabel("du = u_k - u_k-1")
+    ax[2].set_ylabel(f"u{U_UNIT}")
+    ax[3].set_ylabel(f"du = u_k - u_(k-1){U_UNIT}")
     ax[3].set_xlabel("t [s]")
     limit_lines(ax[0], y_lo, y_hi)
     a_out = s["trace_columns"].get("alpha_output", 1)
@@ -379,8 +429,13 @@ def constraints(d):
                            f"infeasible steps, peak {tl.tracked_name} {peak:.4g}", fontsize="small")
     for a_ in ax + [ax_zoom, ax_sweep]:
         a_.grid(True, alpha=0.3)
-    fig.suptitle(f"Step 5: constraints, {c['label']}, {j['reference']}, linear plant with input saturation "
-                 "(paper Fig. 7); dotted: the spec's limits", fontsize="medium")
+    note = ""
+    if d.flexible_joint and y_hi is not None and r_end > 0 and mm.get("overshoot_percent") is not None:
+        note = (f"\npaper Fig. 7: the MPC without overshoot; here the limit {y_hi:g} {UNIT.strip(' []')} lies "
+                f"{100 * (y_hi - r_end) / r_end:.2g} % above r = {r_end:g}, and the MPC overshoots "
+                f"{mm['overshoot_percent']:.2g} %, within it")
+    fig.suptitle(wrap(f"Step 5: constraints, {c['label']}, {j['reference']}, linear plant with input saturation "
+                      f"(paper Fig. 7); dotted: the spec's limits{note}", 150), fontsize="medium")
     fig.tight_layout()
     d.save(fig, "constraints.png")
 
@@ -403,19 +458,29 @@ def explicit(d):
     ax_r.legend(fontsize="x-small")
     ax_r.set_title("critical regions", fontsize="small")
     dt = cases[0]["real_time"]["dt"] if cases else 0.02
-    series = [("median (random parameters)", [c["real_time"]["sequential_median_ns"] for c in cases]),
-              ("last region (all scanned)", [c["real_time"]["sequential_last_region_ns"] or 0 for c in cases]),
-              ("worst-case bound (every row tested)", [c["real_time"]["sequential_worst_case_ns"] for c in cases])]
-    for k, (label, vals) in enumerate(series):
+    rt = [c["real_time"] for c in cases]
+    series = [("median, random parameters", [r["sequential_median_ns"] for r in rt],
+               [r.get("sequential_p99_ns") for r in rt]),
+              ("the 64 costliest paths found",
+               [r["sequential_costliest_ns"] or 0 for r in rt], [r.get("sequential_costliest_p99_ns") for r in rt]),
+              ("bound: every row of every region tested", [r["sequential_worst_case_ns"] for r in rt],
+               [None for _ in rt])]
+    for k, (label, vals, p99) in enumerate(series):
         bars = ax_t.bar(x + (k - 1) * w, [v * 1e-3 for v in vals], w, label=label)
         ax_t.bar_label(bars, labels=[f"{v * 1e-3:.0f}" for v in vals], fontsize="x-small")
+        for xi, v, hi in zip(x + (k - 1) * w, vals, p99):
+            if hi is not None and hi > v:
+                ax_t.plot([xi, xi], [v * 1e-3, hi * 1e-3], color="k", linewidth=1.0)
     ax_t.axhline(dt * 1e6, color="C3", linestyle="--", label=f"sampling time {dt * 1e3:g} ms")
     ax_t.set_yscale("log")
-    ax_t.set_ylim(1, dt * 1e6 * 4)
+    ax_t.set_ylim(1, dt * 1e6 * 20)
     ax_t.set_xticks(x, [f"N = {c['N']}" for c in cases])
     ax_t.set_ylabel("sequential search per evaluation [us]")
-    ax_t.legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(0.0, 0.9))
-    ax_t.set_title("evaluation time on this machine against dt", fontsize="small")
+    ax_t.legend(fontsize="x-small", loc="upper left")
+    outside = [1.0 - c["samples"]["inside"] / max(1, c["samples"]["total"]) for c in cases]
+    ax_t.set_title("evaluation time on this machine against dt (whiskers: p99, one call per parameter)\n"
+                   f"{', '.join(f'{100 * v:.0f}' for v in outside)} % of the random parameters lie outside the feasible "
+                   "set and scan every region", fontsize="small")
     finish(fig, axes, "Step 6: explicit MPC (paper Section 4: 1283 / 4766 regions, sequential search too slow "
            "for 20 ms)")
     d.save(fig, "explicit.png")
@@ -438,12 +503,42 @@ def closed_loop(d, name, out):
         extra = (f"overshoot {m['overshoot_percent']:.2f} %, rise {fmt_metric(m['rise_time'], ' s')}"
                  if m.get("overshoot_percent") is not None else f"RMS error {m['tracking_rms']:.3g}")
         labels.append(f"{r['label']}: {extra}, {m['constraint_violations']} violations")
-        styles.append({"linestyle": "-" if k == 0 else "--", "linewidth": 2.2 if k == 0 else 1.3})
-    title = {"step": "Fig. 9, step", "ramp": "Fig. 10, ramp", "sine": "Fig. 11, sine",
+        styles.append({"linestyle": "-" if k == 0 else "--", "linewidth": 2.2 if k == 0 else 1.3,
+                       "color": f"C{k}"})
+    # Where the curves coincide at the output's scale, their differences say what differs: each
+    # explicit law against the DLQR, and the plant and sensor against the model the law was made for.
+    differences = []
+    base = traces[0]
+    for k, r in enumerate(case["runs"][1:], start=1):
+        tr = traces[k]
+        n = min(len(tr.t), len(base.t))
+        dv = tr.tracked[:n] - base.tracked[:n]
+        differences.append((tr.t[:n], dv, f"{r['label']} - DLQR (largest {np.nanmax(np.abs(dv)):.2g})",
+                            {"color": f"C{k}", "linewidth": 1.1}))
+    model = case.get("model_run")
+    if model is not None:
+        tm = d.trace(model["trace"])
+        same = next((traces[k] for k, r in enumerate(case["runs"]) if r.get("N") == model["N"]), None)
+        traces.append(tm)
+        labels.append(f"{model['label']} (the model)")
+        styles.append({"linestyle": ":", "linewidth": 1.4, "color": "0.2"})
+        if same is not None:
+            n = min(len(tm.t), len(same.t))
+            dv = same.tracked[:n] - tm.tracked[:n]
+            differences.append((tm.t[:n], dv, f"N = {model['N']}: {cl['plant']} plant, {cl['sensor']} sensor - the "
+                                f"model (largest {np.nanmax(np.abs(dv)):.2g})", {"color": "0.2", "linestyle": ":"}))
+    title = {"step": "paper Fig. 9, step", "ramp": "paper Fig. 10, ramp", "sine": "paper Fig. 11, sine",
              "constrained_step": "a step where the limits matter"}[name]
     weight = f", {case['weight']}" if case.get("weight") else ""
+    note = ""
+    if d.flexible_joint and name == "step":
+        m1 = case["runs"][1]["metrics"] if len(case["runs"]) > 1 else None
+        if m1 and m1.get("overshoot_percent") is not None:
+            note = (f"\npaper: the explicit MPC without overshoot, the DLQR faster; here no limit is reached on "
+                    f"this step, so the explicit MPC gives the DLQR's inputs (overshoot {m1['overshoot_percent']:.2g} %)")
     fig, ax = response_axes(d, traces, labels, f"Step 7: {cl['plant']} plant, {cl['sensor']} sensor, "
-                            f"{case['reference']}{weight} ({title})", styles, show_du=(name == "constrained_step"))
+                            f"{case['reference']}{weight} ({title}){note}", styles,
+                            show_du=(name == "constrained_step"), differences=differences or None)
     if name == "constrained_step":
         y_hi = limits(d.s, "y", d.s["trace_columns"]["tracked_output"])[1]
         if y_hi is not None:

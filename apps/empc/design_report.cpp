@@ -212,16 +212,17 @@ std::string report_markdown(const Context& ctx) {
   r += fmt::format(
       "\nEvaluation by sequential search (the paper's method), {} random parameters of the region of "
       "interest; the worst-case bound is the cost model (every row of every region tested) times the "
-      "time per half-space test measured on the longest path found (a parameter in the last "
-      "region):\n\n",
+      "time per half-space test measured on the costliest paths found (the 64 parameters with the most "
+      "half-space tests among the random ones and points of the last region), timed as the medians are: "
+      "one call per parameter, each after a random parameter:\n\n",
       num(e["timing_samples"]));
-  r += header({"N", "max half-space tests", "max multiply-adds", "median [us]", "last region [us]",
+  r += header({"N", "max half-space tests", "max multiply-adds", "median [us]", "costliest [us]",
                "worst-case bound [us]", "dt [ms]", "dt / bound", "multiply-adds/s needed"});
   for (const auto& c : e["cases"]) {
     const json& rt = c["real_time"];
     r += row({num(c["N"]), num(c["cost"]["sequential"]["max_halfspace_tests"]),
               num(c["cost"]["sequential"]["max_multiply_adds"]), us(rt["sequential_median_ns"]),
-              us(rt["sequential_last_region_ns"]), us(rt["sequential_worst_case_ns"]),
+              us(rt["sequential_costliest_ns"]), us(rt["sequential_worst_case_ns"]),
               fmt::format("{:g}", rt["dt"].get<double>() * 1e3), num(rt["dt_over_worst_case"]),
               num(rt["multiply_adds_per_second_needed"])});
   }

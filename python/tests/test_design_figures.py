@@ -72,3 +72,50 @@ def test_figures_py_reports_a_folder_without_summary(tmp_path, design_dir):
                        text=True, timeout=120)
     assert r.returncode == 1
     assert "summary.json" in r.stderr
+
+
+def drawn_figures(design_dir):
+    """Every figure of figures.py as a matplotlib Figure ({file name: figure}), nothing written."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("design_figures_under_test", design_dir / "figures.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    d = mod.Design(str(design_dir))
+    figs = {}
+    d.save = lambda fig, name: figs.__setitem__(name, fig)
+    for name, draw in mod.FIGURES:
+        draw(d)
+    return figs, d.s
+
+
+def test_figures_show_the_summary_numbers_with_units(design_dir):
+    figs, s = drawn_figures(design_dir)
+    # every time axis in seconds, the angles in rad and the input in V (the flexible joint)
+    for name in ("dlqr_tuning.png", "closed_loop_step.png", "closed_loop_sine.png", "constraints.png"):
+        labels = [ax.get_ylabel() for ax in figs[name].axes]
+        assert "theta [rad]" in labels and "u [V]" in labels, (name, labels)
+        assert any(ax.get_xlabel() == "t [s]" for ax in figs[name].axes), name
+    # the timing bars are the summary's numbers, and the worst case is never below the measured ones
+    ax_t = figs["explicit.png"].axes[1]
+    heights = [round(p.get_height(), 6) for p in ax_t.patches]
+    for c in s["explicit"]["cases"]:
+        rt = c["real_time"]
+        for key in ("sequential_median_ns", "sequential_costliest_ns", "sequential_worst_case_ns"):
+            assert round(rt[key] * 1e-3, 6) in heights, (key, rt[key], heights)
+        assert rt["sequential_worst_case_ns"] >= rt["sequential_costliest_ns"]
+    # the closed-loop figures draw the explicit laws' differences from the DLQR and from the model, with
+    # the largest value in the label equal to the traces'
+    step = next(c for c in s["closed_loop"]["cases"] if c["name"] == "step")
+    ax_diff = figs["closed_loop_step.png"].axes[1]
+    assert ax_diff.get_ylabel() == "difference [rad]"
+    labels = [line.get_label() for line in ax_diff.get_lines() if not line.get_label().startswith("_")]
+    assert any("- DLQR" in x for x in labels) and any("the model" in x for x in labels), labels
+    model_line = next(line for line in ax_diff.get_lines() if "the model" in line.get_label())
+    largest = float(model_line.get_label().split("largest ")[1].rstrip(")"))
+    assert abs(largest - max(abs(model_line.get_ydata()))) <= 0.01 * largest
+    assert step["model_run"]["plant"] == "linear" and step["model_run"]["sensor"] == "ideal"
+    # the paper's numbers beside this run's, from the summary
+    title = figs["dlqr_tuning.png"]._suptitle.get_text()
+    pm = s["dlqr"]["paper_dt"]["metrics"]
+    assert "10 % overshoot, settling 1 s" in title and f"{pm['overshoot_percent']:.2g} %" in title, title

@@ -238,7 +238,8 @@ TEST(Design, FlexibleJointProcedureEndToEnd) {
       EXPECT_GT(c["footprint"]["regions"]["bytes_double"].get<long>(), 0);
       const json& rt = c["real_time"];
       EXPECT_GT(rt["sequential_worst_case_ns"].get<double>(), 0);
-      EXPECT_GE(rt["sequential_worst_case_ns"].get<double>(), 0.5 * rt["sequential_last_region_ns"].get<double>());
+      // The bound is the costliest paths' time per test times the most tests: never below them.
+      EXPECT_GE(rt["sequential_worst_case_ns"].get<double>(), rt["sequential_costliest_ns"].get<double>());
       EXPECT_TRUE(rt["sequential_fits_in_dt"].get<bool>());
       const auto file = explicit_::load_solution((dir / c["solution"].get<std::string>()).string());
       EXPECT_EQ(static_cast<int>(file.solution.regions.size()), c["regions"].get<int>());
