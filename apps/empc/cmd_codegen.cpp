@@ -1,9 +1,11 @@
 // empc codegen: a self-contained C99 controller folder from a solution file.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <unistd.h>
 
@@ -56,9 +58,9 @@ int run_codegen(const CodegenCliOptions& o) {
     }
     law = explicit_::merge_regions(law, ms);
   }
+  const Index merged_regions = law.n_regions();
   // Point symmetry (an odd law): store one half, mirror theta online.
   const std::string halved = apply_symmetry_option(o.symmetry, o.solution, law);
-  const std::string symmetry_note = halved.empty() ? std::string() : " (" + halved + ")";
   bool tree_progress = false;
   explicit_::TreeSettings tree_settings;
   tree_settings.max_path_tests = o.max_path_tests;
@@ -69,16 +71,25 @@ int run_codegen(const CodegenCliOptions& o) {
   };
   if (o.tree == "bst") law.build_tree(tree_settings);
   if (tree_progress && ::isatty(2)) std::fputc('\n', stderr);
+  // One account of the region counts, the same in the banner, the header and this line: the solution's
+  // regions, the law made from them (merged, halved) and what its tables hold.
+  std::vector<std::string> steps;
+  if (o.merge) steps.push_back(fmt::format("merged to {}", merged_regions));
+  if (!halved.empty()) steps.push_back(halved);
+  opt.provenance = steps.empty()
+                       ? std::string()
+                       : fmt::format("made from a solution of {} regions: {}", regions_before, fmt::join(steps, "; "));
   const codegen::GeneratedCode code = codegen::generate_c(law, opt);
   codegen::write_generated(o.output, code);
   const auto& s = code.stats;
   fmt::print(
-      "{}/{}.h, {}.c, CMakeLists.txt, main.c: {} regions{}{}, {} distinct laws, {} hyperplanes, tree depth {} "
-      "({} nodes, {} leaves, at most {} regions per leaf, {} lattice leaves), {} {} / {} index tables: {} bytes\n",
-      o.output, code.prefix, code.prefix, s.n_regions,
-      o.merge ? fmt::format(" (merged from {})", regions_before) : std::string(), symmetry_note, s.n_laws,
-      s.n_hyperplanes, s.tree_depth, s.n_nodes, s.n_leaves, s.max_leaf_regions, s.n_lattice_regions,
-      codegen::to_string(opt.real), "reals", codegen::to_string(opt.index), s.table_bytes);
+      "{}/{}.h, {}.c, CMakeLists.txt, main.c: a law of {} regions{}; in the tables {} regions ({} of the law's, {} "
+      "pseudo-regions for law leaves), {} distinct laws, {} hyperplanes, tree depth {} ({} nodes, {} leaves, at most "
+      "{} regions per leaf, {} lattice leaves), {} {} / {} index tables: {} bytes\n",
+      o.output, code.prefix, code.prefix, s.n_law_regions, opt.provenance.empty() ? "" : " (" + opt.provenance + ")",
+      s.n_regions, s.n_kept_regions, s.n_pseudo_regions, s.n_laws, s.n_hyperplanes, s.tree_depth, s.n_nodes, s.n_leaves,
+      s.max_leaf_regions, s.n_lattice_regions, codegen::to_string(opt.real), "reals", codegen::to_string(opt.index),
+      s.table_bytes);
   return 0;
 }
 

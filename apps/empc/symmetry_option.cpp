@@ -15,8 +15,7 @@ std::string apply_symmetry_option(const std::string& mode, const std::string& pa
   try {
     explicit_::SymmetryReport rep;
     law = explicit_::symmetric_half(law, {}, &rep);  // checks the symmetry itself
-    return fmt::format("the point-symmetric half of {} regions ({} cut by the mirror's plane)", rep.regions_before,
-                       rep.cut_regions);
+    return fmt::format("its point-symmetric half stored, {} regions cut by the mirror's plane", rep.cut_regions);
   } catch (const Error& e) {
     if (mode == "on") throw InputError(path, "--symmetry", e.what());
   }

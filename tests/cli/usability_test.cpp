@@ -83,3 +83,34 @@ TEST(Usability, UndefinedMetricsPrintAsADashAndNullInJson) {
 
 }  // namespace
 }  // namespace empc::cli_test
+
+namespace empc::cli_test {
+namespace {
+
+// The number after `marker` in `text` (-1 when absent).
+long number_after(const std::string& text, const std::string& marker) {
+  const auto at = text.find(marker);
+  return at == std::string::npos ? -1 : std::stol(text.substr(at + marker.size()));
+}
+
+TEST(Usability, CodegenCountsRegionsTheSameWayInItsLineAndItsHeader) {
+  const std::string sol = (scratch_dir() / "usability_codegen.json").string();
+  ASSERT_EQ(run_cli({"solve", bad_file("base.toml"), "-o", sol}).status, 0);
+  const auto dir = scratch_dir() / "usability_codegen";
+  const CliResult r = run_cli({"codegen", sol, "-o", dir.string()});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string header = slurp(dir / "empc_controller.h");
+  const long law = number_after(r.out, "a law of ");
+  ASSERT_GT(law, 0) << r.out;
+  EXPECT_EQ(number_after(header, "a law of "), law) << header.substr(0, 300);
+  const long solution = number_after(r.out, "made from a solution of ");
+  EXPECT_GE(solution, law) << r.out;  // the point-symmetric half (or the whole law)
+  const long tables = number_after(r.out, "in the tables ");
+  EXPECT_EQ(number_after(header, "#define EMPC_CONTROLLER_N_REGIONS "), tables) << header.substr(0, 600);
+  // the parameter vector is `param`; theta is only a name in it (the joint angle for the flexible joint)
+  EXPECT_NE(header.find("/* param = ["), std::string::npos);
+  EXPECT_EQ(header.find("theta["), std::string::npos);
+}
+
+}  // namespace
+}  // namespace empc::cli_test

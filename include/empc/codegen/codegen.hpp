@@ -48,16 +48,23 @@ struct CodegenOptions {
   /// controller's tolerance (1e-9) for double, 1e-5 for float (a few float ulps of the offsets, so
   /// that shared facets leave no gap).
   double tolerance = -1.0;
-  std::string source = "<memory>";                         ///< what the code is generated from, for the banner
+  std::string source = "<memory>";  ///< what the code is generated from, for the banner
+  /// How the law came from its solution, for the banner (e.g. "a solution of 1181 regions, the
+  /// point-symmetric half stored"); empty: the law is the solution's.
+  std::string provenance;
   std::vector<std::string> parameter_names, output_names;  ///< optional, for comments
 };
 
 /// Sizes of the generated tables.
 struct CodegenStats {
-  Index n_parameter = 0, n_output = 0, n_regions = 0;
-  Index n_region_rows = 0;                              ///< half-space references of all regions (sum of their rows)
-  Index n_hyperplanes = 0;                              ///< distinct hyperplanes stored (regions' rows and tree tests)
-  Index n_laws = 0;                                     ///< distinct laws stored
+  Index n_parameter = 0, n_output = 0;
+  Index n_regions = 0;         ///< regions in the tables (<PREFIX>_N_REGIONS): the law's kept and pseudo-regions
+  Index n_law_regions = 0;     ///< regions of the law given to generate_c
+  Index n_kept_regions = 0;    ///< of those, the regions the tables hold (the rest: inside law leaves)
+  Index n_pseudo_regions = 0;  ///< pseudo-regions of law leaves (their boundary checks)
+  Index n_region_rows = 0;     ///< half-space references of all regions (sum of their rows)
+  Index n_hyperplanes = 0;     ///< distinct hyperplanes stored (regions' rows and tree tests)
+  Index n_laws = 0;            ///< distinct laws stored
   Index n_nodes = 0, n_leaves = 0, n_leaf_entries = 0;  ///< leaves: distinct leaf lists stored
   Index tree_depth = 0;                                 ///< hyperplane tests on the longest root-to-leaf path
   Index max_leaf_regions = 0;
