@@ -116,9 +116,14 @@ bool LeastDistance::solve(Index m, double tol) {
       for (Index i = 0; i < m; ++i) {
         const double v = dot_n<P>(&rows[static_cast<std::size_t>(i) * pp], t, p) - h[i];
         if (v > worst) worst = v, q = static_cast<int>(i);
+        if (std::isnan(v)) return give_up();  // NaN data, or a point that overflowed
       }
     }
-    if (q < 0) return true;
+    if (q < 0) {
+      for (int j = 0; j < p; ++j)
+        if (!std::isfinite(t[j])) return give_up();
+      return true;
+    }
     const double* gq = &rows[static_cast<std::size_t>(q) * pp];
     double lam_q = 0.0;
     for (;;) {
@@ -151,6 +156,8 @@ bool LeastDistance::solve(Index m, double tol) {
           if (s < tau1) tau1 = s, drop = a;
         }
       const double viol = dot_n<P>(gq, t, p) - h[q];
+      // Non-finite data or a step that overflowed: no decision (and no step that indexes by it).
+      if (!std::isfinite(viol) || !std::isfinite(zz)) return give_up();
       // |z| below 1e-7 (unit rows): g_q is numerically a combination of the working rows.
       const bool primal = zz > 1e-14;
       if (!primal && drop < 0) return false;  // g_q in the cone of the working rows: empty
@@ -170,6 +177,7 @@ bool LeastDistance::solve(Index m, double tol) {
         break;
       }
       // Partial step: drop the blocking row and try again.
+      if (drop < 0) return give_up();  // (tau2 not comparable: no blocking row to drop)
       for (int a = drop; a + 1 < k; ++a) lam_[a] = lam_[a + 1];
       active_.erase(active_.begin() + drop);
       if (!refactor(k - 1, drop)) return give_up();
