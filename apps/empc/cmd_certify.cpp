@@ -14,6 +14,7 @@
 #include "empc/core/error.hpp"
 #include "empc/explicit/certify.hpp"
 #include "empc/io/spec.hpp"
+#include "empc/mpc/mpc_problem.hpp"
 
 namespace empc::cli {
 namespace {
@@ -42,7 +43,10 @@ int run_certify(const CertifyOptions& o) {
   }
   const io::Spec spec = io::load_spec(spec_path, o.sets);
   const explicit_::SolutionFile file = explicit_solution(spec, solution_path);  // (checks it is the spec's law)
-  const explicit_::CertifyReport rep = explicit_::certify(file, spec.discrete);
+  const mpc::CondensedMpc cm = mpc::condense(spec.mpc);
+  explicit_::CertifySettings settings;
+  settings.qp = &cm.qp;  // the domain's boundary rows checked against the QP's feasible set
+  const explicit_::CertifyReport rep = explicit_::certify(file, spec.discrete, settings);
   const auto& names = file.solution.parameter_names;
   if (o.json) {
     json listed = json::array();
@@ -56,6 +60,7 @@ int run_certify(const CertifyOptions& o) {
     json j{{"spec", spec_path},
            {"regions", rep.regions},
            {"certified", rep.certified},
+           {"feasible_set_invariant", rep.feasible_set_invariant},
            {"boundary_rows", rep.boundary_rows},
            {"leaving_regions", rep.leaving},
            {"leaving_region_of_interest_only", rep.leaving_roi_only},
@@ -79,6 +84,11 @@ int run_certify(const CertifyOptions& o) {
         "parameters the next step does leave ({} random parameters in the domain); {} boundary rows, {:.2f} s\n",
         rep.leaving, rep.regions, rep.leaving_roi_only, 100.0 * rep.leaving_share, 100.0 * rep.leaving_parameter_share,
         rep.samples_in_domain, rep.boundary_rows, rep.seconds);
+    if (rep.feasible_set_invariant)
+      fmt::print(
+          "  every one of them leaves only through the region of interest's bounds: from the whole domain the "
+          "next step stays feasible (the MPC is recursively feasible there), but it can leave the box the "
+          "explicit law covers (widen mpc.region, or bound those states in the problem)\n");
     fmt::print("  parameters: [{}]\n", fmt::join(names, ", "));
     for (const auto& l : rep.listed)
       fmt::print("  region {}: leaves {} by {:.3g}, e.g. from [{:.4g}] to [{:.4g}]\n", l.region,

@@ -38,6 +38,8 @@ struct SolveOptions {
 
 int run_solve(const SolveOptions& o) {
   explicit_::SolutionFile file;
+  Index terminal_rows = 0;
+  int terminal_steps = -1;
   mpqp::MpqpSettings settings;
   settings.threads = o.threads;
   bool progress_shown = false;
@@ -63,8 +65,12 @@ int run_solve(const SolveOptions& o) {
     settings.region_limit = o.region_limit >= 0 ? o.region_limit : spec.explicit_solver.region_limit;
     const auto cm = mpc::condense(spec.mpc);
     file = io::solution_file_for(spec, cm, mpqp::solve_mpqp(cm.qp, settings));
+    terminal_rows = cm.terminal_set_rows;
+    terminal_steps = cm.terminal_set_steps;
   }
   if (progress_shown && ::isatty(2)) std::fputc('\n', stderr);
+  const json terminal_set =
+      terminal_rows > 0 ? json{{"rows", terminal_rows}, {"steps", terminal_steps}} : json(nullptr);
   const auto& s = file.solution;
   if (!o.output.empty()) explicit_::save_solution(o.output, file);
   const auto& d = s.diagnostics;
@@ -86,6 +92,7 @@ int run_solve(const SolveOptions& o) {
            {"non_finite_laws", d.non_finite_laws},
            {"lps_solved", d.lps_solved},
            {"ldps_solved", d.ldps_solved},
+           {"terminal_set", terminal_set},
            {"output", o.output}};
     std::cout << j.dump(2) << "\n";
   } else {
@@ -96,6 +103,9 @@ int run_solve(const SolveOptions& o) {
         "equivalent bases {}, LPs {}, LDPs {}\n",
         d.active_sets_tried, d.active_sets_accepted, d.lower_dimensional, d.licq_violations, d.weakly_active,
         d.equivalent_bases, d.lps_solved, d.ldps_solved);
+    if (terminal_rows > 0)
+      fmt::print("  terminal set: the LQR's admissible set, {} rows (determined after {} steps)\n", terminal_rows,
+                 terminal_steps);
     if (!o.output.empty()) fmt::print("  written to {}\n", o.output);
   }
   if (s.status == mpqp::MpqpStatus::no_feasible_parameter)

@@ -241,7 +241,9 @@ void step_explicit(Context& ctx) {
                                                     static_cast<double>(law.n_regions()))}};
     // Recursive feasibility on the nominal model (empc certify).
     if (mpqp::complete(sol.status)) {
-      const explicit_::CertifyReport cert = explicit_::certify(L.file, L.spec.discrete);
+      explicit_::CertifySettings cs;
+      cs.qp = &cm.qp;  // the domain's boundary rows checked against the QP's feasible set
+      const explicit_::CertifyReport cert = explicit_::certify(L.file, L.spec.discrete, cs);
       json witness = nullptr;
       if (!cert.listed.empty())
         witness = {

@@ -59,6 +59,52 @@ CertifyReport certify(const SolutionFile& file, const model::DiscreteLti& model,
   const ExplicitController law(sol, sol.n);
   const BoxIndex index(sol, law);
 
+  // The QP's feasible set within the region of interest, lifted: [A -B] (z, theta) <= b, the box and
+  // theta_A theta <= theta_b; a row g'theta <= c supports the domain when max g'theta over it <= c.
+  Matrix lifted;
+  Vector lifted_rhs;
+  if (settings.qp != nullptr) {
+    const mpc::ParametricQp& q = *settings.qp;
+    require(q.p() == p, fmt::format("certify: the QP has {} parameters, the solution {}", q.p(), p));
+    const Index n = q.n();
+    std::vector<Eigen::RowVectorXd> rows;
+    std::vector<double> rhs;
+    for (Index i = 0; i < q.m(); ++i) {
+      Eigen::RowVectorXd a(n + p);
+      a << q.A.row(i), -q.B.row(i);
+      rows.push_back(a);
+      rhs.push_back(q.b(i));
+    }
+    for (Index j = 0; j < p; ++j)
+      for (double sgn : {1.0, -1.0}) {
+        const double bound = sgn > 0 ? q.theta_ub(j) : -q.theta_lb(j);
+        if (!std::isfinite(bound)) continue;
+        Eigen::RowVectorXd a = Eigen::RowVectorXd::Zero(n + p);
+        a(n + j) = sgn;
+        rows.push_back(a);
+        rhs.push_back(bound);
+      }
+    for (Index i = 0; i < q.theta_A.rows(); ++i) {
+      Eigen::RowVectorXd a = Eigen::RowVectorXd::Zero(n + p);
+      a.tail(p) = q.theta_A.row(i);
+      rows.push_back(a);
+      rhs.push_back(q.theta_b(i));
+    }
+    lifted.resize(static_cast<Index>(rows.size()), n + p);
+    lifted_rhs.resize(static_cast<Index>(rows.size()));
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      lifted.row(static_cast<Index>(i)) = rows[i];
+      lifted_rhs(static_cast<Index>(i)) = rhs[i];
+    }
+  }
+  auto supports = [&](const Eigen::RowVectorXd& row, double rhs) {
+    Vector c = Vector::Zero(lifted.cols());
+    c.tail(p) = -row.transpose();
+    ++rep.lps;
+    const qp::LpResult lp = qp::solve_lp(c, lifted, lifted_rhs);
+    return lp.status == qp::LpStatus::optimal && -lp.objective <= rhs + 1e-9 * (1.0 + std::abs(rhs));
+  };
+
   // The domain's boundary: region rows with no region just beyond an interior point of their facet.
   std::vector<Eigen::RowVectorXd> G;
   std::vector<double> g;
@@ -71,18 +117,30 @@ CertifyReport certify(const SolutionFile& file, const model::DiscreteLti& model,
       for (std::size_t q = 0; q < G.size() && !known; ++q)
         known = (G[q] - row).norm() <= 1e-9 && std::abs(g[q] - rhs) <= 1e-9 * (1.0 + std::abs(rhs));
       if (known) continue;
+      if (settings.qp != nullptr) {
+        if (supports(row, rhs)) {
+          G.push_back(row);
+          g.push_back(rhs);
+        }
+        continue;
+      }
       Vector x;
       double t = 0;
       ++rep.lps;
       if (!facet_point(reg.E, reg.e, i, x, t)) continue;
+      // The domain is convex: a row is one of its supporting half-spaces only when no region holds a
+      // point beyond it, at any distance. Points near the facet are tried first, then farther ones
+      // (a facet of a few 1e-8, which a step of half its radius barely leaves, may still lie inside).
       const double scale = std::max(1.0, x.lpNorm<Eigen::Infinity>());
       bool inside = false;
-      for (double d : {1e-8, 1e-6, 1e-4}) {
-        const double delta = std::min(0.5 * t, d * scale);
-        if (index.locate(x + delta * row.transpose()) >= 0) {
-          inside = true;
-          break;
+      for (double d : {1e-8, 1e-6, 1e-4, 1e-3, 1e-2}) {
+        for (const double delta : {std::min(0.5 * t, d * scale), d * scale}) {
+          if (index.locate(x + delta * row.transpose()) >= 0) {
+            inside = true;
+            break;
+          }
         }
+        if (inside) break;
       }
       if (inside) continue;
       G.push_back(row);
@@ -165,6 +223,7 @@ CertifyReport certify(const SolutionFile& file, const model::DiscreteLti& model,
   }
   rep.leaving = static_cast<long>(leaving.size());
   rep.certified = leaving.empty();
+  rep.feasible_set_invariant = rep.leaving == rep.leaving_roi_only;
   std::sort(leaving.begin(), leaving.end(), [](const auto& a, const auto& b) {
     return a.region_of_interest != b.region_of_interest ? !a.region_of_interest : a.excess > b.excess;
   });

@@ -357,10 +357,27 @@ Spec parse_spec(std::string_view text, const std::string& path, const std::vecto
 
   // ---- mpc -----------------------------------------------------------------------------------
   if (!top.has("mpc")) top.fail("mpc", "missing (the [mpc] table is required)");
-  const TableReader ct(
-      top.table("mpc"), "mpc", path,
-      {"horizon", "Q", "R", "terminal", "track", "u_min", "u_max", "du_min", "du_max", "x_min", "x_max", "y_min",
-       "y_max", "soft", "soft_quadratic_weight", "soft_linear_weight", "move_blocks", "region", "on_failure"});
+  const TableReader ct(top.table("mpc"), "mpc", path,
+                       {"horizon",
+                        "Q",
+                        "R",
+                        "terminal",
+                        "track",
+                        "u_min",
+                        "u_max",
+                        "du_min",
+                        "du_max",
+                        "x_min",
+                        "x_max",
+                        "y_min",
+                        "y_max",
+                        "soft",
+                        "soft_quadratic_weight",
+                        "soft_linear_weight",
+                        "move_blocks",
+                        "region",
+                        "on_failure",
+                        "terminal_set"});
   auto& m = spec.mpc;
   m.model = spec.discrete;
   if (!ct.has("horizon")) ct.fail("horizon", "missing (the prediction horizon N is required)");
@@ -384,6 +401,7 @@ Spec parse_spec(std::string_view text, const std::string& path, const std::vecto
     if (!symmetric(m.P)) ct.fail("terminal", "must be symmetric");
     if (min_eigenvalue(m.P) < -1e-10 * std::max(1.0, m.P.norm())) ct.fail("terminal", "must be positive semidefinite");
   }
+  if (ct.has("terminal_set")) m.terminal_set = ct.string("terminal_set", "none", {"none", "lqr"});
   if (m.P.size() == 0 && !model::is_stabilisable(m.model.A, m.model.B))
     ct.fail("terminal", "the DARE needs a stabilisable (A, B), and this model is not stabilisable; give a matrix");
 

@@ -8,6 +8,7 @@
 #include "empc/core/error.hpp"
 #include "empc/model/lqr.hpp"
 #include "empc/mpc/mpc_problem.hpp"
+#include "empc/mpc/terminal_set.hpp"
 
 namespace empc::mpc {
 
@@ -233,6 +234,21 @@ CondensedMpc condense(const MpcProblem& problem) {
       W.middleCols(lay.x_offset, nx) = sys.C * Phi.middleRows(i * nx, nx);
       add_bounds(rows, G, W, problem.y_min, problem.y_max, soft_y, slack);
     }
+  }
+  // The terminal set: Hx (x_N - Mx r) + Hr r + Hu u_{N-1} <= h, with x_N = Phi_N x_0 + GT_N v and
+  // u_{N-1} the last block's input.
+  if (problem.terminal_set == "lqr") {
+    const TerminalSet ts = lqr_terminal_set(problem, out.Mx, out.Mu);
+    const Index last = (N - 1) * nx;
+    Matrix G = Matrix::Zero(ts.rows(), n);
+    Matrix W = Matrix::Zero(ts.rows(), p);
+    G.leftCols(nv) = ts.Hx * GT.middleRows(last, nx);
+    if (ts.Hu.cols() > 0) G.middleCols((nb - 1) * nu, nu) += ts.Hu;
+    W.middleCols(lay.x_offset, nx) = ts.Hx * Phi.middleRows(last, nx);
+    if (nr > 0) W.middleCols(lay.r_offset, nr) = ts.Hr - ts.Hx * out.Mx;
+    for (Index i = 0; i < ts.rows(); ++i) rows.add(G.row(i), ts.h(i), -W.row(i));
+    out.terminal_set_rows = ts.rows();
+    out.terminal_set_steps = ts.steps;
   }
   // eps >= 0.
   if (out.has_slack) {

@@ -58,6 +58,8 @@ std::vector<FingerprintPart> fingerprint(const MpcProblem& p) {
     h.integer(static_cast<long>(p.tracked_outputs.size()));
     for (int i : p.tracked_outputs) h.integer(i);
   });
+  if (p.terminal_set != "none")  // (absent from files of problems without one)
+    part("mpc.terminal_set", [&](Hash& h) { h.bytes(p.terminal_set.data(), p.terminal_set.size()); });
   part("mpc.u_min", [&](Hash& h) { h.vector(p.u_min); });
   part("mpc.u_max", [&](Hash& h) { h.vector(p.u_max); });
   part("mpc.du_min", [&](Hash& h) { h.vector(p.du_min); });
@@ -92,6 +94,11 @@ std::string first_difference(const std::vector<FingerprintPart>& recorded,
         break;
       }
     if (!same) return c.key;
+  }
+  for (const auto& r : recorded) {  // a part the current problem does not have (e.g. a terminal set)
+    bool found = false;
+    for (const auto& c : current) found = found || c.key == r.key;
+    if (!found) return r.key;
   }
   return "";
 }

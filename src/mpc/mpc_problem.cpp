@@ -109,6 +109,8 @@ void MpcProblem::validate() const {
   check_names(state_names, n_x, "state_names");
   check_names(input_names, n_u, "input_names");
   check_names(output_names, n_y, "output_names");
+  if (terminal_set != "none" && terminal_set != "lqr")
+    throw Error(fmt::format("mpc.terminal_set: expected \"none\" or \"lqr\", got \"{}\"", terminal_set));
 }
 
 void tracking_target(const model::DiscreteLti& sys, const std::vector<int>& tracked, Matrix& Mx, Matrix& Mu) {

@@ -5,7 +5,8 @@
 //   theta+ = (A x + B u0, u0, r),
 // affine on R. The domain D (the union of the regions: the feasible set within the region of
 // interest) is convex; its H-representation is the set of region rows with no region beyond them
-// (a point just past an interior point of the facet lies in no region), deduplicated. The law is
+// (with the QP given: rows that support the QP's feasible set, by LP; else: a point just past an
+// interior point of the facet lies in no region), deduplicated. The law is
 // certified when, for every region and every such row, the LP  max_{theta in R} g'theta+  stays
 // within the row; otherwise the report lists the regions from which the next step can leave, with a
 // witness parameter and its successor, and the share of the domain they cover (estimated on random
@@ -15,6 +16,7 @@
 
 #include "empc/explicit/solution_file.hpp"
 #include "empc/model/lti.hpp"
+#include "empc/mpc/parametric_qp.hpp"
 
 namespace empc::explicit_ {
 
@@ -23,6 +25,12 @@ struct CertifySettings {
   long samples = 20000;     ///< random parameters of the region of interest for the share of the domain
   unsigned seed = 1;
   std::size_t max_listed = 20;  ///< regions listed in the report (all are counted)
+  /// The law's QP (optional). With it, a region row with no region beyond it is taken as a boundary
+  /// row of the domain only when the LP  max g'theta  over the QP's feasible set within the region of
+  /// interest stays within the row (a supporting half-space), instead of when no region holds points
+  /// just past its facet: a facet a few 1e-8 wide near the domain's edge can pass that test without
+  /// bounding the domain, and then every successor across it counts as leaving.
+  const mpc::ParametricQp* qp = nullptr;
 };
 
 struct LeavingRegion {
@@ -36,6 +44,10 @@ struct LeavingRegion {
 
 struct CertifyReport {
   bool certified = false;
+  /// No region's next step leaves through a feasible-set row (those that leave cross only the region
+  /// of interest's bounds): the MPC is recursively feasible there, the explicit law's domain is not
+  /// invariant (widen the region of interest, or bound the states it leaves in the problem).
+  bool feasible_set_invariant = false;
   long regions = 0;
   long boundary_rows = 0;  ///< the domain's H-representation
   long lps = 0;

@@ -8,7 +8,8 @@
 // reference r (held over the horizon), or the origin when nothing is tracked.
 // Constraints: u_min <= u_i <= u_max (i = 0..N-1); du_min <= u_i - u_{i-1} <= du_max (i = 0..N-1,
 // u_{-1} = u_prev, a parameter); x_min <= x_i <= x_max and y_min <= y_i <= y_max (i = 1..N), each
-// hard, or soft: relaxed by the single slack eps >= 0 shared by all soft rows.
+// hard, or soft: relaxed by the single slack eps >= 0 shared by all soft rows. With terminal_set
+// "lqr", also x_N in the LQR's maximal output-admissible set (rows on x_N, u_{N-1} and r).
 // Move blocking: the horizon splits into blocks of given lengths over which the input is constant.
 //
 // Parameters theta = [x (nx), u_prev (nu, only when du bounds exist), r (tracked outputs)].
@@ -37,6 +38,9 @@ struct MpcProblem {
   double soft_quadratic_weight = 1e4;              ///< rho_2 > 0
   double soft_linear_weight = 1e3;                 ///< rho_1 >= 0
   std::vector<int> move_blocks;                    ///< block lengths summing to horizon; empty: all ones
+  /// "none", or "lqr": x_N in the maximal output-admissible set of the LQR loop (terminal_set.hpp),
+  /// which makes the MPC recursively feasible on the nominal model.
+  std::string terminal_set = "none";
   /// Region of interest of the parameters. Empty vectors take defaults: states from x_min/x_max and
   /// the state rows of y_min/y_max where an output is a single state (else unbounded), u_prev from
   /// u_min/u_max, r from the bounds of the tracked outputs.
@@ -61,11 +65,13 @@ struct ParameterLayout {
 struct CondensedMpc {
   ParametricQp qp;
   ParameterLayout layout;
-  Index nu = 0;            ///< z.head(nu) is u_0
-  Index n_blocks = 0;      ///< number of input blocks
-  bool has_slack = false;  ///< z(n-1) is eps
-  Matrix Mx, Mu;           ///< x_ref = Mx r, u_ref = Mu r (nx x nr, nu x nr)
-  Matrix P;                ///< terminal weight used
+  Index nu = 0;                 ///< z.head(nu) is u_0
+  Index n_blocks = 0;           ///< number of input blocks
+  bool has_slack = false;       ///< z(n-1) is eps
+  Matrix Mx, Mu;                ///< x_ref = Mx r, u_ref = Mu r (nx x nr, nu x nr)
+  Matrix P;                     ///< terminal weight used
+  Index terminal_set_rows = 0;  ///< rows of the terminal set on x_N (0: none)
+  int terminal_set_steps = -1;  ///< t* of the terminal set (-1: none)
   /// theta from its parts (sizes checked for the parts that are parameters; a part that is no
   /// parameter, e.g. u_prev without rate bounds, is ignored and may be empty).
   Vector parameter(const Vector& x, const Vector& u_prev, const Vector& r) const;
