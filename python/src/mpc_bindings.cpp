@@ -49,6 +49,8 @@ void bind_mpc(py::module_& m) {
       .def_readwrite("soft_quadratic_weight", &MpcProblem::soft_quadratic_weight)
       .def_readwrite("soft_linear_weight", &MpcProblem::soft_linear_weight)
       .def_readwrite("move_blocks", &MpcProblem::move_blocks)
+      .def_readwrite("terminal_set", &MpcProblem::terminal_set,
+                     "\"none\" or \"lqr\" (x_N in the LQR's maximal output-admissible set)")
       .def_readwrite("x_lb", &MpcProblem::x_lb)
       .def_readwrite("x_ub", &MpcProblem::x_ub)
       .def_readwrite("u_prev_lb", &MpcProblem::u_prev_lb)
@@ -86,6 +88,8 @@ void bind_mpc(py::module_& m) {
       .def_readonly("Mx", &CondensedMpc::Mx)
       .def_readonly("Mu", &CondensedMpc::Mu)
       .def_readonly("P", &CondensedMpc::P)
+      .def_readonly("terminal_set_rows", &CondensedMpc::terminal_set_rows)
+      .def_readonly("terminal_set_steps", &CondensedMpc::terminal_set_steps)
       .def("parameter", &CondensedMpc::parameter, py::arg("x"), py::arg("u_prev") = Vector{}, py::arg("r") = Vector{},
            "theta from its parts (parts that are no parameter may be empty).");
 

@@ -72,3 +72,38 @@ def test_mpc_problem_fields_roundtrip():
     p.move_blocks = [1, 2]
     with pytest.raises(empc.Error, match="move_blocks|block"):
         empc.condense(p)
+
+
+def test_terminal_set_keeps_the_two_mass_spring_feasible(source_dir):
+    # The LQR's admissible set as terminal constraint: its rows are reported, and from a state where the
+    # MPC without it runs into infeasibility, the MPC with it (when it starts feasible) never does.
+    rng = np.random.default_rng(5)
+    spec = empc.load_spec(str(source_dir / "examples" / "two_mass.toml"))
+    results = {}
+    for kind in ("none", "lqr"):
+        spec.mpc.terminal_set = kind
+        cm = empc.condense(spec.mpc)
+        assert (cm.terminal_set_rows > 0) == (kind == "lqr")
+        q = cm.qp
+        A, B = spec.mpc.model.A, spec.mpc.model.B
+        started = lost = 0
+        for _ in range(400):
+            x2 = rng.uniform(-0.5, 0.5)
+            x = np.array([x2 + 0.25 * rng.uniform(-1, 1), x2, 0.5 * rng.uniform(-1, 1), 0.55 * rng.uniform(-1, 1)])
+            u = np.array([2.0 * rng.uniform(-1, 1)])
+            r = np.array([1.5 * rng.uniform(-1, 1)])
+            for k in range(60):
+                th = np.concatenate([x, u, r])
+                res = empc.solve_qp(q.H, q.f + q.F @ th, q.A, q.b + q.B @ th)
+                if not res.optimal:
+                    lost += k > 0
+                    break
+                started += k == 0
+                u = res.z[:1]
+                x = A @ x + B @ u
+        results[kind] = (started, lost)
+    assert results["none"][1] > 0
+    assert results["lqr"][0] > 20 and results["lqr"][1] == 0
+    with pytest.raises(empc.Error, match="terminal_set"):
+        spec.mpc.terminal_set = "box"
+        empc.condense(spec.mpc)

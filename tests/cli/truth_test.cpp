@@ -103,5 +103,30 @@ TEST(Truth, CertifyLocatesWhereFeasibilityIsLost) {
   EXPECT_NE(r.out.find("NOT certified"), std::string::npos) << r.out;
 }
 
+TEST(Truth, TheLqrTerminalSetMakesTheTwoMassSpringRecursivelyFeasible) {
+  // N = 2 without a terminal set: the next step can leave the feasible set; with mpc.terminal_set =
+  // "lqr" it never does (it can still leave the region of interest's box, through unbounded states).
+  CliResult r = run_cli({"certify", kTwoMass, "--set", "mpc.horizon=2", "--json"});
+  ASSERT_EQ(r.status, 1) << r.err;
+  nlohmann::json j = parse_json(r);
+  EXPECT_FALSE(j["feasible_set_invariant"].get<bool>());
+  EXPECT_GT(j["leaving_regions"].get<long>(), j["leaving_region_of_interest_only"].get<long>());
+  r = run_cli({"certify", kTwoMass, "--set", "mpc.horizon=2", "--set", "mpc.terminal_set=\"lqr\"", "--json"});
+  j = parse_json(r);
+  EXPECT_TRUE(j["feasible_set_invariant"].get<bool>()) << r.out.substr(0, 2000);
+  EXPECT_EQ(j["leaving_regions"], j["leaving_region_of_interest_only"]);
+  r = run_cli({"certify", kTwoMass, "--set", "mpc.horizon=2", "--set", "mpc.terminal_set=\"lqr\""});
+  EXPECT_NE(r.out.find("only through the region of interest's bounds"), std::string::npos) << r.out;
+  // the set's size is reported
+  r = run_cli({"solve", kTwoMass, "--set", "mpc.horizon=2", "--set", "mpc.terminal_set=\"lqr\"", "--json"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  j = parse_json(r);
+  EXPECT_GT(j["terminal_set"]["rows"].get<long>(), 8);
+  EXPECT_GT(j["terminal_set"]["steps"].get<int>(), 1);
+  r = run_cli({"solve", kTwoMass, "--set", "mpc.terminal_set=\"box\""});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("mpc.terminal_set"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace empc::cli_test
