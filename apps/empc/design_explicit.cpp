@@ -253,10 +253,14 @@ void step_explicit(Context& ctx) {
             {"successor",
              std::vector<double>(cert.listed.front().successor.data(),
                                  cert.listed.front().successor.data() + cert.listed.front().successor.size())}};
-      row["certificate"] = {
-          {"certified", cert.certified},         {"leaving_regions", cert.leaving},
-          {"leaving_share", cert.leaving_share}, {"leaving_parameter_share", cert.leaving_parameter_share},
-          {"boundary_rows", cert.boundary_rows}, {"witness", witness}};
+      row["certificate"] = {{"certified", cert.certified},
+                            {"leaving_regions", cert.leaving},
+                            {"leaving_share", cert.leaving_share},
+                            {"leaving_parameter_share", cert.leaving_parameter_share},
+                            {"boundary_rows", cert.boundary_rows},
+                            {"witness", witness},
+                            {"feasible_set_invariant", cert.feasible_set_invariant},
+                            {"terminal_set", L.spec.mpc.terminal_set}};
     } else {
       row["certificate"] = nullptr;
     }

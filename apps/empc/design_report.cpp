@@ -267,12 +267,27 @@ std::string report_markdown(const Context& ctx) {
                 fmt::format("{:.1f} %", 100.0 * ct["leaving_share"].get<double>()),
                 fmt::format("{:.1f} %", 100.0 * ct["leaving_parameter_share"].get<double>())});
     }
-    r += smallest >= 0 ? fmt::format("\nThe smallest horizon studied whose law is certified: N = {}.\n", smallest)
-                       : std::string(
-                             "\nNone of the horizons studied is certified: near the feasible set's boundary "
-                             "the next step can leave it (without a terminal constraint the MPC is not "
-                             "recursively feasible there); the tables of step 7 show whether the closed "
-                             "loops reach those states.\n");
+    bool invariant = false, with_set = false;
+    for (const auto& c : e["cases"])
+      if (!c["certificate"].is_null()) {
+        invariant = invariant || c["certificate"].value("feasible_set_invariant", false);
+        with_set = with_set || c["certificate"].value("terminal_set", std::string("none")) != "none";
+      }
+    if (smallest >= 0)
+      r += fmt::format("\nThe smallest horizon studied whose law is certified: N = {}.\n", smallest);
+    else if (invariant)
+      r += "\nNone of the horizons studied is certified, but from some of them the next step leaves only the "
+           "region of interest's box: the MPC is recursively feasible there, and a wider `mpc.region` would let "
+           "the explicit law cover its successors.\n";
+    else if (with_set)
+      r += "\nNone of the horizons studied is certified, although the MPC has the LQR's terminal set, which "
+           "on the nominal model keeps the next step feasible: check the solution (`empc verify`).\n";
+    else
+      r += "\nNone of the horizons studied is certified: near the feasible set's boundary the next step can "
+           "leave it (without a terminal constraint the MPC is not recursively feasible there); the tables of "
+           "step 7 show whether the closed loops reach those states. `mpc.terminal_set = \"lqr\"` adds the "
+           "LQR's admissible set as terminal constraint, which makes the MPC recursively feasible at the price "
+           "of a smaller feasible set (`docs/mpc.md`).\n";
   }
   r += figure("explicit.png", "explicit MPC");
 

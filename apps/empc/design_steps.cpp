@@ -69,6 +69,7 @@ io::Spec unconstrained(const io::Spec& spec, int horizon, const Matrix& P) {
        {&m.u_min, &m.u_max, &m.du_min, &m.du_max, &m.x_min, &m.x_max, &m.y_min, &m.y_max, &m.u_prev_lb, &m.u_prev_ub})
     v->resize(0);
   m.soft_states = m.soft_outputs = false;
+  m.terminal_set = "none";  // (no bound for it to keep)
   return s;
 }
 
