@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "empc/core/error.hpp"
+#include "mpc/matrix_checks.hpp"
 #include "empc/model/lqr.hpp"
 #include "empc/mpc/mpc_problem.hpp"
 #include "empc/mpc/terminal_set.hpp"
@@ -14,13 +15,9 @@ namespace empc::mpc {
 
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
+using detail::has_finite;
 
-bool has_finite(const Vector& v) {
-  for (Index i = 0; i < v.size(); ++i)
-    if (std::isfinite(v(i))) return true;
-  return false;
-}
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 double entry_or(const Vector& v, Index i, double fallback) { return v.size() == 0 ? fallback : v(i); }
 

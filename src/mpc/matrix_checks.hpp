@@ -1,5 +1,6 @@
 #pragma once
 // Checks on vectors, weight and Hessian matrices shared by the mpc stage (internal).
+#include <cmath>
 #include <string>
 
 #include "empc/core/types.hpp"
@@ -19,5 +20,12 @@ void check_positive_semidefinite(const Matrix& m, const std::string& what);
 void check_positive_definite(const Matrix& m, const std::string& what);
 /// Throws "<what>(i) is NaN" for the first NaN entry of v.
 void check_not_nan(const Vector& v, const std::string& what);
+
+/// Whether v has a finite entry (a bound vector that bounds something).
+inline bool has_finite(const Vector& v) {
+  for (Index i = 0; i < v.size(); ++i)
+    if (std::isfinite(v(i))) return true;
+  return false;
+}
 
 }  // namespace empc::mpc::detail

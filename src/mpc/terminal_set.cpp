@@ -7,17 +7,14 @@
 #include <vector>
 
 #include "empc/core/error.hpp"
+#include "mpc/matrix_checks.hpp"
 #include "empc/model/lqr.hpp"
 #include "empc/qp/lp_solver.hpp"
 
 namespace empc::mpc {
 namespace {
 
-bool has_finite(const Vector& v) {
-  for (Index i = 0; i < v.size(); ++i)
-    if (std::isfinite(v(i))) return true;
-  return false;
-}
+using detail::has_finite;
 
 // Rows a w <= b, grown one at a time.
 struct Rows {
