@@ -117,6 +117,12 @@ TEST(Truth, TheLqrTerminalSetMakesTheTwoMassSpringRecursivelyFeasible) {
   EXPECT_EQ(j["leaving_regions"], j["leaving_region_of_interest_only"]);
   r = run_cli({"certify", kTwoMass, "--set", "mpc.horizon=2", "--set", "mpc.terminal_set=\"lqr\""});
   EXPECT_NE(r.out.find("only through the region of interest's bounds"), std::string::npos) << r.out;
+  // With the mass's velocity v1 (unbounded in the problem) given room in the region of interest, the
+  // terminal set bounds the domain inside the box: certified.
+  r = run_cli({"certify", kTwoMass, "--set", "mpc.horizon=2", "--set", "mpc.terminal_set=\"lqr\"", "--set",
+               "mpc.region.x_min=[-3.0, -3.0, -3.0, -1.0]", "--set", "mpc.region.x_max=[3.0, 3.0, 3.0, 1.0]"});
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_EQ(r.out.rfind("certified: from every one of the", 0), 0u) << r.out;
   // the set's size is reported
   r = run_cli({"solve", kTwoMass, "--set", "mpc.horizon=2", "--set", "mpc.terminal_set=\"lqr\"", "--json"});
   ASSERT_EQ(r.status, 0) << r.err;
