@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "bindings.hpp"
+#include "empc/explicit/certify.hpp"
 #include "empc/explicit/verify.hpp"
 #include "empc/mpc/mpc_problem.hpp"
 #include "empc/mpqp/enumerate.hpp"
@@ -22,6 +23,46 @@ py::dict counts(const explicit_::VerifyCounts& c) {
   d["extra"] = c.extra;
   d["wrong"] = c.wrong;
   d["answered_near_boundary"] = c.answered_near_boundary;
+  return d;
+}
+
+py::dict certify(const explicit_::SolutionFile& file, const model::DiscreteLti& model, const py::object& qp,
+                 long samples, unsigned seed) {
+  explicit_::CertifySettings s;
+  s.samples = samples;
+  s.seed = seed;
+  mpc::ParametricQp q;
+  if (!qp.is_none()) {
+    q = py::hasattr(qp, "qp") ? qp.attr("qp").cast<mpc::ParametricQp>() : qp.cast<mpc::ParametricQp>();
+    s.qp = &q;
+  }
+  explicit_::CertifyReport r;
+  {
+    py::gil_scoped_release release;
+    r = explicit_::certify(file, model, s);
+  }
+  py::dict d;
+  d["certified"] = r.certified;
+  d["feasible_set_invariant"] = r.feasible_set_invariant;
+  d["regions"] = r.regions;
+  d["boundary_rows"] = r.boundary_rows;
+  d["leaving_regions"] = r.leaving;
+  d["leaving_region_of_interest_only"] = r.leaving_roi_only;
+  d["leaving_share"] = r.leaving_share;
+  d["leaving_parameter_share"] = r.leaving_parameter_share;
+  d["samples_in_domain"] = r.samples_in_domain;
+  py::list listed;
+  for (const auto& l : r.listed) {
+    py::dict e;
+    e["region"] = l.region;
+    e["excess"] = l.excess;
+    e["region_of_interest"] = l.region_of_interest;
+    e["witness"] = l.witness;
+    e["successor"] = l.successor;
+    listed.append(e);
+  }
+  d["listed"] = listed;
+  d["seconds"] = r.seconds;
   return d;
 }
 
@@ -101,6 +142,11 @@ void bind_verify(py::module_& m) {
       "centres=True, at every region's Chebyshev centre, and at the given points) by independent online "
       "solves: holes (feasible, no region), extra (infeasible, a region answers), wrong laws. Returns a dict; "
       "'passed' is False on any failure.";
+  m.def("certify", &certify, py::arg("solution"), py::arg("model"), py::arg("problem") = py::none(),
+        py::arg("samples") = 20000, py::arg("seed") = 1,
+        "Recursive feasibility of an MPC law (a SolutionFile) on its nominal model (a DiscreteLti): dict with "
+        "certified, feasible_set_invariant, leaving_regions, leaving_share, listed (witnesses) ... . `problem` "
+        "(the ParametricQp or CondensedMpc) checks the domain's boundary rows against the QP (as empc certify).");
   m.def("verify", &verify, py::arg("problem"), py::arg("solution"), py::arg("samples") = 10000, py::arg("seed") = 1,
         py::arg("centres") = false, py::arg("points") = std::vector<Vector>{}, py::arg("threads") = 0,
         py::arg("tolerance") = 1e-7, py::arg("boundary") = 1e-7, doc);
