@@ -122,6 +122,16 @@ def limits(s, key, index):
     return (lo[index] if index < len(lo) else None, hi[index] if index < len(hi) else None)
 
 
+def param_label(d, name):
+    """A parameter's axis label with its unit (the flexible joint's: angles and r in rad, rates in rad/s,
+    u_prev in V)."""
+    if not d.flexible_joint:
+        return name
+    unit = {"theta": UNIT, "alpha": UNIT, "r": UNIT, "dtheta": RATE_UNIT, "dalpha": RATE_UNIT,
+            "u_prev": U_UNIT}.get(name, "")
+    return f"{name}{unit}"
+
+
 def fmt_metric(x, unit="", digits=3):
     return "-" if x is None else f"{x:.{digits}g}{unit}"
 
@@ -219,8 +229,8 @@ def model_poles(d):
         ax_s.set_title("continuous poles" + (f" ({sub})" if sub else ""), fontsize="small")
     else:
         ax_s.text(0.5, 0.5, "no continuous model", ha="center", transform=ax_s.transAxes)
-    ax_s.set_xlabel("Re s")
-    ax_s.set_ylabel("Im s")
+    ax_s.set_xlabel("Re s [rad/s]")
+    ax_s.set_ylabel("Im s [rad/s]")
     ev = np.array(m["discrete"]["eigenvalues"])
     w = np.linspace(0, 2 * np.pi, 400)
     ax_z.plot(np.cos(w), np.sin(w), color="0.5", linewidth=0.8)
@@ -231,7 +241,8 @@ def model_poles(d):
     ax_z.set_xlabel("Re z")
     ax_z.set_ylabel("Im z")
     ax_z.set_title(f"discrete poles, zero-order hold at dt = {m['discrete']['dt']} s", fontsize="small")
-    finish(fig, axes, "Step 1: the model and its discretisation")
+    finish(fig, axes, "Step 1: the model and its discretisation" +
+           (" (paper Eq. 5-7; the paper has no figure of its poles)" if d.flexible_joint else ""))
     d.save(fig, "model_poles.png")
 
 
@@ -580,8 +591,8 @@ def partition_slice(d):
         x0, x1, y0, y1 = c["box"]
         ax.set_xlim(x0, x1)
         ax.set_ylim(y0, y1)
-        ax.set_xlabel(c["x"])
-        ax.set_ylabel(c["y"])
+        ax.set_xlabel(param_label(d, c["x"]))
+        ax.set_ylabel(param_label(d, c["y"]))
         fixed = ", ".join(f"{k} = {v:g}" for k, v in c["fixed"].items())
         ax.set_title(f"N = {c['N']}: {c['polygons']} of {c['regions']} regions cut the slice, "
                      f"{100 * c['area_fraction']:.1f} % feasible\n({fixed}; white: infeasible)", fontsize="small")
