@@ -8,15 +8,6 @@
 
 namespace empc::sim {
 
-std::string_view to_string(FailurePolicy policy) {
-  switch (policy) {
-    case FailurePolicy::hold: return "hold";
-    case FailurePolicy::lqr: return "lqr";
-    case FailurePolicy::soft: return "soft";
-  }
-  return "unknown";
-}
-
 bool all_finite(const Vector& u) {
   for (Index i = 0; i < u.size(); ++i)
     if (!std::isfinite(u(i))) return false;

@@ -9,7 +9,7 @@
 #include "empc/model/flexible_joint.hpp"
 #include "empc/model/lti.hpp"
 #include "empc/mpc/mpc_problem.hpp"
-#include "empc/sim/backup_controller.hpp"
+#include "empc/sim/failure_policy.hpp"
 
 namespace empc::io {
 

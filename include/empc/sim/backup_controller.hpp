@@ -13,11 +13,9 @@
 #include <string_view>
 
 #include "empc/sim/controller.hpp"
+#include "empc/sim/failure_policy.hpp"
 
 namespace empc::sim {
-
-enum class FailurePolicy : int { hold = 0, lqr = 1, soft = 2 };
-std::string_view to_string(FailurePolicy policy);
 
 class BackupController final : public Controller {
 public:
