@@ -32,7 +32,7 @@ std::vector<double> values(const Vector& v) { return std::vector<double>(v.data(
 int run_certify(const CertifyOptions& o) {
   // A spec (solved now, or with --solution), or a solution file whose source spec is there.
   std::string spec_path = o.input, solution_path = o.solution;
-  if (o.input.size() < 5 || o.input.compare(o.input.size() - 5, 5, ".toml") != 0) {
+  if (!o.input.ends_with(".toml")) {
     if (!o.solution.empty()) throw Error("--solution applies when the input is a spec");
     solution_path = o.input;
     spec_path = explicit_::load_solution(o.input).source;

@@ -26,7 +26,6 @@ namespace {
 
 using json = nlohmann::ordered_json;
 
-// Progress on stderr for long solves: one line, rewritten in place on a terminal.
 struct SolveOptions {
   std::string input, output;
   bool json = false;
@@ -42,6 +41,7 @@ int run_solve(const SolveOptions& o) {
   int terminal_steps = -1;
   mpqp::MpqpSettings settings;
   settings.threads = o.threads;
+  // Progress on stderr for long solves: one line, rewritten in place on a terminal.
   bool progress_shown = false;
   settings.progress = [&](long r, long p, double s) {
     progress_shown = true;
