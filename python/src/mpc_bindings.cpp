@@ -57,6 +57,10 @@ void bind_mpc(py::module_& m) {
       .def_readwrite("u_prev_ub", &MpcProblem::u_prev_ub)
       .def_readwrite("r_lb", &MpcProblem::r_lb)
       .def_readwrite("r_ub", &MpcProblem::r_ub)
+      .def_readwrite("disturbance", &MpcProblem::disturbance,
+                     "\"none\", \"input\" or \"output\": the disturbance model of offset-free tracking")
+      .def_readwrite("d_lb", &MpcProblem::d_lb)
+      .def_readwrite("d_ub", &MpcProblem::d_ub)
       .def_readwrite("state_names", &MpcProblem::state_names)
       .def_readwrite("input_names", &MpcProblem::input_names)
       .def_readwrite("output_names", &MpcProblem::output_names)
@@ -69,7 +73,7 @@ void bind_mpc(py::module_& m) {
   def_matrix<MpcProblem>(problem, "R", &MpcProblem::R);
   def_matrix<MpcProblem>(problem, "P", &MpcProblem::P);
 
-  py::class_<ParameterLayout>(m, "ParameterLayout", "Where x, u_prev and r live in theta (offset -1: absent).")
+  py::class_<ParameterLayout>(m, "ParameterLayout", "Where x, u_prev, r and d live in theta (offset -1: absent).")
       .def(py::init<>())
       .def_readwrite("x_offset", &ParameterLayout::x_offset)
       .def_readwrite("nx", &ParameterLayout::nx)
@@ -77,6 +81,8 @@ void bind_mpc(py::module_& m) {
       .def_readwrite("nu_prev", &ParameterLayout::nu_prev)
       .def_readwrite("r_offset", &ParameterLayout::r_offset)
       .def_readwrite("nr", &ParameterLayout::nr)
+      .def_readwrite("d_offset", &ParameterLayout::d_offset)
+      .def_readwrite("nd", &ParameterLayout::nd)
       .def_property_readonly("size", &ParameterLayout::size);
 
   py::class_<CondensedMpc>(m, "CondensedMpc", "An MPC problem condensed into a parametric QP.")
@@ -88,10 +94,12 @@ void bind_mpc(py::module_& m) {
       .def_readonly("Mx", &CondensedMpc::Mx)
       .def_readonly("Mu", &CondensedMpc::Mu)
       .def_readonly("P", &CondensedMpc::P)
+      .def_readonly("Mxd", &CondensedMpc::Mxd)
+      .def_readonly("Mud", &CondensedMpc::Mud)
       .def_readonly("terminal_set_rows", &CondensedMpc::terminal_set_rows)
       .def_readonly("terminal_set_steps", &CondensedMpc::terminal_set_steps)
       .def("parameter", &CondensedMpc::parameter, py::arg("x"), py::arg("u_prev") = Vector{}, py::arg("r") = Vector{},
-           "theta from its parts (parts that are no parameter may be empty).");
+           py::arg("d") = Vector{}, "theta from its parts (parts that are no parameter may be empty).");
 
   m.def(
       "tracking_target",

@@ -148,11 +148,18 @@ std::string serialize_solution(const SolutionFile& f) {
   j["layout"] = {{"x_offset", f.layout.x_offset},           {"nx", f.layout.nx},
                  {"u_prev_offset", f.layout.u_prev_offset}, {"nu_prev", f.layout.nu_prev},
                  {"r_offset", f.layout.r_offset},           {"nr", f.layout.nr}};
+  if (f.layout.nd > 0) {
+    j["layout"]["d_offset"] = f.layout.d_offset;
+    j["layout"]["nd"] = f.layout.nd;
+  }
   j["u_min"] = to_json(f.u_min);
   j["u_max"] = to_json(f.u_max);
   if (f.du_min.size() > 0) j["du_min"] = to_json(f.du_min);
   if (f.du_max.size() > 0) j["du_max"] = to_json(f.du_max);
   j["dt"] = f.dt;
+  if (!f.observer.empty())
+    j["observer"] = {{"nx", f.observer.nx},        {"nd", f.observer.nd},        {"A", to_json(f.observer.A)},
+                     {"B", to_json(f.observer.B)}, {"C", to_json(f.observer.C)}, {"L", to_json(f.observer.L)}};
   if (!f.problem.empty()) {
     nlohmann::ordered_json pr = nlohmann::ordered_json::object();
     for (const auto& part : f.problem) pr[part.key] = part.hash;
@@ -273,7 +280,7 @@ SolutionFile parse_solution(std::string_view text, const std::string& path) {
   const JsonReader r(j, path, {"kind",        "source",   "name",         "status",          "n",        "m",
                                "p",           "n_output", "output_names", "parameter_names", "theta_lb", "theta_ub",
                                "theta_A",     "theta_b",  "layout",       "u_min",           "u_max",    "dt",
-                               "diagnostics", "regions",  "du_min",       "du_max",          "problem"});
+                               "diagnostics", "regions",  "du_min",       "du_max",          "problem",  "observer"});
   SolutionFile f;
   f.kind = r.string("kind", "");
   if (f.kind != "mpc" && f.kind != "mpqp") r.fail("kind", "must be \"mpc\" or \"mpqp\"");
@@ -297,21 +304,47 @@ SolutionFile parse_solution(std::string_view text, const std::string& path) {
   s.theta_A = r.matrix("theta_A", -1, s.p);
   if (s.theta_A.cols() != s.p) s.theta_A.resize(0, s.p);
   s.theta_b = r.vector("theta_b", s.theta_A.rows(), false);
-  const JsonReader lay(r.at("layout"), path, {"x_offset", "nx", "u_prev_offset", "nu_prev", "r_offset", "nr"},
-                       "layout");
+  const JsonReader lay(r.at("layout"), path,
+                       {"x_offset", "nx", "u_prev_offset", "nu_prev", "r_offset", "nr", "d_offset", "nd"}, "layout");
   f.layout.x_offset = lay.integer("x_offset", 0, s.p);
   f.layout.nx = lay.integer("nx", 0, s.p);
   f.layout.u_prev_offset = lay.integer("u_prev_offset", -1, s.p);
   f.layout.nu_prev = lay.integer("nu_prev", 0, s.p);
   f.layout.r_offset = lay.integer("r_offset", -1, s.p);
   f.layout.nr = lay.integer("nr", 0, s.p);
+  if (lay.has("nd")) {
+    f.layout.nd = lay.integer("nd", 0, s.p);
+    f.layout.d_offset = lay.integer("d_offset", -1, s.p);
+  }
   const auto in_range = [&](Index offset, Index count) { return offset >= 0 && offset + count <= s.p; };
   if (!in_range(f.layout.x_offset, f.layout.nx) ||
       (f.layout.nu_prev > 0 && !in_range(f.layout.u_prev_offset, f.layout.nu_prev)) ||
-      (f.layout.nr > 0 && !in_range(f.layout.r_offset, f.layout.nr)))
+      (f.layout.nr > 0 && !in_range(f.layout.r_offset, f.layout.nr)) ||
+      (f.layout.nd > 0 && !in_range(f.layout.d_offset, f.layout.nd)))
     r.fail("layout", fmt::format("a part lies outside the {} parameters", s.p));
   if (f.kind == "mpc" && f.layout.size() != s.p)
-    r.fail("layout", fmt::format("x, u_prev and r make {} parameters, but p is {}", f.layout.size(), s.p));
+    r.fail("layout", fmt::format("x, u_prev, r and d make {} parameters, but p is {}", f.layout.size(), s.p));
+  if (r.has("observer")) {
+    const JsonReader ob(r.at("observer"), path, {"nx", "nd", "A", "B", "C", "L"}, "observer");
+    auto& o = f.observer;
+    o.nx = ob.integer("nx", 1, s.p);
+    o.nd = ob.integer("nd", 1, s.p);
+    const Index na = o.nx + o.nd;
+    o.A = ob.matrix("A", na, na);
+    o.B = ob.matrix("B", na, f.n_output);
+    o.C = ob.matrix("C", -1, na);
+    o.L = ob.matrix("L", na, o.C.rows());
+    if (o.nx != f.layout.nx || o.nd != f.layout.nd)
+      r.fail("observer", fmt::format("estimates {} states and {} disturbances, the layout has {} and {}", o.nx, o.nd,
+                                     f.layout.nx, f.layout.nd));
+    try {
+      o.validate();
+    } catch (const Error& e) {
+      r.fail("observer", e.what());
+    }
+  } else if (f.kind == "mpc" && f.layout.nd > 0) {
+    r.fail("observer", "missing: the layout has a disturbance, and its estimate needs the observer");
+  }
   f.u_min = r.vector("u_min", -1, true, -std::numeric_limits<double>::infinity());
   f.u_max = r.vector("u_max", -1, true, std::numeric_limits<double>::infinity());
   if (f.u_min.size() != 0 && f.u_min.size() != f.n_output)

@@ -6,15 +6,64 @@
 
 namespace empc::io {
 
+namespace {
+
+// The plant's physical parameters and spring: the spec's, times the mismatch factors.
+void mismatched(const Spec& spec, model::FlexibleJointParameters& p, model::SpringGeometry& g) {
+  const PlantMismatch& x = spec.simulation.mismatch;
+  p = spec.physical;
+  g = spec.spring;
+  p.K_s *= x.K_s;
+  p.J_hub *= x.J_hub;
+  p.J_arm *= x.J_arm;
+  p.B_eq *= x.B_eq;
+  g.K_L *= x.K_s;  // the spring's torque is linear in K_L and F_r together
+  g.F_r *= x.K_s;
+}
+
+}  // namespace
+
 std::unique_ptr<sim::Plant> make_plant(const Spec& spec, const std::string& kind) {
-  if (kind == "linear") return std::make_unique<sim::LinearPlant>(spec.discrete);
-  if (kind == "nonlinear") {
+  const SimulationSpec& sim = spec.simulation;
+  std::unique_ptr<sim::Plant> plant;
+  if (kind == "linear") {
+    if (spec.flexible_joint && !sim.mismatch.physical_none()) {
+      model::FlexibleJointParameters p;
+      model::SpringGeometry g{};
+      mismatched(spec, p, g);
+      plant = std::make_unique<sim::LinearPlant>(model::discretize_zoh(model::flexible_joint(p), spec.discrete.dt));
+    } else {
+      plant = std::make_unique<sim::LinearPlant>(spec.discrete);
+    }
+  } else if (kind == "nonlinear") {
     if (!spec.flexible_joint)
       throw InputError(spec.path, "simulation.plant", "the nonlinear plant is the flexible joint's");
-    return std::make_unique<sim::NonlinearFlexibleJointPlant>(spec.physical, spec.spring,
-                                                              spec.simulation.integration_step);
+    model::FlexibleJointParameters p;
+    model::SpringGeometry g{};
+    mismatched(spec, p, g);
+    try {
+      plant = std::make_unique<sim::NonlinearFlexibleJointPlant>(p, g, sim.integration_step, sim.friction);
+    } catch (const Error& e) {
+      throw InputError(spec.path, "simulation", e.what());
+    }
+  } else {
+    throw InputError(spec.path, "simulation.plant", "'" + kind + "' is not one of linear, nonlinear");
   }
-  throw InputError(spec.path, "simulation.plant", "'" + kind + "' is not one of linear, nonlinear");
+  const bool disturbed = sim.input_disturbance.size() > 0 && sim.input_disturbance.cwiseAbs().maxCoeff() > 0;
+  if (!disturbed && sim.mismatch.gain == 1.0) return plant;
+  const Index nu = plant->nu();
+  return std::make_unique<sim::InputDisturbedPlant>(
+      std::move(plant), disturbed ? sim.input_disturbance : Vector(Vector::Zero(nu)), sim.mismatch.gain);
+}
+
+mpc::AugmentedObserver make_observer(const Spec& spec) {
+  if (spec.mpc.disturbance == "none") return {};
+  try {
+    return mpc::design_observer(spec.discrete, mpc::disturbance_model(spec.discrete, spec.mpc.disturbance),
+                                spec.observer);
+  } catch (const Error& e) {
+    throw InputError(spec.path, "mpc.observer", e.what());
+  }
 }
 
 std::unique_ptr<sim::Sensor> make_sensor(const Spec& spec, const std::string& kind) {
@@ -39,7 +88,9 @@ std::unique_ptr<sim::LqrController> make_lqr(const Spec& spec) {
 }
 
 std::unique_ptr<sim::OnlineMpcController> make_online_mpc(const Spec& spec) {
-  return std::make_unique<sim::OnlineMpcController>(mpc::condense(spec.mpc), spec.mpc.u_min, spec.mpc.u_max);
+  auto c = std::make_unique<sim::OnlineMpcController>(mpc::condense(spec.mpc), spec.mpc.u_min, spec.mpc.u_max);
+  if (spec.mpc.disturbance != "none") c->set_observer(make_observer(spec));
+  return c;
 }
 
 std::unique_ptr<sim::ExplicitMpcController> make_explicit_mpc(const explicit_::SolutionFile& f) {
@@ -47,7 +98,9 @@ std::unique_ptr<sim::ExplicitMpcController> make_explicit_mpc(const explicit_::S
     throw InputError(f.source, "kind",
                      "this solution was made from an mpQP file, not an MPC spec: it has no controller");
   explicit_::ExplicitController law(f.solution, f.n_output);
-  return std::make_unique<sim::ExplicitMpcController>(std::move(law), f.layout, f.u_min, f.u_max);
+  auto c = std::make_unique<sim::ExplicitMpcController>(std::move(law), f.layout, f.u_min, f.u_max);
+  if (f.layout.nd > 0) c->set_observer(f.observer);
+  return c;
 }
 
 std::unique_ptr<sim::Controller> with_failure_policy(const Spec& spec, std::unique_ptr<sim::Controller> primary) {
@@ -60,7 +113,9 @@ std::unique_ptr<sim::Controller> with_failure_policy(const Spec& spec, std::uniq
     mpc::MpcProblem soft = m;
     soft.soft_states = m.x_min.size() > 0 || m.x_max.size() > 0;
     soft.soft_outputs = m.y_min.size() > 0 || m.y_max.size() > 0;
-    backup = std::make_unique<sim::OnlineMpcController>(mpc::condense(soft), m.u_min, m.u_max);
+    auto mpc = std::make_unique<sim::OnlineMpcController>(mpc::condense(soft), m.u_min, m.u_max);
+    if (m.disturbance != "none") mpc->set_observer(make_observer(spec));
+    backup = std::move(mpc);
   }
   return std::make_unique<sim::BackupController>(std::move(primary), std::move(backup), spec.on_failure, m.u_min,
                                                  m.u_max, m.du_min, m.du_max);
@@ -86,6 +141,7 @@ explicit_::SolutionFile solution_file_for(const Spec& spec, const mpc::Condensed
   }
   f.dt = spec.discrete.dt;
   f.problem = mpc::fingerprint(spec.mpc);
+  f.observer = make_observer(spec);
   return f;
 }
 

@@ -377,7 +377,9 @@ Spec parse_spec(std::string_view text, const std::string& path, const std::vecto
                         "move_blocks",
                         "region",
                         "on_failure",
-                        "terminal_set"});
+                        "terminal_set",
+                        "disturbance",
+                        "observer"});
   auto& m = spec.mpc;
   m.model = spec.discrete;
   if (!ct.has("horizon")) ct.fail("horizon", "missing (the prediction horizon N is required)");
@@ -402,6 +404,25 @@ Spec parse_spec(std::string_view text, const std::string& path, const std::vecto
     if (min_eigenvalue(m.P) < -1e-10 * std::max(1.0, m.P.norm())) ct.fail("terminal", "must be positive semidefinite");
   }
   if (ct.has("terminal_set")) m.terminal_set = ct.string("terminal_set", "none", {"none", "lqr"});
+  m.disturbance = ct.string("disturbance", "none", {"none", "input", "output"});
+  {
+    const TableReader ot(ct.table("observer"), "mpc.observer", path,
+                         {"state_noise", "disturbance_noise", "measurement_noise"});
+    if (m.disturbance == "none" && ct.has("observer"))
+      ct.fail("observer", "only used with an offset-free MPC (mpc.disturbance = \"input\" or \"output\")");
+    auto& o = spec.observer;
+    o.state_noise = ot.positive("state_noise", o.state_noise);
+    o.disturbance_noise = ot.positive("disturbance_noise", o.disturbance_noise);
+    o.measurement_noise = ot.positive("measurement_noise", o.measurement_noise);
+    if (m.disturbance != "none") {
+      spec.disturbance_check = mpc::check_disturbance_model(m.model, mpc::disturbance_model(m.model, m.disturbance));
+      if (!spec.disturbance_check.detectable)
+        ct.fail("disturbance",
+                fmt::format("\"{}\": the augmented model is not detectable, so the disturbance cannot be "
+                            "estimated: {}",
+                            m.disturbance, spec.disturbance_check.message));
+    }
+  }
   if (m.P.size() == 0 && !model::is_stabilisable(m.model.A, m.model.B))
     ct.fail("terminal", "the DARE needs a stabilisable (A, B), and this model is not stabilisable; give a matrix");
 
@@ -465,10 +486,16 @@ Spec parse_spec(std::string_view text, const std::string& path, const std::vecto
       ct.fail("move_blocks", fmt::format("block lengths sum to {}, but the horizon is {}", total, m.horizon));
   }
   const TableReader rt(ct.table("region"), "mpc.region", path,
-                       {"x_min", "x_max", "u_prev_min", "u_prev_max", "r_min", "r_max"});
+                       {"x_min", "x_max", "u_prev_min", "u_prev_max", "r_min", "r_max", "d_min", "d_max"});
   bounds(rt, "x_min", "x_max", nx, m.x_lb, m.x_ub);
   bounds(rt, "u_prev_min", "u_prev_max", nu, m.u_prev_lb, m.u_prev_ub);
   bounds(rt, "r_min", "r_max", static_cast<Index>(m.tracked_outputs.size()), m.r_lb, m.r_ub);
+  {
+    const Index nd = mpc::disturbance_model(m.model, m.disturbance).size();
+    if (nd == 0 && (rt.has("d_min") || rt.has("d_max")))
+      rt.fail(rt.has("d_min") ? "d_min" : "d_max", "bounds a disturbance, but mpc.disturbance is \"none\"");
+    if (nd > 0) bounds(rt, "d_min", "d_max", nd, m.d_lb, m.d_ub);
+  }
   m.state_names = state_names;
   m.input_names = input_names;
   m.output_names = output_names;
@@ -484,9 +511,9 @@ Spec parse_spec(std::string_view text, const std::string& path, const std::vecto
   }
 
   // ---- simulation ----------------------------------------------------------------------------
-  const TableReader sm(
-      top.table("simulation"), "simulation", path,
-      {"duration", "reference", "plant", "sensor", "encoder_counts", "observer_bandwidth", "integration_step", "x0"});
+  const TableReader sm(top.table("simulation"), "simulation", path,
+                       {"duration", "reference", "plant", "sensor", "encoder_counts", "observer_bandwidth",
+                        "integration_step", "x0", "input_disturbance", "friction", "mismatch"});
   auto& s = spec.simulation;
   s.duration = sm.positive("duration", s.duration);
   if (s.duration / dt > 1e7) sm.fail("duration", fmt::format("{} s is more than 10^7 steps of {} s", s.duration, dt));
@@ -507,6 +534,31 @@ Spec parse_spec(std::string_view text, const std::string& path, const std::vecto
   s.integration_step = sm.positive("integration_step", s.integration_step);
   if (s.integration_step > 1e-3) sm.fail("integration_step", "must be at most 0.001 s");
   s.x0 = sm.vector("x0", nx, false, false);
+  s.input_disturbance = sm.vector("input_disturbance", nu, true, false);
+  {
+    const TableReader ft(sm.table("friction"), "simulation.friction", path, {"coulomb", "viscous", "velocity"});
+    if (sm.has("friction") && s.plant != "nonlinear")
+      sm.fail("friction", "acts in the nonlinear plant only (simulation.plant = \"nonlinear\")");
+    auto& f = s.friction;
+    f.coulomb = ft.number("coulomb", f.coulomb);
+    if (f.coulomb < 0) ft.fail("coulomb", "must be non-negative");
+    f.viscous = ft.number("viscous", f.viscous);
+    if (f.viscous < 0) ft.fail("viscous", "must be non-negative");
+    f.velocity = ft.positive("velocity", f.velocity);
+    const TableReader mm(sm.table("mismatch"), "simulation.mismatch", path, {"gain", "K_s", "J_hub", "J_arm", "B_eq"});
+    auto& x = s.mismatch;
+    x.gain = mm.number("gain", x.gain);
+    if (!(x.gain != 0.0)) mm.fail("gain", "must be non-zero");
+    for (auto [key, v] : {std::pair<const char*, double*>{"K_s", &x.K_s},
+                          {"J_hub", &x.J_hub},
+                          {"J_arm", &x.J_arm},
+                          {"B_eq", &x.B_eq}}) {
+      if (mm.has(key) && !spec.flexible_joint)
+        mm.fail(key, "scales a flexible-joint parameter: needs model.kind = \"flexible_joint\"");
+      *v = std::string(key) == "B_eq" ? mm.number(key, *v) : mm.positive(key, *v);
+      if (*v < 0) mm.fail(key, "must be non-negative");
+    }
+  }
 
   const TableReader et(top.table("explicit"), "explicit", path, {"time_limit", "region_limit"});
   spec.explicit_solver.time_limit = et.number("time_limit", 0.0);

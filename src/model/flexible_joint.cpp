@@ -186,6 +186,29 @@ double spring_stiffness_eq4(const SpringGeometry& g) {
   return 2.0 * g.R * (t.c1 * g.K_L + t.c2 * g.F_r) / (t.D * t.sqrt_D);
 }
 
+double HubFriction::torque(double dtheta) const { return coulomb * std::tanh(dtheta / velocity) + viscous * dtheta; }
+
+void HubFriction::validate() const {
+  if (!(std::isfinite(coulomb) && coulomb >= 0))
+    throw Error(fmt::format("friction.coulomb: must be non-negative and finite, got {}", coulomb));
+  if (!(std::isfinite(viscous) && viscous >= 0))
+    throw Error(fmt::format("friction.viscous: must be non-negative and finite, got {}", viscous));
+  if (!(std::isfinite(velocity) && velocity > 0))
+    throw Error(fmt::format("friction.velocity: must be positive and finite, got {}", velocity));
+}
+
+Eigen::Vector4d flexible_joint_rhs(const FlexibleJointParameters& p, const SpringGeometry& g,
+                                   const HubFriction& friction, const Eigen::Vector4d& x, double u) {
+  Eigen::Vector4d dx = flexible_joint_rhs(p, g, x, u);
+  if (friction.none()) return dx;
+  // The friction torque enters the hub's equation beside tau; its share of each acceleration is that of
+  // a hub torque.
+  const Eigen::Vector2d acc = accelerations(p, -friction.torque(x(2)), 0.0);
+  dx(2) += acc(0);
+  dx(3) += acc(1);
+  return dx;
+}
+
 Eigen::Vector4d flexible_joint_rhs(const FlexibleJointParameters& p, const SpringGeometry& g, const Eigen::Vector4d& x,
                                    double u) {
   p.validate();

@@ -123,6 +123,10 @@ CondensedMpc condense(const MpcProblem& problem) {
   out.P = 0.5 * (out.P + out.P.transpose());
   tracking_target(sys, problem.tracked_outputs, out.Mx, out.Mu);
   const Index nr = static_cast<Index>(problem.tracked_outputs.size());
+  out.disturbance = disturbance_model(sys, problem.disturbance);
+  const DisturbanceModel& dm = out.disturbance;
+  const Index nd = dm.size();
+  disturbance_target(sys, problem.tracked_outputs, dm, out.Mxd, out.Mud);
 
   // Which features exist.
   const bool has_du = has_finite(problem.du_min) || has_finite(problem.du_max);
@@ -144,6 +148,10 @@ CondensedMpc condense(const MpcProblem& problem) {
     lay.r_offset = nx + lay.nu_prev;
     lay.nr = nr;
   }
+  if (nd > 0) {
+    lay.d_offset = nx + lay.nu_prev + lay.nr;
+    lay.nd = nd;
+  }
   const Index p = lay.size();
 
   // Input expansion U = T v (U = [u_0; ..; u_{N-1}], v = [v_1; ..; v_nb]).
@@ -160,7 +168,16 @@ CondensedMpc condense(const MpcProblem& problem) {
     Ai = sys.A * Ai;
     for (Index k = 0; k <= i; ++k) Gamma.block(i * nx, k * nu, nx, nu) = AkB[static_cast<std::size_t>(i - k)];
   }
-  const Matrix GT = Gamma * T;  // X = Phi x_0 + GT v
+  const Matrix GT = Gamma * T;            // X = Phi x_0 + GT v (+ Psi d)
+  Matrix Psi = Matrix::Zero(N * nx, nd);  // x_{i+1} gains sum_{j<=i} A^j Bd d
+  if (nd > 0) {
+    Matrix acc = dm.Bd, AjBd = dm.Bd;
+    for (Index i = 0; i < N; ++i) {
+      Psi.middleRows(i * nx, nx) = acc;
+      AjBd = sys.A * AjBd;
+      acc += AjBd;
+    }
+  }
 
   // Cost, up to theta-only terms:  sum_{i=1}^N |x_i - x_ref|^2_{Q or P} + sum_{i=0}^{N-1} |u_i - u_ref|^2_R.
   Matrix Qbar = Matrix::Zero(N * nx, N * nx), Rbar = Matrix::Zero(N * nu, N * nu);
@@ -182,6 +199,14 @@ CondensedMpc condense(const MpcProblem& problem) {
   qp.F = Matrix::Zero(n, p);
   qp.F.block(0, lay.x_offset, nv, nx) = 2.0 * QG.transpose() * Phi;
   if (nr > 0) qp.F.block(0, lay.r_offset, nv, nr) = -2.0 * (QG.transpose() * Sx + RT.transpose() * Su);
+  if (nd > 0) {
+    Matrix Sxd(N * nx, nd), Sud(N * nu, nd);  // the disturbance's part of X_ref, U_ref
+    for (Index i = 0; i < N; ++i) {
+      Sxd.middleRows(i * nx, nx) = out.Mxd;
+      Sud.middleRows(i * nu, nu) = out.Mud;
+    }
+    qp.F.block(0, lay.d_offset, nv, nd) = 2.0 * (QG.transpose() * (Psi - Sxd) - RT.transpose() * Sud);
+  }
   if (out.has_slack) {
     qp.H(slack, slack) = 2.0 * problem.soft_quadratic_weight;
     qp.f(slack) = problem.soft_linear_weight;
@@ -218,6 +243,7 @@ CondensedMpc condense(const MpcProblem& problem) {
       Matrix W = Matrix::Zero(nx, p);
       G.leftCols(nv) = GT.middleRows(i * nx, nx);
       W.middleCols(lay.x_offset, nx) = Phi.middleRows(i * nx, nx);
+      if (nd > 0) W.middleCols(lay.d_offset, nd) = Psi.middleRows(i * nx, nx);
       add_bounds(rows, G, W, problem.x_min, problem.x_max, soft_x, slack);
     }
   }
@@ -229,20 +255,26 @@ CondensedMpc condense(const MpcProblem& problem) {
       Matrix W = Matrix::Zero(ny, p);
       G.leftCols(nv) = sys.C * GT.middleRows(i * nx, nx) + sys.D * T.middleRows(step * nu, nu);
       W.middleCols(lay.x_offset, nx) = sys.C * Phi.middleRows(i * nx, nx);
+      if (nd > 0) W.middleCols(lay.d_offset, nd) = sys.C * Psi.middleRows(i * nx, nx) + dm.Cd;
       add_bounds(rows, G, W, problem.y_min, problem.y_max, soft_y, slack);
     }
   }
-  // The terminal set: Hx (x_N - Mx r) + Hr r + Hu u_{N-1} <= h, with x_N = Phi_N x_0 + GT_N v and
-  // u_{N-1} the last block's input.
+  // The terminal set: Hx (x_N - Mx r - Mxd d) + Hr [r; d] + Hu u_{N-1} <= h, with x_N = Phi_N x_0 +
+  // GT_N v + Psi_N d and u_{N-1} the last block's input.
   if (problem.terminal_set == "lqr") {
-    const TerminalSet ts = lqr_terminal_set(problem, out.Mx, out.Mu);
+    Matrix Mw(nx, nr + nd), Uw(nu, nr + nd), Yw = Matrix::Zero(ny, nr + nd);
+    Mw << out.Mx, out.Mxd;
+    Uw << out.Mu, out.Mud;
+    if (nd > 0) Yw.rightCols(nd) = dm.Cd;
+    const TerminalSet ts = lqr_terminal_set(problem, Mw, Uw, {}, Yw);
     const Index last = (N - 1) * nx;
     Matrix G = Matrix::Zero(ts.rows(), n);
     Matrix W = Matrix::Zero(ts.rows(), p);
     G.leftCols(nv) = ts.Hx * GT.middleRows(last, nx);
     if (ts.Hu.cols() > 0) G.middleCols((nb - 1) * nu, nu) += ts.Hu;
     W.middleCols(lay.x_offset, nx) = ts.Hx * Phi.middleRows(last, nx);
-    if (nr > 0) W.middleCols(lay.r_offset, nr) = ts.Hr - ts.Hx * out.Mx;
+    if (nr > 0) W.middleCols(lay.r_offset, nr) = ts.Hr.leftCols(nr) - ts.Hx * out.Mx;
+    if (nd > 0) W.middleCols(lay.d_offset, nd) = ts.Hr.rightCols(nd) + ts.Hx * (Psi.middleRows(last, nx) - out.Mxd);
     for (Index i = 0; i < ts.rows(); ++i) rows.add(G.row(i), ts.h(i), -W.row(i));
     out.terminal_set_rows = ts.rows();
     out.terminal_set_steps = ts.steps;
@@ -307,6 +339,17 @@ CondensedMpc condense(const MpcProblem& problem) {
     qp.theta_lb(lay.r_offset + j) = problem.r_lb.size() != 0 ? problem.r_lb(j) : lo;
     qp.theta_ub(lay.r_offset + j) = problem.r_ub.size() != 0 ? problem.r_ub(j) : hi;
   }
+  if (nd > 0) {
+    // A quarter of the half-range of what d acts on, about zero.
+    const Vector& lo = dm.kind == "input" ? problem.u_min : problem.y_min;
+    const Vector& hi = dm.kind == "input" ? problem.u_max : problem.y_max;
+    for (Index j = 0; j < nd; ++j) {
+      const double a = entry_or(lo, j, -kInf), b = entry_or(hi, j, kInf);
+      const double w = std::isfinite(a) && std::isfinite(b) ? 0.125 * (b - a) : kInf;
+      qp.theta_lb(lay.d_offset + j) = problem.d_lb.size() != 0 ? problem.d_lb(j) : -w;
+      qp.theta_ub(lay.d_offset + j) = problem.d_ub.size() != 0 ? problem.d_ub(j) : w;
+    }
+  }
   qp.theta_A = Matrix::Zero(0, p);
   qp.theta_b = Vector::Zero(0);
 
@@ -317,6 +360,7 @@ CondensedMpc condense(const MpcProblem& problem) {
                                                              : problem.state_names[static_cast<std::size_t>(k)]);
   for (Index k = 0; k < lay.nu_prev; ++k) qp.parameter_names.push_back(indexed_name("u_prev", lay.nu_prev, k));
   for (Index k = 0; k < nr; ++k) qp.parameter_names.push_back(indexed_name("r", nr, k));
+  for (Index k = 0; k < nd; ++k) qp.parameter_names.push_back(indexed_name("d", nd, k));
   qp.name = fmt::format("mpc_N{}", N);
 
   qp.validate();

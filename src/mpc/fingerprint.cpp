@@ -60,6 +60,12 @@ std::vector<FingerprintPart> fingerprint(const MpcProblem& p) {
   });
   if (p.terminal_set != "none")  // (absent from files of problems without one)
     part("mpc.terminal_set", [&](Hash& h) { h.bytes(p.terminal_set.data(), p.terminal_set.size()); });
+  if (p.disturbance != "none")  // (likewise)
+    part("mpc.disturbance", [&](Hash& h) {
+      h.bytes(p.disturbance.data(), p.disturbance.size());
+      h.vector(p.d_lb);
+      h.vector(p.d_ub);
+    });
   part("mpc.u_min", [&](Hash& h) { h.vector(p.u_min); });
   part("mpc.u_max", [&](Hash& h) { h.vector(p.u_max); });
   part("mpc.du_min", [&](Hash& h) { h.vector(p.du_min); });

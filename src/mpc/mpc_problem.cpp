@@ -111,6 +111,10 @@ void MpcProblem::validate() const {
   check_names(output_names, n_y, "output_names");
   if (terminal_set != "none" && terminal_set != "lqr")
     throw Error(fmt::format("mpc.terminal_set: expected \"none\" or \"lqr\", got \"{}\"", terminal_set));
+  const Index n_d = disturbance_model(model, disturbance).size();  // throws for an unknown kind
+  if (n_d == 0 && (d_lb.size() != 0 || d_ub.size() != 0))
+    throw Error("d_lb, d_ub: bound a disturbance, but the problem has no disturbance model");
+  check_bounds(d_lb, d_ub, n_d, "d_lb", "d_ub");
 }
 
 void tracking_target(const model::DiscreteLti& sys, const std::vector<int>& tracked, Matrix& Mx, Matrix& Mu) {
@@ -150,7 +154,41 @@ void tracking_target(const model::DiscreteLti& sys, const std::vector<int>& trac
   Mu = sol.bottomRows(n_u);
 }
 
-Vector CondensedMpc::parameter(const Vector& x, const Vector& u_prev, const Vector& r) const {
+void disturbance_target(const model::DiscreteLti& sys, const std::vector<int>& tracked, const DisturbanceModel& dm,
+                        Matrix& Mxd, Matrix& Mud) {
+  const Index n_x = sys.nx(), n_u = sys.nu(), n_d = dm.size();
+  const Index n_r = static_cast<Index>(tracked.size());
+  check_shape(dm.Bd, n_x, n_d, "disturbance Bd");
+  check_shape(dm.Cd, sys.ny(), n_d, "disturbance Cd");
+  Mxd = Matrix::Zero(n_x, n_d);
+  Mud = Matrix::Zero(n_u, n_d);
+  if (n_d == 0) return;
+  Matrix K(n_x + n_r, n_x + n_u);
+  K.topLeftCorner(n_x, n_x) = sys.A - Matrix::Identity(n_x, n_x);
+  K.topRightCorner(n_x, n_u) = sys.B;
+  Matrix rhs(n_x + n_r, n_d);
+  rhs.topRows(n_x) = -dm.Bd;
+  for (Index j = 0; j < n_r; ++j) {
+    K.block(n_x + j, 0, 1, n_x) = sys.C.row(tracked[static_cast<std::size_t>(j)]);
+    K.block(n_x + j, n_x, 1, n_u) = sys.D.row(tracked[static_cast<std::size_t>(j)]);
+    rhs.row(n_x + j) = -dm.Cd.row(tracked[static_cast<std::size_t>(j)]);
+  }
+  const Eigen::CompleteOrthogonalDecomposition<Matrix> cod(K);
+  const Matrix sol = cod.solve(rhs);
+  const double k_norm = K.norm();
+  for (Index j = 0; j < n_d; ++j) {
+    const double residual = (K * sol.col(j) - rhs.col(j)).norm();
+    if (!std::isfinite(residual) || residual > 1e-8 * (1.0 + k_norm * sol.col(j).norm() + rhs.col(j).norm()))
+      throw Error(
+          fmt::format("mpc.disturbance = \"{}\": no steady state cancels disturbance {} at the tracked "
+                      "outputs (residual {:.3g})",
+                      dm.kind, j, residual));
+  }
+  Mxd = sol.topRows(n_x);
+  Mud = sol.bottomRows(n_u);
+}
+
+Vector CondensedMpc::parameter(const Vector& x, const Vector& u_prev, const Vector& r, const Vector& d) const {
   check_size(x, layout.nx, "x");
   Vector theta(layout.size());
   theta.segment(layout.x_offset, layout.nx) = x;
@@ -161,6 +199,10 @@ Vector CondensedMpc::parameter(const Vector& x, const Vector& u_prev, const Vect
   if (layout.nr > 0) {
     check_size(r, layout.nr, "r");
     theta.segment(layout.r_offset, layout.nr) = r;
+  }
+  if (layout.nd > 0) {
+    check_size(d, layout.nd, "d");
+    theta.segment(layout.d_offset, layout.nd) = d;
   }
   return theta;
 }

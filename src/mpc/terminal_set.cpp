@@ -56,7 +56,7 @@ double row_maximum(const Eigen::RowVectorXd& a, const Matrix& A, const Vector& b
 }  // namespace
 
 TerminalSet lqr_terminal_set(const MpcProblem& problem, const Matrix& Mx, const Matrix& Mu,
-                             const TerminalSetSettings& settings) {
+                             const TerminalSetSettings& settings, const Matrix& output_offset) {
   const model::DiscreteLti& sys = problem.model;
   const Index nx = problem.nx(), nu = problem.nu();
   const Index nr = Mx.cols();
@@ -98,7 +98,14 @@ TerminalSet lqr_terminal_set(const MpcProblem& problem, const Matrix& Mx, const 
     bound_rows(Y, dU, problem.du_min, problem.du_max);
   }
   if (!problem.soft_states) bound_rows(Y, X, problem.x_min, problem.x_max);
-  if (!problem.soft_outputs && sys.ny() > 0) bound_rows(Y, sys.C * X + sys.D * U, problem.y_min, problem.y_max);
+  if (!problem.soft_outputs && sys.ny() > 0) {
+    Matrix Yo = sys.C * X + sys.D * U;
+    if (output_offset.size() > 0) {
+      check_shape(output_offset, sys.ny(), nr, "mpc.terminal_set: output offset");
+      Yo.middleCols(nx, nr) += output_offset;
+    }
+    bound_rows(Y, Yo, problem.y_min, problem.y_max);
+  }
   const Matrix Y0 = Y.matrix();
   const Vector g = Y.rhs();
   if (Y0.rows() == 0) throw Error("mpc.terminal_set: the problem has no hard bound for the terminal set to keep");

@@ -46,10 +46,12 @@ void LinearPlant::step(const Vector& u, double dt) {
 // NonlinearFlexibleJointPlant
 
 NonlinearFlexibleJointPlant::NonlinearFlexibleJointPlant(model::FlexibleJointParameters params,
-                                                         model::SpringGeometry spring, double max_step)
-    : params_(params), spring_(spring), max_step_(max_step), x_(Vector::Zero(4)) {
+                                                         model::SpringGeometry spring, double max_step,
+                                                         model::HubFriction friction)
+    : params_(params), spring_(spring), max_step_(max_step), friction_(friction), x_(Vector::Zero(4)) {
   params_.validate();
   spring_.validate();
+  friction_.validate();
   require(std::isfinite(max_step) && max_step > 0.0,
           fmt::format("NonlinearFlexibleJointPlant: max_step must be positive and finite, got {}", max_step));
 }
@@ -72,13 +74,33 @@ void NonlinearFlexibleJointPlant::step(const Vector& u, double dt) {
   const double uk = u[0];  // zero-order hold over the whole period
   Eigen::Vector4d x = x_;
   for (long i = 0; i < k; ++i) {
-    const Eigen::Vector4d k1 = model::flexible_joint_rhs(params_, spring_, x, uk);
-    const Eigen::Vector4d k2 = model::flexible_joint_rhs(params_, spring_, x + 0.5 * h * k1, uk);
-    const Eigen::Vector4d k3 = model::flexible_joint_rhs(params_, spring_, x + 0.5 * h * k2, uk);
-    const Eigen::Vector4d k4 = model::flexible_joint_rhs(params_, spring_, x + h * k3, uk);
+    const Eigen::Vector4d k1 = model::flexible_joint_rhs(params_, spring_, friction_, x, uk);
+    const Eigen::Vector4d k2 = model::flexible_joint_rhs(params_, spring_, friction_, x + 0.5 * h * k1, uk);
+    const Eigen::Vector4d k3 = model::flexible_joint_rhs(params_, spring_, friction_, x + 0.5 * h * k2, uk);
+    const Eigen::Vector4d k4 = model::flexible_joint_rhs(params_, spring_, friction_, x + h * k3, uk);
     x += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
   }
   x_ = x;
+}
+
+// ---------------------------------------------------------------------------------------------
+// InputDisturbedPlant
+
+InputDisturbedPlant::InputDisturbedPlant(std::unique_ptr<Plant> plant, Vector d, double gain)
+    : plant_(std::move(plant)), d_(std::move(d)), gain_(gain) {
+  require(std::isfinite(gain) && gain != 0.0,
+          fmt::format("InputDisturbedPlant: gain must be finite and non-zero, got {}", gain));
+  require(plant_ != nullptr, "InputDisturbedPlant: no plant");
+  check_size(d_, plant_->nu(), "InputDisturbedPlant: d");
+  check_finite(d_, "InputDisturbedPlant: d");
+  ud_ = Vector::Zero(plant_->nu());
+}
+
+void InputDisturbedPlant::step(const Vector& u, double dt) {
+  check_size(u, plant_->nu(), "InputDisturbedPlant::step: u");
+  ud_ = gain_ * u;
+  ud_ += d_;
+  plant_->step(ud_, dt);
 }
 
 }  // namespace empc::sim

@@ -25,13 +25,15 @@ struct SolutionFile {
   std::string name;
   Index n_output = 0;  ///< the law's output: z.head(n_output) (u0 for "mpc", all of z for "mpqp")
   std::vector<std::string> output_names;
-  mpc::ParameterLayout layout;  ///< for "mpc": where x, u_prev and r live in theta
+  mpc::ParameterLayout layout;  ///< for "mpc": where x, u_prev, r and d live in theta
   Vector u_min, u_max;          ///< for "mpc": input bounds (empty: none)
   Vector du_min, du_max;        ///< for "mpc": move-rate bounds on u0 - u_prev (empty: none; optional in files)
   double dt = 0.0;              ///< for "mpc": sampling time
   /// for "mpc": the fingerprint of the MPC problem it was computed for (mpc/fingerprint.hpp; empty in
   /// files written before it was recorded)
   std::vector<mpc::FingerprintPart> problem;
+  /// for an offset-free "mpc" (a layout with d): the observer of [x; d] (empty otherwise)
+  mpc::AugmentedObserver observer;
 };
 
 std::string serialize_solution(const SolutionFile& file);

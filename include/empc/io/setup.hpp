@@ -13,7 +13,11 @@
 
 namespace empc::io {
 
+/// The plant `kind` (linear or nonlinear) with the spec's mismatch, friction and input disturbance
+/// (simulation.mismatch, .friction, .input_disturbance).
 std::unique_ptr<sim::Plant> make_plant(const Spec& spec, const std::string& kind);
+/// The observer of the spec's offset-free MPC (empty when mpc.disturbance is "none").
+mpc::AugmentedObserver make_observer(const Spec& spec);
 std::unique_ptr<sim::Sensor> make_sensor(const Spec& spec, const std::string& kind);
 /// DLQR with the MPC's Q and R (as in the paper), tracking the MPC's tracked outputs.
 std::unique_ptr<sim::LqrController> make_lqr(const Spec& spec);

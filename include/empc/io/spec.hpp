@@ -13,6 +13,15 @@
 
 namespace empc::io {
 
+/// A plant that differs from the design model: each factor multiplies a parameter of the plant the
+/// simulation runs (1: as modelled). `gain` scales the plant's input (any model); the others are the
+/// flexible joint's physical parameters (K_s scales the spring's K_L and F_r with it).
+struct PlantMismatch {
+  double gain = 1.0, K_s = 1.0, J_hub = 1.0, J_arm = 1.0, B_eq = 1.0;
+  bool none() const { return gain == 1.0 && physical_none(); }
+  bool physical_none() const { return K_s == 1.0 && J_hub == 1.0 && J_arm == 1.0 && B_eq == 1.0; }
+};
+
 struct SimulationSpec {
   double duration = 3.0;               ///< [s]
   std::string reference = "step:0.5";  ///< see sim::Reference::parse
@@ -22,6 +31,9 @@ struct SimulationSpec {
   double observer_bandwidth = 275.0;  ///< [rad/s]
   double integration_step = 1e-3;     ///< RK4 step of the nonlinear plant [s]
   Vector x0;                          ///< initial state (empty: zeros)
+  Vector input_disturbance;           ///< constant d added to the plant's input (empty: none)
+  model::HubFriction friction;        ///< the nonlinear plant's hub friction (default none)
+  PlantMismatch mismatch;
 };
 
 struct ExplicitSpec {
@@ -42,6 +54,9 @@ struct Spec {
   mpc::MpcProblem mpc;          ///< fully built (model = discrete)
   /// what the MPC controllers (online and explicit) do when they fail (`mpc.on_failure`)
   sim::FailurePolicy on_failure = sim::FailurePolicy::soft;
+  /// the observer of offset-free MPC (`mpc.observer`; used when mpc.disturbance is not "none")
+  mpc::ObserverSettings observer;
+  mpc::DisturbanceCheck disturbance_check;  ///< the detectability of the disturbance model (when one is set)
   SimulationSpec simulation;
   ExplicitSpec explicit_solver;
 };

@@ -49,9 +49,25 @@ double spring_stiffness_numeric(const SpringGeometry& g, double alpha, double h 
 /// Closed form of Eq. 4: dM/dalpha at alpha = 0, with the corrected D = r^2 + (R - d)^2 (see docs/model.md).
 double spring_stiffness_eq4(const SpringGeometry& g);
 
+/// Friction on the motor side (the hub), beyond the model's B_eq: a smooth Coulomb term and a viscous
+/// one, tau_f = coulomb tanh(dtheta / velocity) + viscous dtheta [N m], opposing the hub's motion. The
+/// tanh makes the Coulomb friction continuous (no stiction): within |dtheta| < velocity it acts as a
+/// steep viscous friction.
+struct HubFriction {
+  double coulomb = 0.0;    ///< [N m]
+  double viscous = 0.0;    ///< [N m s / rad]
+  double velocity = 0.05;  ///< [rad/s], the tanh's width
+  bool none() const { return coulomb == 0.0 && viscous == 0.0; }
+  double torque(double dtheta) const;
+  void validate() const;  ///< throws empc::Error naming the parameter
+};
+
 /// Right-hand side of the nonlinear continuous model (Eq. 5 with M(alpha) in place of K_s alpha):
 /// returns dx/dt for state x (4) and input u.
 Eigen::Vector4d flexible_joint_rhs(const FlexibleJointParameters& p, const SpringGeometry& g, const Eigen::Vector4d& x,
                                    double u);
+/// The same with hub friction.
+Eigen::Vector4d flexible_joint_rhs(const FlexibleJointParameters& p, const SpringGeometry& g,
+                                   const HubFriction& friction, const Eigen::Vector4d& x, double u);
 
 }  // namespace empc::model

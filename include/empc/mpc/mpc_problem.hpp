@@ -11,14 +11,19 @@
 // hard, or soft: relaxed by the single slack eps >= 0 shared by all soft rows. With terminal_set
 // "lqr", also x_N in the LQR's maximal output-admissible set (rows on x_N, u_{N-1} and r).
 // Move blocking: the horizon splits into blocks of given lengths over which the input is constant.
+// Offset-free tracking (disturbance "input" or "output", disturbance.hpp): the model carries a
+// constant disturbance d, x+ = A x + B u + Bd d, y = C x + D u + Cd d, and (x_ref, u_ref) =
+// (Mx r + Mxd d, Mu r + Mud d) is the steady state that tracks r under d.
 //
-// Parameters theta = [x (nx), u_prev (nu, only when du bounds exist), r (tracked outputs)].
+// Parameters theta = [x (nx), u_prev (nu, only when du bounds exist), r (tracked outputs),
+// d (nd, only with a disturbance model)].
 // Decision z = [v_1 .. v_nb (nu each, one per block), eps (when any soft constraint exists)];
 // z's first nu entries are the first move u_0.
 #include <string>
 #include <vector>
 
 #include "empc/model/lti.hpp"
+#include "empc/mpc/disturbance.hpp"
 #include "empc/mpc/parametric_qp.hpp"
 
 namespace empc::mpc {
@@ -41,10 +46,14 @@ struct MpcProblem {
   /// "none", or "lqr": x_N in the maximal output-admissible set of the LQR loop (terminal_set.hpp),
   /// which makes the MPC recursively feasible on the nominal model.
   std::string terminal_set = "none";
+  /// "none", "input" or "output": the disturbance model of offset-free tracking (disturbance.hpp);
+  /// its estimate d is a parameter.
+  std::string disturbance = "none";
   /// Region of interest of the parameters. Empty vectors take defaults: states from x_min/x_max and
   /// the state rows of y_min/y_max where an output is a single state (else unbounded), u_prev from
-  /// u_min/u_max, r from the bounds of the tracked outputs.
-  Vector x_lb, x_ub, u_prev_lb, u_prev_ub, r_lb, r_ub;
+  /// u_min/u_max, r from the bounds of the tracked outputs, d within a quarter of the half-range of
+  /// the inputs ("input") or outputs ("output") it acts on, about zero (unbounded where that is).
+  Vector x_lb, x_ub, u_prev_lb, u_prev_ub, r_lb, r_ub, d_lb, d_ub;
   std::vector<std::string> state_names, input_names, output_names;  ///< optional, for parameter names
 
   Index nx() const { return model.nx(); }
@@ -59,27 +68,35 @@ struct ParameterLayout {
   Index x_offset = 0, nx = 0;
   Index u_prev_offset = -1, nu_prev = 0;  ///< -1 when u_prev is not a parameter
   Index r_offset = -1, nr = 0;            ///< -1 when nothing is tracked
-  Index size() const { return nx + nu_prev + nr; }
+  Index d_offset = -1, nd = 0;            ///< -1 without a disturbance model
+  Index size() const { return nx + nu_prev + nr + nd; }
 };
 
 struct CondensedMpc {
   ParametricQp qp;
   ParameterLayout layout;
-  Index nu = 0;                 ///< z.head(nu) is u_0
-  Index n_blocks = 0;           ///< number of input blocks
-  bool has_slack = false;       ///< z(n-1) is eps
-  Matrix Mx, Mu;                ///< x_ref = Mx r, u_ref = Mu r (nx x nr, nu x nr)
-  Matrix P;                     ///< terminal weight used
-  Index terminal_set_rows = 0;  ///< rows of the terminal set on x_N (0: none)
-  int terminal_set_steps = -1;  ///< t* of the terminal set (-1: none)
+  Index nu = 0;                  ///< z.head(nu) is u_0
+  Index n_blocks = 0;            ///< number of input blocks
+  bool has_slack = false;        ///< z(n-1) is eps
+  Matrix Mx, Mu;                 ///< x_ref = Mx r, u_ref = Mu r (nx x nr, nu x nr)
+  DisturbanceModel disturbance;  ///< kind "none": no d
+  Matrix Mxd, Mud;               ///< the disturbance's part of the target: x_ref += Mxd d, u_ref += Mud d
+  Matrix P;                      ///< terminal weight used
+  Index terminal_set_rows = 0;   ///< rows of the terminal set on x_N (0: none)
+  int terminal_set_steps = -1;   ///< t* of the terminal set (-1: none)
   /// theta from its parts (sizes checked for the parts that are parameters; a part that is no
   /// parameter, e.g. u_prev without rate bounds, is ignored and may be empty).
-  Vector parameter(const Vector& x, const Vector& u_prev, const Vector& r) const;
+  Vector parameter(const Vector& x, const Vector& u_prev, const Vector& r, const Vector& d = {}) const;
 };
 
 /// Steady state (x_ref, u_ref) = (Mx r, Mu r) with (A - I) x + B u = 0 and C_t x + D_t u = r for
 /// the tracked output rows (least-norm solution; throws if no exact solution exists for all r).
 void tracking_target(const model::DiscreteLti& sys, const std::vector<int>& tracked, Matrix& Mx, Matrix& Mu);
+
+/// The disturbance's part of the steady state: [A - I, B; C_t, D_t] [Mxd; Mud] = [-Bd; -Cd_t] (least
+/// norm; throws if the inputs cannot cancel some disturbance at the tracked outputs).
+void disturbance_target(const model::DiscreteLti& sys, const std::vector<int>& tracked, const DisturbanceModel& dm,
+                        Matrix& Mxd, Matrix& Mud);
 
 /// Condenses the MPC problem into a parametric QP (validates first).
 CondensedMpc condense(const MpcProblem& problem);

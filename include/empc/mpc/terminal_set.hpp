@@ -35,10 +35,13 @@ struct TerminalSet {
   Index rows() const { return h.size(); }
 };
 
-/// The terminal set of `problem` with the steady-state map (Mx, Mu) of its condensing. Throws
+/// The terminal set of `problem` with the steady-state map (Mx, Mu) of its condensing. The constant
+/// "reference" r may be any vector the steady state is affine in: offset-free MPC passes [r; d] with
+/// (Mx, Mu) = ([Mx, Mxd], [Mu, Mud]) and `output_offset` = [0, Cd] (y = C x + D u + output_offset r;
+/// empty: zero), and Hr then has a column per entry of [r; d]. Throws
 /// empc::Error when the LQR does not stabilise, when the problem has no hard bound to keep, or when
 /// the set is not determined within max_steps (naming the reason).
 TerminalSet lqr_terminal_set(const MpcProblem& problem, const Matrix& Mx, const Matrix& Mu,
-                             const TerminalSetSettings& settings = {});
+                             const TerminalSetSettings& settings = {}, const Matrix& output_offset = Matrix());
 
 }  // namespace empc::mpc
