@@ -37,7 +37,7 @@ const std::vector<std::string> kFigures{"model_poles.png",      "dlqr_tuning.png
                                         "constraints.png",      "explicit.png",
                                         "closed_loop_step.png", "closed_loop_ramp.png",
                                         "closed_loop_sine.png", "closed_loop_constrained_step.png",
-                                        "partition_slice.png"};
+                                        "partition_slice.png",  "offset_free.png"};
 
 struct FigureOutcome {
   bool drawn = false;
@@ -131,6 +131,25 @@ void print_summary(const Context& ctx, double seconds) {
   fmt::print("  explicit closed loops ({} plant, {} sensor): {} violating samples, {} controller failures\n",
              s["closed_loop"]["plant"].get<std::string>(), s["closed_loop"]["sensor"].get<std::string>(), violations,
              failures);
+  if (s.contains("offset_free")) {
+    const auto& of = s["offset_free"];
+    for (const auto& c : of["cases"]) {
+      if (c["name"] != "step") continue;
+      double standard = NAN, offset_free = NAN;
+      long violations = 0;
+      for (const auto& r : c["runs"]) {
+        if (r["controller"] == "explicit") standard = r["final_error"].get<double>();
+        if (r["controller"] == "offset_free") {
+          offset_free = r["final_error"].get<double>();
+          violations = r["metrics"]["constraint_violations"].get<long>();
+        }
+      }
+      fmt::print(
+          "  offset-free (N = {}, {} regions; plant with friction/mismatch/load): step error {:.3g} (explicit MPC "
+          "{:.3g}), {} violating samples\n",
+          of["N"].get<int>(), of["regions"].get<long>(), offset_free, standard, violations);
+    }
+  }
   fmt::print("  {} files in {:.1f} s; report: {}\n", ctx.files.size(), seconds, ctx.path("report.md"));
 }
 
@@ -171,6 +190,7 @@ int run_design(const Options& o) {
       {"explicit", fmt::format("explicit MPC (N = {})", join_ints(o.horizons)), step_explicit},
       {"closed_loop", "closed loop with the explicit MPC (step, ramp, sine)", step_closed_loop},
       {"slice", "partition slice", step_slice},
+      {"offset_free", "offset-free tracking (friction, mismatch and a load on the plant)", step_offset_free},
   };
   ctx.summary["spec"] = o.spec;
   ctx.summary["name"] = ctx.spec.name;

@@ -92,6 +92,7 @@ void step_constraints(Context& ctx);
 void step_explicit(Context& ctx);
 void step_closed_loop(Context& ctx);
 void step_slice(Context& ctx);
+void step_offset_free(Context& ctx);  // design_offset_free.cpp
 
 /// The report (Markdown) from the summary.
 std::string report_markdown(const Context& ctx);

@@ -601,6 +601,64 @@ def partition_slice(d):
     d.save(fig, "partition_slice.png")
 
 
+def offset_free(d):
+    j = d.s.get("offset_free")
+    if j is None:
+        fig = Figure(figsize=(6, 2))
+        fig.text(0.5, 0.5, "no offset-free step in this design", ha="center")
+        d.save(fig, "offset_free.png")
+        return
+    cases = j["cases"]
+    fig, axes = new_figure(len(cases), 2, figsize=(13.0, 3.1 * len(cases) + 1.2), sharex=False)
+    col = d.s["trace_columns"]
+    y_lo, y_hi = limits(d.s, "y", col["tracked_output"])
+    u_lo, u_hi = limits(d.s, "u", 0)
+    for row, case in enumerate(cases):
+        ax_y, ax_u = axes[row][0], axes[row][1]
+        for k, r in enumerate(case["runs"]):
+            tr = d.trace(r["trace"])
+            style = {"color": f"C{k}", "linewidth": 2.0 if r["controller"] == "offset_free" else 1.3,
+                     "linestyle": "-" if r["controller"] == "offset_free" else "--"}
+            m = r["metrics"]
+            ax_y.plot(tr.t, tr.tracked, label=f"{r['label']}: mean |error| over the last second "
+                      f"{r['final_error']:.2g}{' rad' if d.flexible_joint else ''}, "
+                      f"{m['constraint_violations']} violations", **style)
+            step_u(ax_u, tr, **style)
+            if k == 0:
+                ax_y.plot(tr.t, tr.r, color="k", linewidth=0.8, label="reference r")
+        limit_lines(ax_y, y_lo, y_hi)
+        limit_lines(ax_u, u_lo, u_hi)
+        ax_y.set_ylabel(f"{tr.tracked_name}{UNIT}")
+        ax_u.set_ylabel(f"u{U_UNIT}")
+        ax_y.set_title(f"{case['name']}: {case['reference']}", fontsize=9)
+        ax_y.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, -0.3), ncol=1, frameon=False)
+        for ax in (ax_y, ax_u):
+            ax.set_xlabel("t [s]")
+            ax.grid(True, alpha=0.3)
+    p = j["plant"]
+    what = []
+    if p["friction"]["coulomb"] or p["friction"]["viscous"]:
+        what.append(f"hub friction {p['friction']['coulomb']:g} N m Coulomb (tanh, {p['friction']['velocity']:g} "
+                    f"rad/s) + {p['friction']['viscous']:g} N m s/rad")
+    for key, v in p["mismatch"].items():
+        if v != 1.0:
+            what.append(f"{key} x {v:g}")
+    dist = p["input_disturbance"]
+    if any(x != 0 for x in dist):
+        what.append(f"input disturbance {', '.join(f'{x:.3g}' for x in dist)}{U_UNIT}")
+    step = next((c for c in cases if c["name"] == "step"), None)
+    summary = ""
+    if step is not None:
+        err = {r["controller"]: r["final_error"] for r in step["runs"]}
+        summary = (f"; step: explicit MPC error {err.get('explicit', float('nan')):.3g}, offset-free "
+                   f"{err.get('offset_free', float('nan')):.2g}")
+    fig.suptitle(wrap(f"Step 9: offset-free tracking, {p['kind']} plant with {'; '.join(what) or 'no disturbance'}, "
+                      f"{j['sensor']} sensor; offset-free law N = {j['N']}: {j['regions']} regions "
+                      f"(standard {j['regions_standard']}), {j['parameters']} parameters{summary}"), fontsize=9)
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    d.save(fig, "offset_free.png")
+
+
 FIGURES = [
     ("model_poles.png", model_poles),
     ("dlqr_tuning.png", dlqr_tuning),
@@ -614,6 +672,7 @@ FIGURES = [
     ("closed_loop_constrained_step.png",
      lambda d: closed_loop(d, "constrained_step", "closed_loop_constrained_step.png")),
     ("partition_slice.png", partition_slice),
+    ("offset_free.png", offset_free),
 ]
 
 

@@ -374,6 +374,43 @@ std::string report_markdown(const Context& ctx) {
   }
   r += figure("partition_slice.png", "partition slices");
 
+  // 9
+  if (s.contains("offset_free")) {
+    const json& of = s["offset_free"];
+    const json& pl = of["plant"];
+    std::vector<std::string> effects;
+    if (pl["friction"]["coulomb"].get<double>() > 0 || pl["friction"]["viscous"].get<double>() > 0)
+      effects.push_back(fmt::format("hub friction {} N m (Coulomb, tanh of width {} rad/s) and {} N m s/rad (viscous)",
+                                    num(pl["friction"]["coulomb"]), num(pl["friction"]["velocity"]),
+                                    num(pl["friction"]["viscous"])));
+    for (const auto& [k, v] : pl["mismatch"].items())
+      if (v.get<double>() != 1.0) effects.push_back(fmt::format("{} {} times the model's", k, num(v)));
+    for (const auto& d : pl["input_disturbance"])
+      if (d.get<double>() != 0.0) effects.push_back(fmt::format("a constant input disturbance of {}", num(d)));
+    r += fmt::format(
+        "\n## 9. Offset-free tracking\n\nThe {} plant with {}{} (sensor: {}). The explicit MPC of step 6 (N = {}) "
+        "against the offset-free explicit MPC of the same horizon: an input disturbance d in the prediction "
+        "model, estimated with [x; d] by a Kalman observer (error dynamics' spectral radius {}; rank [A - I, B; C, "
+        "0] = {} of {} required), d a parameter of the law: {} regions over {} parameters (standard: {}), solved "
+        "in {} s ({}). The error is the mean |{} - r| over the last second.\n\n",
+        pl["kind"].get<std::string>(),
+        effects.empty() ? std::string("nothing added") : fmt::format("{}", fmt::join(effects, ", ")),
+        pl["from_spec"].get<bool>() ? " (from the spec)" : " (the step's defaults)", of["sensor"].get<std::string>(),
+        num(of["N"]), num(of["observer_error_radius"], 3), num(of["rank"]), num(of["rank_required"]),
+        num(of["regions"]), num(of["parameters"]), num(of["regions_standard"]), num(of["solve_seconds"], 2),
+        of["status"].get<std::string>(),
+        s["trace_columns"]["outputs"][s["trace_columns"]["tracked_output"].get<std::size_t>()].get<std::string>());
+    r += header({"reference", "controller", "error", "violating samples", "controller failures",
+                 "largest input difference to the online QP"});
+    for (const auto& c : of["cases"])
+      for (const auto& run : c["runs"])
+        r += row({c["reference"].get<std::string>(), run["label"].get<std::string>(), num(run["final_error"], 3),
+                  num(run["metrics"]["constraint_violations"]), num(run["metrics"]["controller_failures"]),
+                  run.contains("online_mpc_max_input_difference") ? num(run["online_mpc_max_input_difference"], 2)
+                                                                  : std::string("-")});
+    r += figure("offset_free.png", "offset-free tracking");
+  }
+
   r += "\n## Files\n\n";
   for (const auto& f : ctx.files) r += fmt::format("`{}` ", f);
   r += "`report.md`\n\nRedraw the figures with `python3 figures.py .` in this folder.\n";

@@ -109,6 +109,36 @@ void bind_mpc(py::module_& m) {
         return py::make_tuple(Mx, Mu);
       },
       py::arg("sys"), py::arg("tracked"), "(Mx, Mu): the steady state x_ref = Mx r, u_ref = Mu r.");
+  py::class_<DisturbanceModel>(m, "DisturbanceModel", "Bd, Cd of a constant disturbance (docs/mpc.md).")
+      .def_readonly("kind", &DisturbanceModel::kind)
+      .def_readonly("Bd", &DisturbanceModel::Bd)
+      .def_readonly("Cd", &DisturbanceModel::Cd)
+      .def_property_readonly("size", &DisturbanceModel::size);
+  py::class_<DisturbanceCheck>(m, "DisturbanceCheck", "Detectability of the augmented model (rank condition).")
+      .def_readonly("rank", &DisturbanceCheck::rank)
+      .def_readonly("required", &DisturbanceCheck::required)
+      .def_readonly("pair_detectable", &DisturbanceCheck::pair_detectable)
+      .def_readonly("detectable", &DisturbanceCheck::detectable)
+      .def_readonly("message", &DisturbanceCheck::message);
+  py::class_<ObserverSettings>(m, "ObserverSettings", "Kalman covariances of the offset-free observer.")
+      .def(py::init<>())
+      .def_readwrite("state_noise", &ObserverSettings::state_noise)
+      .def_readwrite("disturbance_noise", &ObserverSettings::disturbance_noise)
+      .def_readwrite("measurement_noise", &ObserverSettings::measurement_noise);
+  py::class_<AugmentedObserver>(m, "AugmentedObserver", "z = [x; d], z+ = A z + B u, y = C z, correction gain L.")
+      .def_readonly("A", &AugmentedObserver::A)
+      .def_readonly("B", &AugmentedObserver::B)
+      .def_readonly("C", &AugmentedObserver::C)
+      .def_readonly("L", &AugmentedObserver::L)
+      .def_readonly("nx", &AugmentedObserver::nx)
+      .def_readonly("nd", &AugmentedObserver::nd)
+      .def("error_radius", &AugmentedObserver::error_radius);
+  m.def("disturbance_model", &disturbance_model, py::arg("sys"), py::arg("kind"),
+        "The disturbance model \"none\", \"input\" or \"output\" of a discrete model.");
+  m.def("check_disturbance_model", &check_disturbance_model, py::arg("sys"), py::arg("model"),
+        "rank [A - I, Bd; C, Cd] and (A, C) detectability.");
+  m.def("design_observer", &design_observer, py::arg("sys"), py::arg("model"), py::arg("settings") = ObserverSettings{},
+        "The steady-state Kalman observer of [x; d].");
   m.def("condense", &condense, py::arg("problem"), "Condenses an MpcProblem into a parametric QP.");
   m.def("flexible_joint_benchmark", &flexible_joint_benchmark, py::arg("horizon"), py::arg("dt") = 0.02,
         "Benchmark FJ-N (shared/benchmarks/flexible-joint.md).");
