@@ -64,9 +64,11 @@ struct Run {
 
 /// Runs the loop of `spec` (its discrete model and dt) with the given plant/sensor kinds.
 /// `saturate`: clamp the input to the spec's [u_min, u_max]. Metrics count the violations of the
-/// limits of `limits` (the original spec).
+/// limits of `limits` (the original spec). The plant is the nominal one (the paper's steps): the
+/// spec's friction, mismatch and input disturbance act only with `plant_effects` (step 9).
 Run run_loop(const io::Spec& spec, const io::Spec& limits, sim::Controller& controller, const std::string& reference,
-             double duration, const std::string& plant, const std::string& sensor, bool saturate);
+             double duration, const std::string& plant, const std::string& sensor, bool saturate,
+             bool plant_effects = false);
 
 using cli::metrics_json;  // closed_loop_setup.hpp
 /// Samples of `trace` beyond each limit of `limits` (per output name, "u" and "du").

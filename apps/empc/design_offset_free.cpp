@@ -110,7 +110,7 @@ void step_offset_free(Context& ctx) {
   for (const Case& c : refs) {
     json runs = json::array();
     auto add = [&](const io::Spec& sc, sim::Controller& controller, const std::string& key, const std::string& label) {
-      const Run r = run_loop(sc, standard, controller, c.reference, c.duration, plant_kind, sensor, true);
+      const Run r = run_loop(sc, standard, controller, c.reference, c.duration, plant_kind, sensor, true, true);
       const std::string trace = fmt::format("offset_free_{}_{}.csv", c.name, key);
       ctx.write_trace(trace, r.trace);
       json m = metrics_json(r.metrics);
@@ -136,7 +136,7 @@ void step_offset_free(Context& ctx) {
     const Run ro = add(of, *exo, "offset_free", fmt::format("offset-free explicit MPC, N = {}", L.horizon));
     // The online offset-free MPC on the same loop: the explicit law must give its inputs.
     auto on = io::with_failure_policy(of, io::make_online_mpc(of));
-    const Run rn = run_loop(of, standard, *on, c.reference, c.duration, plant_kind, sensor, true);
+    const Run rn = run_loop(of, standard, *on, c.reference, c.duration, plant_kind, sensor, true, true);
     double du = 0;
     for (std::size_t k = 0; k < std::min(ro.trace.u.size(), rn.trace.u.size()); ++k)
       du = std::max(du, (ro.trace.u[k] - rn.trace.u[k]).cwiseAbs().maxCoeff());

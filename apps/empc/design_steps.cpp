@@ -74,8 +74,16 @@ io::Spec unconstrained(const io::Spec& spec, int horizon, const Matrix& P) {
 }
 
 Run run_loop(const io::Spec& spec, const io::Spec& limits, sim::Controller& controller, const std::string& reference,
-             double duration, const std::string& plant_kind, const std::string& sensor_kind, bool saturate) {
-  auto plant = io::make_plant(spec, plant_kind);
+             double duration, const std::string& plant_kind, const std::string& sensor_kind, bool saturate,
+             bool plant_effects) {
+  io::Spec nominal;
+  if (!plant_effects) {
+    nominal = spec;
+    nominal.simulation.friction = {};
+    nominal.simulation.mismatch = {};
+    nominal.simulation.input_disturbance.resize(0);
+  }
+  auto plant = io::make_plant(plant_effects ? spec : nominal, plant_kind);
   auto sensor = io::make_sensor(spec, sensor_kind);
   sim::SimulationSettings s = io::simulation_settings(spec);
   s.duration = duration;

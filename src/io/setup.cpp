@@ -27,6 +27,9 @@ std::unique_ptr<sim::Plant> make_plant(const Spec& spec, const std::string& kind
   const SimulationSpec& sim = spec.simulation;
   std::unique_ptr<sim::Plant> plant;
   if (kind == "linear") {
+    if (!sim.friction.none())
+      throw InputError(spec.path, "simulation.friction",
+                       "acts in the nonlinear plant only: run it with plant \"nonlinear\", or remove the friction");
     if (spec.flexible_joint && !sim.mismatch.physical_none()) {
       model::FlexibleJointParameters p;
       model::SpringGeometry g{};

@@ -537,8 +537,8 @@ Spec parse_spec(std::string_view text, const std::string& path, const std::vecto
   s.input_disturbance = sm.vector("input_disturbance", nu, true, false);
   {
     const TableReader ft(sm.table("friction"), "simulation.friction", path, {"coulomb", "viscous", "velocity"});
-    if (sm.has("friction") && s.plant != "nonlinear")
-      sm.fail("friction", "acts in the nonlinear plant only (simulation.plant = \"nonlinear\")");
+    if (sm.has("friction") && !spec.flexible_joint)
+      sm.fail("friction", "acts in the nonlinear flexible joint only: needs model.kind = \"flexible_joint\"");
     auto& f = s.friction;
     f.coulomb = ft.number("coulomb", f.coulomb);
     if (f.coulomb < 0) ft.fail("coulomb", "must be non-negative");

@@ -117,8 +117,8 @@ TEST(Design, FlexibleJointProcedureEndToEnd) {
   ASSERT_EQ(r.status, 0) << r.err;
   // Progress: every step announced on stderr, in order.
   std::size_t at = 0;
-  for (const char* step : {"[1/8] model", "[2/8] DLQR", "[3/8] horizon", "[4/8] sampling", "[5/8] constraints",
-                           "[6/8] explicit", "[7/8] closed loop", "[8/8] partition"}) {
+  for (const char* step : {"[1/9] model", "[2/9] DLQR", "[3/9] horizon", "[4/9] sampling", "[5/9] constraints",
+                           "[6/9] explicit", "[7/9] closed loop", "[8/9] partition", "[9/9] offset-free"}) {
     const std::size_t pos = r.err.find(step, at);
     ASSERT_NE(pos, std::string::npos) << step << " missing or out of order in:\n" << r.err;
     at = pos;
@@ -128,6 +128,31 @@ TEST(Design, FlexibleJointProcedureEndToEnd) {
   EXPECT_TRUE(fs::exists(dir / "report.md"));
   EXPECT_TRUE(fs::exists(dir / "figures.py"));
   EXPECT_GT(s["seconds"].get<double>(), 0.0);  // (how long it takes is a benchmark: docs/design.md)
+  // Step 9: on the plant with friction, a stiffer spring and a load, the standard explicit MPC keeps an
+  // offset, the offset-free one ends the step within 1e-3 rad, within the limits, with the online QP's inputs.
+  const json& of = s["offset_free"];
+  EXPECT_EQ(of["status"], "solved");
+  EXPECT_EQ(of["rank"], of["rank_required"]);
+  EXPECT_EQ(of["parameters"], 7);
+  EXPECT_GT(of["regions"].get<long>(), of["regions_standard"].get<long>());
+  ASSERT_EQ(of["cases"].size(), 3u);
+  for (const auto& c : of["cases"]) {
+    for (const auto& run : c["runs"]) {
+      if (run["controller"] != "offset_free") continue;
+      EXPECT_EQ(run["metrics"]["constraint_violations"], 0) << c["name"];
+      EXPECT_EQ(run["metrics"]["controller_failures"], 0) << c["name"];
+      EXPECT_LT(run["online_mpc_max_input_difference"].get<double>(), 1e-8) << c["name"];
+      if (c["name"] == "step") {
+        EXPECT_LT(run["end_error"].get<double>(), 1e-3);
+      }
+    }
+    if (c["name"] == "step")
+      for (const auto& run : c["runs"])
+        if (run["controller"] == "explicit") {
+          EXPECT_GT(run["end_error"].get<double>(), 0.05);
+        }
+  }
+  EXPECT_TRUE(fs::exists(dir / of["solution"].get<std::string>()));
 
   // 1. Model: the integrator and the lightly damped flexible mode (46.5 rad/s); ZOH keeps the integrator.
   {
