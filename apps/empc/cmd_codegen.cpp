@@ -1,9 +1,11 @@
-// empc codegen: a self-contained C99 controller folder from a solution file.
+// empc codegen: a self-contained C99 controller folder from a solution file (with the observer of an
+// offset-free MPC next to it).
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -11,6 +13,7 @@
 
 #include "command.hpp"
 #include "empc/codegen/codegen.hpp"
+#include "empc/codegen/observer_codegen.hpp"
 #include "empc/core/error.hpp"
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/merge.hpp"
@@ -43,6 +46,10 @@ int run_codegen(const CodegenCliOptions& o) {
   require(o.max_path_tests >= 0,
           fmt::format("--max-path-tests: expected 0 (off) or a positive count, got {}", o.max_path_tests));
   const explicit_::SolutionFile file = explicit_::load_solution(o.solution);
+  // An offset-free MPC's law takes the observer's estimate: its code goes next to the law's (generated
+  // first, so that misuse stops before any file is written).
+  std::optional<codegen::GeneratedObserver> observer;
+  if (!file.observer.empty()) observer = codegen::generate_observer_c(file.observer, file.layout, opt);
   opt.parameter_names = file.solution.parameter_names;
   opt.output_names = file.output_names;
   explicit_::ExplicitController law(file.solution, file.n_output);
@@ -90,12 +97,22 @@ int run_codegen(const CodegenCliOptions& o) {
       s.n_regions, s.n_kept_regions, s.n_pseudo_regions, s.n_laws, s.n_hyperplanes, s.tree_depth, s.n_nodes, s.n_leaves,
       s.max_leaf_regions, s.n_lattice_regions, codegen::to_string(opt.real), "reals", codegen::to_string(opt.index),
       s.table_bytes);
+  if (observer) {
+    codegen::write_generated_observer(o.output, *observer);
+    fmt::print(
+        "{}/{}_observer.h, {}_observer.c: the observer of offset-free MPC ({} states, {} disturbances, {} measured "
+        "outputs); per sample {}_observer_update, {}_observer_parameter, then {}_evaluate\n",
+        o.output, code.prefix, code.prefix, observer->nx, observer->nd, observer->ny, code.prefix, code.prefix,
+        code.prefix);
+  }
   return 0;
 }
 
 const Command codegen_command(60, [](CLI::App& app, CLI::App*& sub) -> Runner {
   auto o = std::make_shared<CodegenCliOptions>();
-  sub = app.add_subcommand("codegen", "Generate a C99 controller (header, source, CMakeLists.txt, main.c)");
+  sub = app.add_subcommand("codegen",
+                           "Generate a C99 controller (header, source, CMakeLists.txt, main.c; for an offset-free MPC "
+                           "also its observer)");
   sub->add_option("solution", o->solution, "Solution file (from empc solve)")->required();
   sub->add_option("-o,--output", o->output, "Folder to write (created when missing)")->required();
   sub->add_option("--prefix", o->prefix, "C prefix of functions, types and macros")->capture_default_str();

@@ -12,6 +12,7 @@
 #include <map>
 
 #include "empc/core/atomic_file.hpp"
+#include "codegen/c_names.hpp"
 #include "empc/core/error.hpp"
 #include "empc/core/version.hpp"
 #include "empc/qp/lp_solver.hpp"
@@ -120,24 +121,7 @@ explicit_::SearchTree sequential_tree(Index n_regions, Index n_parameter) {
 
 namespace {
 
-bool is_c_identifier(const std::string& s) {
-  static const std::array<const char*, 37> keywords = {
-      "auto",     "break",  "case",     "char",   "const",  "continue", "default",   "do",     "double",  "else",
-      "enum",     "extern", "float",    "for",    "goto",   "if",       "inline",    "int",    "long",    "register",
-      "restrict", "return", "short",    "signed", "sizeof", "static",   "struct",    "switch", "typedef", "union",
-      "unsigned", "void",   "volatile", "while",  "_Bool",  "_Complex", "_Imaginary"};
-  if (s.empty() || s.size() > 40) return false;
-  if (!(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
-  for (char c : s)
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_')) return false;
-  return std::find(keywords.begin(), keywords.end(), s) == keywords.end();
-}
-
-std::string upper(const std::string& s) {
-  std::string u = s;
-  for (char& c : u) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
-  return u;
-}
+using detail::is_c_identifier;
 
 // Text safe inside a C block comment on one line.
 std::string comment_safe(const std::string& s) {
@@ -234,7 +218,7 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
           fmt::format("codegen: prefix '{}' is not a C identifier (letters, digits and _, not starting with a digit, "
                       "at most 40 characters, no C keyword)",
                       prefix));
-  const std::string P = upper(prefix);
+  const std::string P = detail::upper_case(prefix);
   const bool as_float = options.real == RealType::float32;
   const Index p = law.n_parameter();
   const Index q = law.n_output();
@@ -896,6 +880,10 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
       "cmake_minimum_required(VERSION 3.10)\n"
       "project({1} C)\n\n"
       "add_library({1} STATIC {1}.c)\n"
+      "# An offset-free law comes with the observer of its disturbance (empc codegen writes it beside).\n"
+      "if(EXISTS ${{CMAKE_CURRENT_SOURCE_DIR}}/{1}_observer.c)\n"
+      "  target_sources({1} PRIVATE {1}_observer.c)\n"
+      "endif()\n"
       "target_include_directories({1} PUBLIC ${{CMAKE_CURRENT_SOURCE_DIR}})\n"
       "set_target_properties({1} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)\n\n"
       "# The example program, for a hosted build of this folder on its own.\n"

@@ -5,6 +5,8 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cstdlib>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -110,6 +112,33 @@ TEST(Usability, CodegenCountsRegionsTheSameWayInItsLineAndItsHeader) {
   // the parameter vector is `param`; theta is only a name in it (the joint angle for the flexible joint)
   EXPECT_NE(header.find("/* param = ["), std::string::npos);
   EXPECT_EQ(header.find("theta["), std::string::npos);
+}
+
+// An offset-free law: solve writes its observer into the file, codegen writes the observer's C beside
+// the law's, says so, and the folder's CMakeLists.txt builds both into one library.
+TEST(Usability, CodegenOfAnOffsetFreeLawWritesItsObserver) {
+  const std::string spec = std::string(EMPC_SOURCE_DIR) + "/examples/flexible_joint.toml";
+  const auto dir = scratch_dir() / "offset_free_codegen";
+  std::filesystem::remove_all(dir);
+  const std::string sol = (scratch_dir() / "offset_free_N2.json").string();
+  const CliResult s =
+      run_cli({"solve", spec, "--set", "mpc.horizon=2", "--set", "mpc.disturbance=\"input\"", "-o", sol});
+  ASSERT_EQ(s.status, 0) << s.err;
+  const CliResult c = run_cli({"codegen", sol, "-o", dir.string(), "--tree", "sequential"});
+  ASSERT_EQ(c.status, 0) << c.err;
+  EXPECT_NE(c.out.find("empc_controller_observer.h"), std::string::npos) << c.out;
+  ASSERT_TRUE(std::filesystem::exists(dir / "empc_controller_observer.c"));
+  const std::string build = (scratch_dir() / "offset_free_codegen_build").string();
+  std::filesystem::remove_all(build);
+  ASSERT_EQ(std::system(("cmake -S " + dir.string() + " -B " + build + " > /dev/null && cmake --build " + build +
+                         " > /dev/null")
+                            .c_str()),
+            0);
+  const std::string symbols = build + "/symbols.txt";
+  ASSERT_EQ(std::system(("nm " + build + "/libempc_controller.a > " + symbols).c_str()), 0);
+  const std::string nm = slurp(symbols);
+  EXPECT_NE(nm.find("empc_controller_observer_update"), std::string::npos) << nm;
+  EXPECT_NE(nm.find("empc_controller_evaluate"), std::string::npos) << nm;
 }
 
 }  // namespace
