@@ -160,10 +160,17 @@ void bind_sim(py::module_& m) {
       .def_property_readonly("nu", &Plant::nu);
   py::class_<LinearPlant, Plant>(m, "LinearPlant", "x+ = A x + B u.")
       .def(py::init<model::DiscreteLti>(), py::arg("sys"));
+  py::class_<model::HubFriction>(m, "HubFriction",
+                                 "Hub friction coulomb tanh(dtheta / velocity) + viscous dtheta [N m].")
+      .def(py::init<>())
+      .def_readwrite("coulomb", &model::HubFriction::coulomb)
+      .def_readwrite("viscous", &model::HubFriction::viscous)
+      .def_readwrite("velocity", &model::HubFriction::velocity)
+      .def("torque", &model::HubFriction::torque, py::arg("dtheta"));
   py::class_<NonlinearFlexibleJointPlant, Plant>(m, "NonlinearFlexibleJointPlant",
-                                                 "The flexible joint with the nonlinear spring, RK4.")
-      .def(py::init<model::FlexibleJointParameters, model::SpringGeometry, double>(), py::arg("params"),
-           py::arg("spring"), py::arg("max_step") = 1e-3);
+                                                 "The flexible joint with the nonlinear spring (and hub friction), RK4.")
+      .def(py::init<model::FlexibleJointParameters, model::SpringGeometry, double, model::HubFriction>(),
+           py::arg("params"), py::arg("spring"), py::arg("max_step") = 1e-3, py::arg("friction") = model::HubFriction{});
 
   py::class_<Sensor>(m, "Sensor", "What the controller sees (abstract).")
       .def("reset", &Sensor::reset, py::arg("x0"))
@@ -206,7 +213,15 @@ void bind_sim(py::module_& m) {
   py::class_<OnlineMpcController, Controller>(m, "OnlineMpcController", "Online MPC: one QP per step.")
       .def(py::init<mpc::CondensedMpc, Vector, Vector, const qp::QpSettings&>(), py::arg("problem"),
            py::arg("u_min") = Vector{}, py::arg("u_max") = Vector{}, py::arg("settings") = qp::QpSettings{})
-      .def_property_readonly("last_result", &OnlineMpcController::last_result);
+      .def_property_readonly("last_result", &OnlineMpcController::last_result)
+      .def("set_observer", &OnlineMpcController::set_observer, py::arg("observer"),
+           "The observer of [x; d] (required for an offset-free problem).")
+      .def_property_readonly(
+          "d_hat",
+          [](const OnlineMpcController& c) {
+            return c.observer() ? Vector(c.observer()->d_hat()) : Vector();
+          },
+          "The disturbance estimate of the last step (empty without an observer).");
   py::class_<ExplicitMpcController, Controller>(m, "ExplicitMpcController", "Explicit MPC: the law's table.")
       .def(py::init<explicit_::ExplicitController, mpc::ParameterLayout, Vector, Vector>(), py::arg("law"),
            py::arg("layout"), py::arg("u_min") = Vector{}, py::arg("u_max") = Vector{})
@@ -223,7 +238,21 @@ void bind_sim(py::module_& m) {
             else
               throw Error("point_location: '" + how + "' is not one of walk, sequential");
           },
-          "\"walk\" (from the previous region, the default) or \"sequential\" (the paper's method)");
+          "\"walk\" (from the previous region, the default) or \"sequential\" (the paper's method)")
+      .def("set_observer", &ExplicitMpcController::set_observer, py::arg("observer"),
+           "The observer of [x; d] (required for an offset-free law).")
+      .def_property_readonly(
+          "d_hat",
+          [](const ExplicitMpcController& c) {
+            return c.observer() ? Vector(c.observer()->d_hat()) : Vector();
+          },
+          "The disturbance estimate of the last step (empty without an observer).");
+  py::class_<DisturbanceObserver>(m, "DisturbanceObserver", "The offset-free observer at run time.")
+      .def(py::init<mpc::AugmentedObserver>(), py::arg("model"))
+      .def("reset", &DisturbanceObserver::reset)
+      .def("update", &DisturbanceObserver::update, py::arg("x_meas"), py::arg("u_prev"))
+      .def_property_readonly("x_hat", [](const DisturbanceObserver& o) { return Vector(o.x_hat()); })
+      .def_property_readonly("d_hat", [](const DisturbanceObserver& o) { return Vector(o.d_hat()); });
 
   py::class_<Reference>(m, "Reference",
                         "Reference signal: \"step:A[:T0]\", \"ramp:SLOPE[:T0[:LIMIT]]\", \"sine:A:FREQ[:T0]\".")

@@ -35,3 +35,24 @@ def test_load_leaves_no_offset(fj_spec_path, controller):
     assert abs(tr.y[-1, 0] - 0.4) < 1e-6
     assert tr.metrics.constraint_violations == 0
     assert tr.metrics.controller_failures == 0
+
+
+def test_controller_objects_with_an_observer():
+    problem = empc.flexible_joint_benchmark(3)
+    problem.disturbance = "input"
+    cm = empc.condense(problem)
+    obs = empc.design_observer(problem.model, empc.disturbance_model(problem.model, "input"))
+    mpc = empc.OnlineMpcController(cm, problem.u_min, problem.u_max)
+    mpc.set_observer(obs)
+    plant_sys = problem.model
+    x = np.zeros(4)
+    u = np.zeros(1)
+    for _ in range(300):
+        status, u = mpc.compute(x, u, np.array([0.3]))
+        assert status == "ok"
+        x = plant_sys.A @ x + plant_sys.B @ (u + 0.1)  # a load of 0.1 the law does not know of
+    assert abs(mpc.d_hat[0] - 0.1) < 1e-6
+    assert abs(x[0] - 0.3) < 1e-6
+    f = empc.HubFriction()
+    f.coulomb = 0.05
+    assert f.torque(1.0) == pytest.approx(0.05 * np.tanh(1.0 / f.velocity))
