@@ -185,5 +185,18 @@ TEST(Enumerate, SolverFindsEveryRegionOfRandomAndFlexibleJointProblems) {
   }
 }
 
+// The offset-free flexible joint (the input disturbance d a seventh parameter): the same regions as the
+// enumeration.
+TEST(Enumerate, SolverFindsEveryRegionOfTheOffsetFreeFlexibleJoint) {
+  for (int N = 1; N <= 3; ++N) {
+    mpc::MpcProblem problem = mpc::flexible_joint_benchmark(N);
+    problem.disturbance = "input";
+    const auto qp = mpc::condense(problem).qp;
+    EnumerationSettings s;
+    s.time_limit = 120;
+    expect_same_regions(qp, solve_mpqp(qp), enumerate_regions(qp, s), "offset-free FJ-" + std::to_string(N));
+  }
+}
+
 }  // namespace
 }  // namespace empc::mpqp
