@@ -39,6 +39,7 @@ int run_solve(const SolveOptions& o) {
   explicit_::SolutionFile file;
   Index terminal_rows = 0;
   int terminal_steps = -1;
+  json disturbance = nullptr;  // the offset-free model of a spec, when it has one
   mpqp::MpqpSettings settings;
   settings.threads = o.threads;
   // Progress on stderr for long solves: one line, rewritten in place on a terminal.
@@ -67,6 +68,14 @@ int run_solve(const SolveOptions& o) {
     file = io::solution_file_for(spec, cm, mpqp::solve_mpqp(cm.qp, settings));
     terminal_rows = cm.terminal_set_rows;
     terminal_steps = cm.terminal_set_steps;
+    if (!file.observer.empty()) {
+      const auto& c = spec.disturbance_check;
+      disturbance = json{{"kind", spec.mpc.disturbance},
+                         {"nd", cm.layout.nd},
+                         {"rank", c.rank},
+                         {"rank_required", c.required},
+                         {"observer_error_radius", file.observer.error_radius()}};
+    }
   }
   if (progress_shown && ::isatty(2)) std::fputc('\n', stderr);
   const json terminal_set =
@@ -93,6 +102,7 @@ int run_solve(const SolveOptions& o) {
            {"lps_solved", d.lps_solved},
            {"ldps_solved", d.ldps_solved},
            {"terminal_set", terminal_set},
+           {"disturbance", disturbance},
            {"output", o.output}};
     std::cout << j.dump(2) << "\n";
   } else {
@@ -106,6 +116,13 @@ int run_solve(const SolveOptions& o) {
     if (terminal_rows > 0)
       fmt::print("  terminal set: the LQR's admissible set, {} rows (determined after {} steps)\n", terminal_rows,
                  terminal_steps);
+    if (!disturbance.is_null())
+      fmt::print(
+          "  offset-free: {} disturbance, {} entr{} of the parameter (d), rank [A - I, Bd; C, Cd] = {} of {}, the "
+          "observer's error radius {:.3g}\n",
+          disturbance["kind"].get<std::string>(), disturbance["nd"].get<long>(),
+          disturbance["nd"].get<long>() == 1 ? "y" : "ies", disturbance["rank"].get<long>(),
+          disturbance["rank_required"].get<long>(), disturbance["observer_error_radius"].get<double>());
     if (!o.output.empty()) fmt::print("  written to {}\n", o.output);
   }
   if (s.status == mpqp::MpqpStatus::no_feasible_parameter)

@@ -613,6 +613,9 @@ def offset_free(d):
     col = d.s["trace_columns"]
     y_lo, y_hi = limits(d.s, "y", col["tracked_output"])
     u_lo, u_hi = limits(d.s, "u", 0)
+    load = j["plant"]["input_disturbance"][0]
+    fc = j["plant"]["friction"]["coulomb"]
+    coulomb = f"; the hub's Coulomb friction, {fc:.3g} N m, opposes it while the hub moves" if fc else ""
     for row, case in enumerate(cases):
         ax_y, ax_u = axes[row][0], axes[row][1]
         for k, r in enumerate(case["runs"]):
@@ -624,6 +627,11 @@ def offset_free(d):
                       f"{r['final_error']:.2g}{' rad' if d.flexible_joint else ''}, "
                       f"{m['constraint_violations']} violations", **style)
             step_u(ax_u, tr, **style)
+            if "dhat0" in tr.col:
+                dh = tr.col["dhat0"][:-1]
+                ax_u.plot(tr.t[:len(dh)], dh, color="0.35", linewidth=1.0, linestyle="-.",
+                          label=f"offset-free MPC: its estimate d_hat of the input disturbance, ends at "
+                                f"{dh[-1]:.3g}{U_UNIT}\n(the load is {load:.3g}{U_UNIT}{coulomb})")
             if k == 0:
                 ax_y.plot(tr.t, tr.r, color="k", linewidth=0.8, label="reference r")
         limit_lines(ax_y, y_lo, y_hi)
@@ -632,6 +640,8 @@ def offset_free(d):
         ax_u.set_ylabel(f"u{U_UNIT}")
         ax_y.set_title(f"{case['name']}: {case['reference']}", fontsize=9)
         ax_y.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, -0.3), ncol=1, frameon=False)
+        if ax_u.get_legend_handles_labels()[0]:
+            ax_u.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, -0.3), frameon=False)
         for ax in (ax_y, ax_u):
             ax.set_xlabel("t [s]")
             ax.grid(True, alpha=0.3)

@@ -328,6 +328,9 @@ void bind_sim(py::module_& m) {
       .def_property_readonly("y", [](const PyTrace& p) { return stack_rows(p.trace.y, 0); })
       .def_property_readonly("u", [](const PyTrace& p) { return stack_rows(p.trace.u, 0); })
       .def_property_readonly(
+          "d_hat", [](const PyTrace& p) { return stack_rows(p.trace.d_hat, 0); },
+          "The controller's disturbance estimate per step (offset-free MPC; no rows otherwise)")
+      .def_property_readonly(
           "r",
           [](const PyTrace& p) {
             return Eigen::Map<const Vector>(p.trace.r.data(), static_cast<Index>(p.trace.r.size())).eval();

@@ -33,6 +33,7 @@ def test_load_leaves_no_offset(fj_spec_path, controller):
     spec = empc.load_spec(fj_spec_path, base + ['mpc.disturbance="input"'])
     tr = empc.simulate(spec, controller=controller)
     assert abs(tr.y[-1, 0] - 0.4) < 1e-6
+    assert abs(tr.d_hat[-1, 0] - 0.1) < 1e-6
     assert tr.metrics.constraint_violations == 0
     assert tr.metrics.controller_failures == 0
 

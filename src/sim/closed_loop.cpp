@@ -166,6 +166,7 @@ Trace simulate(Plant& plant, Sensor& sensor, Controller& controller, const Refer
     tr.status.push_back(static_cast<int>(status));
     tr.compute_ns.push_back(
         static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(stop - start).count()));
+    if (const Vector* d = controller.disturbance_estimate()) tr.d_hat.push_back(*d);
     plant.step(u, settings.dt);
     u_prev = u;
   }
@@ -222,6 +223,10 @@ void Trace::write_csv(const std::string& path, const std::vector<std::string>& s
   for (const auto& n : ys) column(output_names.empty() ? "" : "y_", n);
   for (Index i = 0; i < nu; ++i) column("u", std::to_string(i));
   out += ",r,status";
+  require(d_hat.empty() || d_hat.size() == u.size(),
+          fmt::format("{}: inconsistent trace: {} disturbance estimates for {} inputs", path, d_hat.size(), u.size()));
+  const Index nd = d_hat.empty() ? 0 : d_hat.front().size();
+  for (Index i = 0; i < nd; ++i) column("dhat", std::to_string(i));
   Limited lim;
   if (limits != nullptr) {
     lim = limited_signals(*limits, nu, nx, ny);
@@ -251,6 +256,11 @@ void Trace::write_csv(const std::string& path, const std::vector<std::string>& s
     out += format_double(r[k]);
     out += ',';
     if (k < status.size()) out += std::to_string(status[k]);
+    if (k < d_hat.size()) {
+      append(d_hat[k], nd, k, "d_hat");
+    } else {
+      for (Index i = 0; i < nd; ++i) out += ",";
+    }
     if (limits != nullptr) {
       // the largest excess over a hard and a soft limit (0: none) and the limits exceeded
       double hard = 0.0, soft = 0.0;

@@ -205,6 +205,7 @@ RealtimeReport run_realtime(Plant& plant, Sensor& sensor, Controller& controller
     presize(tr.u, rows - 1, nu);
     tr.status.assign(rows - 1, 0);
     tr.compute_ns.assign(rows - 1, 0.0);
+    if (const Vector* d = controller.disturbance_estimate()) presize(tr.d_hat, rows - 1, d->size());
   }
   RealtimeProgress progress;
   progress.periods = periods;
@@ -245,6 +246,7 @@ RealtimeReport run_realtime(Plant& plant, Sensor& sensor, Controller& controller
         tr.u[n] = u;
         tr.status[n] = static_cast<int>(status);
         tr.compute_ns[n] = static_cast<double>(computed - wake);
+        if (!tr.d_hat.empty()) tr.d_hat[n] = *controller.disturbance_estimate();
       }
 
       const std::int64_t plant_start = now_ns();
@@ -301,6 +303,7 @@ RealtimeReport run_realtime(Plant& plant, Sensor& sensor, Controller& controller
     tr.u.resize(n);
     tr.status.resize(n);
     tr.compute_ns.resize(n);
+    if (!tr.d_hat.empty()) tr.d_hat.resize(n);
   }
 
   rep.compute = stats_of(rep.tick, 0, [](const TickRecord& t) { return t.compute_ns; });
@@ -354,7 +357,10 @@ void RealtimeReport::write_csv(const std::string& path, const std::vector<std::s
   for (const auto& s : xs) out.append(",xhat_").append(s);
   for (const auto& s : ys) out.append(output_names.empty() ? ",y" : ",y_").append(s);
   for (Index i = 0; i < nu; ++i) out.append(fmt::format(",u{}", i));
-  out.append(",r,status,release,latency_ns,compute_ns,plant_ns,work_ns,interval_ns,missed\n");
+  out.append(",r,status,release,latency_ns,compute_ns,plant_ns,work_ns,interval_ns,missed");
+  const Index nd = trace.d_hat.empty() ? 0 : trace.d_hat.front().size();
+  for (Index i = 0; i < nd; ++i) out.append(fmt::format(",dhat{}", i));
+  out.append("\n");
   for (std::size_t k = 0; k < trace.t.size(); ++k) {
     out.append(format_double(trace.t[k]));
     append_vector(out, trace.x[k]);
@@ -363,11 +369,14 @@ void RealtimeReport::write_csv(const std::string& path, const std::vector<std::s
     if (k < trace.u.size() && k < tick.size()) {
       append_vector(out, trace.u[k]);
       const TickRecord& t = tick[k];
-      out.append(fmt::format(",{},{},{},{},{},{},{},{},{}\n", format_double(trace.r[k]), trace.status[k], t.release,
+      out.append(fmt::format(",{},{},{},{},{},{},{},{},{}", format_double(trace.r[k]), trace.status[k], t.release,
                              t.latency_ns, t.compute_ns, t.plant_ns, t.work_ns, t.interval_ns, t.missed ? 1 : 0));
+      if (k < trace.d_hat.size()) append_vector(out, trace.d_hat[k]);
+      out.append("\n");
     } else {  // the final row: no input, status or timing
       out.append(std::string(static_cast<std::size_t>(nu), ','));
-      out.append(",").append(format_double(trace.r[k])).append(",,,,,,,,\n");
+      out.append(",").append(format_double(trace.r[k])).append(",,,,,,,,");
+      out.append(std::string(static_cast<std::size_t>(nd), ',')).append("\n");
     }
   }
   write_file_atomic(path, out);

@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+
 #include "empc/core/error.hpp"
 #include "empc/mpqp/mpqp_solver.hpp"
 #include "empc/sim/closed_loop.hpp"
@@ -89,6 +92,16 @@ TEST(OffsetFree, RemovesAnInputDisturbanceOnlineAndExplicit) {
   online.set_observer(observer);
   const Trace t1 = run(online);
   EXPECT_LT(final_error(t1), 1e-6);
+  // The trace records the estimate at every step; the CSV has its column.
+  ASSERT_EQ(t1.d_hat.size(), t1.u.size());
+  EXPECT_NEAR(t1.d_hat.back()(0), 0.1, 1e-6);
+  EXPECT_TRUE(t0.d_hat.empty());
+  const std::string csv = (std::filesystem::temp_directory_path() / "empc_offset_free_trace.csv").string();
+  t1.write_csv(csv);
+  std::ifstream in(csv);
+  std::string header;
+  std::getline(in, header);
+  EXPECT_NE(header.find(",status,dhat0"), std::string::npos) << header;
   const Metrics m1 = compute_metrics(t1, limits_of(standard));
   EXPECT_EQ(m1.constraint_violations, 0);
   EXPECT_EQ(m1.controller_failures, 0);

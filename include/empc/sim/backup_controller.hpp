@@ -26,6 +26,7 @@ public:
   Index nu() const override { return primary_->nu(); }
   void reset() override;
   ControlStatus compute(const Vector& x, const Vector& u_prev, const Vector& r, Vector& u) override;
+  const Vector* disturbance_estimate() const override { return primary_->disturbance_estimate(); }
 
   FailurePolicy policy() const { return policy_; }
   const Controller& primary() const { return *primary_; }

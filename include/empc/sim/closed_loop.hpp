@@ -35,9 +35,12 @@ struct Trace {
   std::vector<double> r;           ///< reference of the tracked output at t_k
   std::vector<int> status;         ///< ControlStatus of each step
   std::vector<double> compute_ns;  ///< controller compute time per step
+  /// The controller's disturbance estimate per step (offset-free MPC; empty when it makes none).
+  std::vector<Vector> d_hat;
 
   std::size_t steps() const { return u.size(); }
-  /// Writes t, <state names>, xhat_<state names>, y_<output names>, u0.., r, status as CSV
+  /// Writes t, <state names>, xhat_<state names>, y_<output names>, u0.., r, status (and dhat0..
+  /// when the trace has disturbance estimates) as CSV
   /// (atomically), the columns of RealtimeReport::write_csv. Names default to x0.. and y0.. (then
   /// without the prefix y_). The last row (t_K) leaves
   /// the u and status columns empty. With `limits`, three more columns: the row's largest excess over

@@ -25,6 +25,9 @@ public:
   /// Computes u from the state estimate x, the previously applied input u_prev and the reference r
   /// (one entry per tracked output). Must not allocate once u has the right size.
   virtual ControlStatus compute(const Vector& x, const Vector& u_prev, const Vector& r, Vector& u) = 0;
+  /// The estimate of a constant disturbance made by the last compute() (offset-free MPC), or nullptr
+  /// when the controller makes none.
+  virtual const Vector* disturbance_estimate() const { return nullptr; }
 };
 
 /// DLQR tracking u = u_ref - K (x - x_ref), with (x_ref, u_ref) = (Mx r, Mu r).

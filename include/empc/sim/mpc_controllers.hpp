@@ -40,6 +40,7 @@ public:
   /// The observer of [x; d]; required when the problem has a disturbance model (sizes checked).
   void set_observer(const mpc::AugmentedObserver& observer);
   const DisturbanceObserver* observer() const { return observer_ ? &*observer_ : nullptr; }
+  const Vector* disturbance_estimate() const override { return observer_ ? &d_ : nullptr; }
 
 private:
   mpc::CondensedMpc cm_;
@@ -67,6 +68,7 @@ public:
   /// As OnlineMpcController::set_observer.
   void set_observer(const mpc::AugmentedObserver& observer);
   const DisturbanceObserver* observer() const { return observer_ ? &*observer_ : nullptr; }
+  const Vector* disturbance_estimate() const override { return observer_ ? &d_ : nullptr; }
 
   /// How compute() finds the region: the neighbour walk from the previous sample's region (the
   /// default: along a closed loop it rarely moves more than a region or two; it falls back to the
