@@ -145,7 +145,7 @@ json run_problem(int N, long samples, int trajectories, bool merge, bool clamps,
     ms.out_min = problem.u_min;
     ms.out_max = problem.u_max;
     ExplicitController clipped = empc::explicit_::merge_regions(law, ms, &rep_clip);
-    clipped.build_tree();
+    empc::explicit_::install_search_tree(clipped);
     j["merge"] = {{"regions", rep.regions_after},
                   {"bytes_double", rep.after.bytes_double()},
                   {"bytes_float", rep.after.bytes_float()},

@@ -76,7 +76,7 @@ int run_codegen(const CodegenCliOptions& o) {
     tree_progress = true;
     tree_progress_line(n, l, pending, t);
   };
-  if (o.tree == "bst") law.build_tree(tree_settings);
+  if (o.tree == "bst") explicit_::install_search_tree(law, tree_settings);
   if (tree_progress && ::isatty(2)) std::fputc('\n', stderr);
   // One account of the region counts, the same in the banner, the header and this line: the solution's
   // regions, the law made from them (merged, halved) and what its tables hold.

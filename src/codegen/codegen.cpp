@@ -228,59 +228,13 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
   const double tol = options.tolerance >= 0 ? options.tolerance : (as_float ? 1e-5 : law.tolerance());
   require(std::isfinite(tol), "codegen: tolerance must be finite");
 
-  // The tree: sizes and indices.
-  require(tree.p == p, fmt::format("codegen: the tree has {} parameters, the controller {}", tree.p, p));
-  const Index n_tree_hp = tree.hyperplanes.rows();
-  require(tree.hyperplanes.cols() == p || n_tree_hp == 0,
-          fmt::format("codegen: tree hyperplanes: expected {} columns, got {}", p, tree.hyperplanes.cols()));
-  require(tree.offsets.size() == n_tree_hp,
-          fmt::format("codegen: tree offsets: expected {} entries, got {}", n_tree_hp, tree.offsets.size()));
+  // The tree: sizes and indices (the same check as the controller's).
+  if (const std::string fault = tree.fault(p, n_regions, q); !fault.empty()) throw Error("codegen: tree: " + fault);
   const Index n_nodes = tree.n_nodes();
   const Index n_leaves = tree.n_leaves();
-  require(static_cast<Index>(tree.node_true.size()) == n_nodes && static_cast<Index>(tree.node_false.size()) == n_nodes,
-          "codegen: tree: node_hyperplane, node_true and node_false must have one entry per node");
-  require(n_leaves >= 1, "codegen: the tree has no leaf");
-  Index root_leaf = -1;
-  if (n_nodes == 0) {
-    root_leaf = tree.single_leaf >= 0 ? tree.single_leaf : 0;
-    require(root_leaf < n_leaves && (tree.single_leaf >= 0 || n_leaves == 1),
-            fmt::format("codegen: tree without internal node: single_leaf {} is not one of its {} leaves",
-                        tree.single_leaf, n_leaves));
-  }
-  for (Index i = 0; i < n_nodes; ++i) {
-    const auto iu = static_cast<std::size_t>(i);
-    require(tree.node_hyperplane[iu] >= 0 && tree.node_hyperplane[iu] < n_tree_hp,
-            fmt::format("codegen: tree node {} tests hyperplane {}, the tree has {}", i, tree.node_hyperplane[iu],
-                        n_tree_hp));
-    for (int c : {tree.node_true[iu], tree.node_false[iu]})
-      require(c < n_nodes && -(static_cast<Index>(c) + 1) < n_leaves,
-              fmt::format("codegen: tree node {} has child {}, out of range ({} nodes, {} leaves)", i, c, n_nodes,
-                          n_leaves));
-  }
-  require(tree.leaf_law.empty() || static_cast<Index>(tree.leaf_law.size()) == n_leaves,
-          "codegen: tree: leaf_law must be empty or have one entry per leaf");
-  require(tree.leaf_checks.empty() || static_cast<Index>(tree.leaf_checks.size()) == n_leaves,
-          "codegen: tree: leaf_checks must be empty or have one entry per leaf");
+  const Index root_leaf = n_nodes == 0 ? tree.single_leaf : -1;
   bool has_law_leaves = false;
-  for (Index l = 0; l < n_leaves; ++l) {
-    const auto lu = static_cast<std::size_t>(l);
-    const auto& list = tree.leaf_regions[lu];
-    for (int r : list)
-      require(r >= 0 && r < n_regions,
-              fmt::format("codegen: tree leaf {} lists region {}, the controller has {}", l, r, n_regions));
-    if (!tree.is_law_leaf(l)) continue;
-    has_law_leaves = true;
-    require(
-        tree.leaf_law[lu] < n_regions && list.empty(),
-        fmt::format("codegen: tree leaf {}: a law leaf needs a law region below {} and no region list", l, n_regions));
-    if (lu < tree.leaf_checks.size())
-      for (int code : tree.leaf_checks[lu])
-        require(code >= 0 && code / 2 < n_tree_hp,
-                fmt::format("codegen: tree leaf {} checks hyperplane code {}, the tree has {} hyperplanes", l, code,
-                            n_tree_hp));
-  }
-  if (const std::string fault = tree.lattice_fault(n_regions, q); !fault.empty())
-    throw Error("codegen: tree: " + fault);
+  for (Index l = 0; l < n_leaves; ++l) has_law_leaves = has_law_leaves || tree.is_law_leaf(l);
   bool has_lattice = false;  // lattice leaves (a max-min of a few laws, one output only)
   for (const auto& lat : tree.leaf_lattice) has_lattice = has_lattice || !lat.empty();
   // The law regions of a law leaf (its lattice, or its law) and its terms.
@@ -375,7 +329,6 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
     for (Index i = 0; i < n_nodes; ++i)
       for (int c : {tree.node_true[static_cast<std::size_t>(i)], tree.node_false[static_cast<std::size_t>(i)]})
         if (c >= 0) ++indegree[static_cast<std::size_t>(c)];
-    require(indegree[0] == 0, "codegen: tree: the root (node 0) is the child of another node");
     std::vector<Index> order;
     for (Index i = 0; i < n_nodes; ++i)
       if (indegree[static_cast<std::size_t>(i)] == 0) order.push_back(i);
@@ -390,7 +343,6 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
         if (--indegree[cu] == 0) order.push_back(c);
       }
     }
-    require(static_cast<Index>(order.size()) == n_nodes, "codegen: tree: the nodes contain a cycle");
   }
 
   // Tables.

@@ -223,42 +223,11 @@ EvalStatus ExplicitController::evaluate(const Vector& theta, Vector& out) const 
 // ---- Search tree
 
 void ExplicitController::set_search_tree(SearchTree tree) {
-  require(tree.p == p_, "set_search_tree: the tree is for another number of parameters");
-  const Index h = tree.hyperplanes.rows();
-  require(tree.hyperplanes.cols() == p_ && tree.offsets.size() == h, "set_search_tree: hyperplane sizes");
-  const Index nodes = tree.n_nodes();
-  require(static_cast<Index>(tree.node_true.size()) == nodes && static_cast<Index>(tree.node_false.size()) == nodes,
-          "set_search_tree: node arrays of different lengths");
-  const Index leaves = tree.n_leaves();
-  require(leaves >= 1, "set_search_tree: a tree needs at least one leaf");
-  if (nodes == 0)
-    require(tree.single_leaf >= 0 && tree.single_leaf < leaves,
-            "set_search_tree: a tree without nodes needs single_leaf");
-  for (Index i = 0; i < nodes; ++i) {
-    const auto iu = static_cast<std::size_t>(i);
-    require(tree.node_hyperplane[iu] >= 0 && tree.node_hyperplane[iu] < h,
-            "set_search_tree: hyperplane index out of range");
-    for (int c : {tree.node_true[iu], tree.node_false[iu]}) {
-      require(c < 0 ? -(c + 1) < leaves : (c > i && c < nodes), "set_search_tree: child index out of range");
-    }
-  }
-  for (const auto& leaf : tree.leaf_regions)
-    for (int r : leaf) require(r >= 0 && r < n_regions(), "set_search_tree: leaf region out of range");
-  require(tree.leaf_law.empty() || static_cast<Index>(tree.leaf_law.size()) == leaves,
-          "set_search_tree: leaf_law must be empty or have one entry per leaf");
-  require(tree.leaf_checks.empty() || static_cast<Index>(tree.leaf_checks.size()) == leaves,
-          "set_search_tree: leaf_checks must be empty or have one entry per leaf");
-  for (Index l = 0; l < leaves; ++l) {
-    const auto lu = static_cast<std::size_t>(l);
-    if (!tree.is_law_leaf(l)) continue;
-    require(tree.leaf_law[lu] < n_regions(), "set_search_tree: leaf law region out of range");
-    require(tree.leaf_regions[lu].empty(), "set_search_tree: a law leaf lists no regions");
-    if (lu < tree.leaf_checks.size())
-      for (int code : tree.leaf_checks[lu])
-        require(code >= 0 && code / 2 < h, "set_search_tree: leaf check out of range");
-  }
-  if (const std::string fault = tree.lattice_fault(n_regions(), q_); !fault.empty())
+  if (const std::string fault = tree.fault(p_, n_regions(), q_); !fault.empty())
     throw Error("set_search_tree: " + fault);
+  const Index h = tree.hyperplanes.rows();
+  const Index nodes = tree.n_nodes();
+  const Index leaves = tree.n_leaves();
 
   tree_planes_.clear();
   for (Index i = 0; i < h; ++i) {
@@ -308,12 +277,6 @@ void ExplicitController::set_search_tree(SearchTree tree) {
   term_begin_.push_back(static_cast<int>(term_entry_.size()));  // the end of the last term
   tree_ = std::move(tree);
   has_tree_ = true;
-}
-
-void ExplicitController::build_tree() { set_search_tree(build_search_tree(*this)); }
-
-void ExplicitController::build_tree(const TreeSettings& settings) {
-  set_search_tree(build_search_tree(*this, settings));
 }
 
 // The tree walk with the number of parameters a compile-time constant (P > 0: unrolled dot

@@ -112,7 +112,7 @@ TEST(Lattice, Fj3TreeIsSmallerAndAnswersLikeTheSequentialSearch) {
 // applies exactly that.
 TEST(Lattice, EveryLatticeLeafReproducesTheLawInItsCell) {
   ExplicitController law = fj3_clamped();
-  law.build_tree();
+  explicit_::install_search_tree(law);
   const SearchTree& t = law.search_tree();
   ASSERT_FALSE(t.leaf_lattice.empty());
   std::vector<std::pair<int, bool>> node_parent(static_cast<std::size_t>(t.n_nodes()), {-1, true}),

@@ -100,7 +100,7 @@ TEST(Merge, Fj4MergedLawEqualsOriginal) {
   s.out_min = Vector::Constant(1, -1.65);
   s.out_max = Vector::Constant(1, 1.65);
   ExplicitController clipped = merge_regions(law, s, &rep_clip);
-  clipped.build_tree();
+  explicit_::install_search_tree(clipped);
   EXPECT_LT(merged.n_regions(), law.n_regions());
   EXPECT_LE(clipped.n_regions(), merged.n_regions());
   EXPECT_LT(rep.after.bytes_double(), rep.before.bytes_double());

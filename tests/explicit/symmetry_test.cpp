@@ -54,9 +54,9 @@ TEST(Symmetry, Fj3HalfAnswersLikeTheWholeLaw) {
   EXPECT_GT(half.n_regions(), full.n_regions() / 2);
   EXPECT_TRUE(half.complete());
   EXPECT_TRUE(half.clamps_output());
-  half.build_tree();
+  explicit_::install_search_tree(half);
   ExplicitController whole = full;
-  whole.build_tree();
+  explicit_::install_search_tree(whole);
   EXPECT_LT(half.tree_footprint().bytes_float(), 0.75 * static_cast<double>(whole.tree_footprint().bytes_float()));
 
   Vector bound(6);
@@ -185,7 +185,7 @@ TEST(Symmetry, HandMadeOddLawKnownAnswers) {
   EXPECT_EQ(rep.cut_regions, 1);
   ASSERT_EQ(rep.normal.size(), 1);
   EXPECT_EQ(std::abs(rep.normal(0)), 1.0);
-  half.build_tree();
+  explicit_::install_search_tree(half);
   for (double t : {-1.9, -1.5, -0.5, -0.25, 0.0, 0.25, 0.5, 1.5, 1.9}) {
     const double want = std::clamp(t, -1.0, 1.0);
     double u = 99;
@@ -199,7 +199,7 @@ TEST(Symmetry, HandMadeOddLawKnownAnswers) {
     ASSERT_EQ(half.evaluate_walk(&t, &u, region), EvalStatus::found) << t;
     EXPECT_EQ(u, want) << t;
   }
-  law.build_tree();
+  explicit_::install_search_tree(law);
   for (double t : {-2.5, 2.5, std::nan(""), HUGE_VAL, -HUGE_VAL}) {
     for (const ExplicitController* c : {&half, &law}) {
       double u = 99;

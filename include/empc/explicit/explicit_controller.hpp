@@ -64,8 +64,6 @@ struct PwaRegion {
   std::vector<int> neighbours;  ///< per row of E: region across that facet, -1 unknown (may be empty: all -1)
 };
 
-struct TreeSettings;
-
 class ExplicitController {
 public:
   ExplicitController() = default;
@@ -100,11 +98,9 @@ public:
   EvalStatus evaluate(const Vector& theta, Vector& out) const;
 
   // ---- Search tree
-  /// Installs a tree (from build_search_tree on this controller); throws empc::Error if it does not fit.
+  /// Installs a tree (from build_search_tree on this controller); throws empc::Error naming the first
+  /// fault (SearchTree::fault) if it does not fit.
   void set_search_tree(SearchTree tree);
-  /// Builds a tree (build_search_tree) and installs it.
-  void build_tree(const TreeSettings& settings);
-  void build_tree();
   bool has_search_tree() const { return has_tree_; }
   const SearchTree& search_tree() const { return tree_; }
   /// Region holding theta via the tree and its leaf check, or -1. At a law leaf the region returned
@@ -225,81 +221,5 @@ private:
   std::vector<int> term_start_;                    // per leaf: its terms, indices into term_begin_
   std::vector<int> term_begin_, term_entry_;       // per term: its laws (positions in the leaf's list)
 };
-
-/// What a leaf of the tree checks.
-enum class LeafCheck : int {
-  automatic = 0,  ///< `boundary` for a complete controller, else `regions`
-  regions = 1,    ///< every leaf lists its candidate regions (valid for any set of regions)
-  boundary = 2,   ///< law leaves check the feasible set's boundary rows (complete partitions only)
-};
-
-struct TreeSettings {
-  int max_depth = 100;      ///< a node at this depth becomes a region leaf
-  int max_candidates = 40;  ///< splitting hyperplanes estimated per node (those bounding the most law changes)
-  int shortlist = 8;        ///< best estimated hyperplanes settled exactly (by LP) per node
-  /// Split cost: laws in both children together + balance x laws in the larger child (0: least
-  /// duplication, the smallest trees; larger: shallower trees).
-  double balance = 2.0;
-  /// With region leaves (LeafCheck::regions): a node with at most this many region parts may end as
-  /// a region leaf when no hyperplane makes progress (one child would keep all its parts and laws);
-  /// larger nodes always split. With law leaves every node splits while a plane divides its parts at
-  /// all (at most 16 such splits without progress in a row).
-  int max_leaf_regions = 8;
-  /// Called about once a second during long builds with the nodes and leaves so far, the nodes
-  /// waiting to be split, and the seconds since the start.
-  std::function<void(long nodes, long leaves, long pending, double seconds)> progress;
-  double tolerance = 1e-9;  ///< a region counts as on one side when it crosses the hyperplane by less
-  LeafCheck leaf_check = LeafCheck::automatic;
-  /// A boundary check that every law leaf below a node makes becomes one test above that node (its
-  /// failing side an outside leaf), checked once instead of in every leaf: the same answers and the
-  /// same worst case, fewer stored checks.
-  bool hoist_checks = true;
-  /// A law leaf drops the checks that its cell and its other checks imply (one LP each).
-  bool prune_checks = true;
-  /// A law leaf whose tests on the path plus checks exceed this (and whose path alone does not) splits
-  /// its checks between two children, by the bisector of two of them, while that is judged to leave
-  /// each side two checks fewer: a smaller worst case for a few more nodes. 0: off.
-  int max_path_tests = 48;
-  /// Lattice leaves (one output, law leaves only): a subtree whose output on its cell has a lattice
-  /// form (max over terms of min over laws, search_tree.hpp) over at most this many of its laws
-  /// (2 .. SearchTree::kMaxLatticeLaws; at most 8 terms) becomes one leaf that evaluates them all,
-  /// when its worst path (tests, checks and the extra law evaluations, each counted as one test)
-  /// stays within the tree's worst path. Each form is proved by LPs over the leaves' cells. 1: off.
-  int max_lattice_laws = 8;
-  /// The worst path a lattice leaf may make, in half-space tests; 0: the tree's worst path without
-  /// lattice leaves (the worst case stays). Larger: smaller trees for a larger worst case.
-  int lattice_path_tests = 0;
-};
-
-struct TreeReport {
-  long nodes = 0, leaves = 0;      ///< internal nodes, leaves (law + region + outside + lattice leaves)
-  long law_leaves = 0;             ///< leaves with one law (boundary checks), lattice leaves not counted
-  long region_leaves = 0;          ///< leaves that list regions
-  long outside_leaves = 0;         ///< leaves whose cell meets no region
-  long laws = 0;                   ///< distinct laws of the controller
-  long saturated_regions = 0;      ///< regions whose law is one of the clamps (left to the clamp)
-  long planes = 0;                 ///< distinct hyperplanes of the regions' rows
-  long law_change_planes = 0;      ///< of which those with a facet across which the law changes
-  long lps = 0;                    ///< LPs solved
-  long hoisted_tests = 0;          ///< nodes that test a hoisted boundary check (TreeSettings::hoist_checks)
-  long checks_removed = 0;         ///< leaf check entries those nodes replace
-  long checks_pruned = 0;          ///< leaf checks dropped as implied by the cell and the other checks
-  long check_splits = 0;           ///< nodes that split a law leaf's checks (TreeSettings::max_path_tests)
-  long lattice_leaves = 0;         ///< lattice leaves (TreeSettings::max_lattice_laws)
-  long lattice_nodes_removed = 0;  ///< internal nodes they replace
-  int depth = 0;
-  double seconds = 0.0;
-};
-
-/// Builds the binary search tree of `law` (Tondel, Johansen and Bemporad 2003; leaves hold one law
-/// rather than one region). The candidate hyperplanes of a node are the facets of its regions across
-/// which the law changes, ranked by how many such facets lie on them; each is scored by the distinct
-/// laws on either side (TreeSettings::balance), estimated from points inside every region's part of
-/// the node's cell, and the best few are settled exactly by LP over those parts.
-/// Regions that straddle go to both children. A node becomes a leaf when its regions share one law
-/// (a law leaf, see search_tree.hpp; with LeafCheck::regions it lists them), or, listing its regions,
-/// at the depth limit or when no hyperplane splits them.
-SearchTree build_search_tree(const ExplicitController& law, const TreeSettings& settings = {},
-                             TreeReport* report = nullptr);
 
 }  // namespace empc::explicit_
