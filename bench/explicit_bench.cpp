@@ -27,6 +27,7 @@
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/merge.hpp"
 #include "empc/explicit/timing.hpp"
+#include "io/result_json.hpp"
 #include "empc/mpc/mpc_problem.hpp"
 #include "empc/qp/qp_solver.hpp"
 #include "empc/sim/closed_loop.hpp"
@@ -39,20 +40,8 @@ using empc::Vector;
 using empc::explicit_::EvalStatus;
 using empc::explicit_::ExplicitController;
 using empc::explicit_::TimingStats;
-using nlohmann::json;
-
-json to_json(const TimingStats& s) {
-  return {{"samples", s.samples},
-          {"median_ns", s.median_ns},
-          {"p99_ns", s.p99_ns},
-          {"max_ns", s.max_ns},
-          {"mean_ns", s.mean_ns}};
-}
-
-json cost_json(const empc::explicit_::EvaluationCost& c) {
-  return {
-      {"depth", c.depth}, {"max_halfspace_tests", c.max_halfspace_tests}, {"max_multiply_adds", c.max_multiply_adds}};
-}
+using json = nlohmann::ordered_json;
+using empc::io::to_json;
 
 // Closed-loop parameter sequences (one theta per control step).
 std::vector<Vector> closed_loop_parameters(const empc::mpc::MpcProblem& problem, const empc::mpc::CondensedMpc& cm,
@@ -128,9 +117,9 @@ json run_problem(int N, long samples, int trajectories, bool merge, bool clamps,
                {"check_splits", tree_report.check_splits},
                {"leaves", law.search_tree().n_leaves()},
                {"hyperplanes", law.search_tree().hyperplanes.rows()}};
-  j["cost"] = {{"sequential", cost_json(law.sequential_cost())},
-               {"tree", cost_json(law.tree_cost())},
-               {"walk", cost_json(law.walk_cost())}};
+  j["cost"] = {{"sequential", to_json(law.sequential_cost())},
+               {"tree", to_json(law.tree_cost())},
+               {"walk", to_json(law.walk_cost())}};
   j["footprint_bytes"] = {{"regions_double", law.footprint().bytes_double()},
                           {"regions_float", law.footprint().bytes_float()},
                           {"tree_double", law.tree_footprint().bytes_double()},
@@ -154,7 +143,7 @@ json run_problem(int N, long samples, int trajectories, bool merge, bool clamps,
                   {"clipped_bytes_double", rep_clip.after.bytes_double()},
                   {"clipped_bytes_float", rep_clip.after.bytes_float()},
                   {"clipped_seconds", rep_clip.seconds},
-                  {"clipped_tree_cost", cost_json(clipped.tree_cost())},
+                  {"clipped_tree_cost", to_json(clipped.tree_cost())},
                   {"clipped_tree_nodes", clipped.search_tree().n_nodes()}};
   }
 

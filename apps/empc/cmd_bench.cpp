@@ -16,6 +16,7 @@
 
 #include "command.hpp"
 #include "empc/core/error.hpp"
+#include "io/result_json.hpp"
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/solution_file.hpp"
 #include "empc/explicit/timing.hpp"
@@ -34,15 +35,6 @@ struct BenchOptions {
   std::string symmetry = "off";
   bool json = false;
 };
-
-json stats_json(const explicit_::TimingStats& s) {
-  return {{"samples", s.samples}, {"median_ns", s.median_ns}, {"p99_ns", s.p99_ns}, {"max_ns", s.max_ns}};
-}
-
-json cost_json(const explicit_::EvaluationCost& c) {
-  return {
-      {"depth", c.depth}, {"max_halfspace_tests", c.max_halfspace_tests}, {"max_multiply_adds", c.max_multiply_adds}};
-}
 
 int run_bench(const BenchOptions& o) {
   if (o.samples < 1) throw Error(fmt::format("--samples: expected a positive count, got {}", o.samples));
@@ -153,9 +145,9 @@ int run_bench(const BenchOptions& o) {
            {"lattice_leaves", tree_report.lattice_leaves},
            {"build_seconds", tree_seconds}}},
          {"cost",
-          {{"sequential", cost_json(law.sequential_cost())},
-           {"tree", cost_json(law.tree_cost())},
-           {"walk", cost_json(law.walk_cost())}}},
+          {{"sequential", io::to_json(law.sequential_cost())},
+           {"tree", io::to_json(law.tree_cost())},
+           {"walk", io::to_json(law.walk_cost())}}},
          {"footprint_bytes",
           {{"regions_double", fr.bytes_double()},
            {"regions_float", fr.bytes_float()},
@@ -164,12 +156,12 @@ int run_bench(const BenchOptions& o) {
          {"samples", {{"iid", n_iid}, {"iid_outside", outside}, {"trajectory", n_traj}, {"mismatches", mismatches}}},
          {"timer_overhead_ns", overhead},
          {"timing",
-          {{"sequential", stats_json(seq)},
-           {"tree", stats_json(tree)},
-           {"tree_trajectory", stats_json(tree_traj)},
-           {"walk_trajectory", stats_json(walk)},
-           {"tree_worst_path_warm", stats_json(worst.warm)},
-           {"tree_worst_path_cold", stats_json(worst.cold)}}},
+          {{"sequential", io::to_json(seq)},
+           {"tree", io::to_json(tree)},
+           {"tree_trajectory", io::to_json(tree_traj)},
+           {"walk_trajectory", io::to_json(walk)},
+           {"tree_worst_path_warm", io::to_json(worst.warm)},
+           {"tree_worst_path_cold", io::to_json(worst.cold)}}},
          {"worst_path", {{"tests", worst.tests}, {"paths", worst.paths}}}};
   if (o.json) {
     std::cout << j.dump(2) << "\n";

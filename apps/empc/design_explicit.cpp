@@ -18,6 +18,7 @@
 #include "design.hpp"
 #include "empc/core/atomic_file.hpp"
 #include "empc/core/error.hpp"
+#include "io/result_json.hpp"
 #include "empc/explicit/certify.hpp"
 #include "empc/explicit/merge.hpp"
 #include "empc/explicit/timing.hpp"
@@ -27,26 +28,6 @@
 
 namespace empc::cli::design {
 namespace {
-
-json cost_json(const explicit_::EvaluationCost& c) {
-  return {{"depth", c.depth},
-          {"max_halfspace_tests", c.max_halfspace_tests},
-          {"max_multiply_adds", c.max_multiply_adds},
-          {"law_multiply_adds", c.law_multiply_adds}};
-}
-
-json footprint_json(const explicit_::Footprint& f) {
-  return {
-      {"reals", f.reals}, {"indices", f.indices}, {"bytes_double", f.bytes_double()}, {"bytes_float", f.bytes_float()}};
-}
-
-json timing_json(const explicit_::TimingStats& s) {
-  return {{"samples", s.samples},
-          {"median_ns", s.median_ns},
-          {"p99_ns", s.p99_ns},
-          {"max_ns", s.max_ns},
-          {"mean_ns", s.mean_ns}};
-}
 
 // Half-space tests that the sequential search (ExplicitController::locate_sequential) makes for theta:
 // every region before the one found is rejected at its first violated row.
@@ -186,7 +167,7 @@ void step_explicit(Context& ctx) {
       const explicit_::TimingStats st = explicit_::summarize_ns(ns);
       // the fewest tests among them: an upper estimate of the time per test
       ns_per_test = fewest > 0 ? st.median_ns / static_cast<double>(fewest) : 0.0;
-      costliest = timing_json(st);
+      costliest = io::to_json(st);
       costliest["parameters"] = keep;
       costliest["halfspace_tests_min"] = fewest;
       costliest["halfspace_tests_max"] = most;
@@ -195,35 +176,34 @@ void step_explicit(Context& ctx) {
     const double bound_ns = ns_per_test * static_cast<double>(cost.max_halfspace_tests);
     const double bound_merged_ns = ns_per_test * static_cast<double>(cost_merged.max_halfspace_tests);
     const json paper = paper_regions(L.spec, N);
-    json row{
-        {"N", N},
-        {"status", std::string(mpqp::to_string(sol.status))},
-        {"complete", mpqp::complete(sol.status)},
-        {"regions", law.n_regions()},
-        {"paper_regions", paper},
-        {"solve_seconds", sol.diagnostics.seconds},
-        {"n", sol.n},
-        {"m", sol.m},
-        {"p", sol.p},
-        {"parameter_names", sol.parameter_names},
-        {"rows", law.n_rows()},
-        {"active_sets_tried", sol.diagnostics.active_sets_tried},
-        {"lps_solved", sol.diagnostics.lps_solved},
-        {"solution", sol_file},
-        {"merge",
-         {{"clip", mset.clip},
-          {"regions_before", rep.regions_before},
-          {"regions_after", rep.regions_after},
-          {"merges", rep.merges},
-          {"clipped_merges", rep.clipped_merges},
-          {"seconds", rep.seconds}}},
-        {"footprint", {{"regions", footprint_json(law.footprint())}, {"merged", footprint_json(merged.footprint())}}},
-        {"cost", {{"sequential", cost_json(cost)}, {"merged_sequential", cost_json(cost_merged)}}},
-        {"timing",
-         {{"sequential", timing_json(seq)},
-          {"sequential_costliest", costliest},
-          {"merged_sequential", timing_json(seq_merged)}}},
-        {"samples", {{"total", n}, {"inside", inside}, {"merged_mismatches", mismatches}}}};
+    json row{{"N", N},
+             {"status", std::string(mpqp::to_string(sol.status))},
+             {"complete", mpqp::complete(sol.status)},
+             {"regions", law.n_regions()},
+             {"paper_regions", paper},
+             {"solve_seconds", sol.diagnostics.seconds},
+             {"n", sol.n},
+             {"m", sol.m},
+             {"p", sol.p},
+             {"parameter_names", sol.parameter_names},
+             {"rows", law.n_rows()},
+             {"active_sets_tried", sol.diagnostics.active_sets_tried},
+             {"lps_solved", sol.diagnostics.lps_solved},
+             {"solution", sol_file},
+             {"merge",
+              {{"clip", mset.clip},
+               {"regions_before", rep.regions_before},
+               {"regions_after", rep.regions_after},
+               {"merges", rep.merges},
+               {"clipped_merges", rep.clipped_merges},
+               {"seconds", rep.seconds}}},
+             {"footprint", {{"regions", io::to_json(law.footprint())}, {"merged", io::to_json(merged.footprint())}}},
+             {"cost", {{"sequential", io::to_json(cost)}, {"merged_sequential", io::to_json(cost_merged)}}},
+             {"timing",
+              {{"sequential", io::to_json(seq)},
+               {"sequential_costliest", costliest},
+               {"merged_sequential", io::to_json(seq_merged)}}},
+             {"samples", {{"total", n}, {"inside", inside}, {"merged_mismatches", mismatches}}}};
     row["real_time"] = {
         {"dt", dt},
         {"sequential_median_ns", seq.median_ns},
