@@ -39,7 +39,7 @@ using empc::Index;
 using empc::Vector;
 using empc::explicit_::EvalStatus;
 using empc::explicit_::ExplicitController;
-using empc::explicit_::TimingStats;
+using empc::explicit_::TimingReport;
 using json = nlohmann::ordered_json;
 using empc::io::to_json;
 
@@ -78,7 +78,7 @@ std::vector<Vector> closed_loop_parameters(const empc::mpc::MpcProblem& problem,
 
 struct Row {
   std::string problem, set, method;
-  TimingStats stats;
+  TimingReport stats;
 };
 
 json run_problem(int N, long samples, int trajectories, bool merge, bool clamps, int max_path_tests,

@@ -32,7 +32,7 @@ struct CodegenCliOptions {
 };
 
 int run_codegen(const CodegenCliOptions& o) {
-  codegen::CodegenOptions opt;
+  codegen::CodegenSettings opt;
   opt.prefix = o.prefix;
   opt.real = codegen::parse_real_type(o.real);
   opt.index = codegen::parse_index_type(o.index);

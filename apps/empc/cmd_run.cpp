@@ -74,7 +74,7 @@ void check_member(const std::string& option, const std::string& value, const std
                           hint.empty() ? "" : fmt::format(" (did you mean '{}'?)", hint)));
 }
 
-json stats_json(const sim::TimeStats& s, bool with_mean = true) {
+json stats_json(const sim::TickTimeReport& s, bool with_mean = true) {
   json j{{"samples", s.samples}, {"min", s.min_ns}, {"median", s.median_ns}, {"p99", s.p99_ns}, {"max", s.max_ns}};
   if (with_mean) j["mean"] = s.mean_ns;
   return j;
@@ -179,7 +179,7 @@ int run_run(const RunOptions& o) {
   }
 
   sim::SimulationSettings settings = io::simulation_settings(spec);
-  sim::RealtimeOptions rt;
+  sim::RealtimeSettings rt;
   rt.priority = priority;
   rt.lock_memory = !o.no_mlock;
   rt.cpu = cpu;
@@ -235,7 +235,7 @@ int run_run(const RunOptions& o) {
       rep.late_wakeups, rep.skipped_periods);
   fmt::print("  scheduling       {}\n", scheduling_text(rep.scheduling, o, priority, cpu));
   fmt::print("  [us]                 median        p99        max       mean\n");
-  const auto row = [](const char* what, const sim::TimeStats& s) {
+  const auto row = [](const char* what, const sim::TickTimeReport& s) {
     fmt::print("  {:<17}{}{}{}{}\n", what, us(s.median_ns), us(s.p99_ns), us(s.max_ns), us(s.mean_ns));
   };
   row("compute", rep.compute);

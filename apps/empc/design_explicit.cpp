@@ -164,7 +164,7 @@ void step_explicit(Context& ctx) {
         const auto t1 = std::chrono::steady_clock::now();
         ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
       }
-      const explicit_::TimingStats st = explicit_::summarize_ns(ns);
+      const explicit_::TimingReport st = explicit_::summarize_ns(ns);
       // the fewest tests among them: an upper estimate of the time per test
       ns_per_test = fewest > 0 ? st.median_ns / static_cast<double>(fewest) : 0.0;
       costliest = io::to_json(st);

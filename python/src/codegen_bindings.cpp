@@ -11,20 +11,20 @@ namespace empc::python {
 void bind_codegen(py::module_& m) {
 #ifdef EMPC_PYTHON_HAS_CODEGEN
   using namespace empc::codegen;
-  py::class_<CodegenStats>(m, "CodegenStats", "Sizes of the generated tables.")
-      .def_readonly("n_parameter", &CodegenStats::n_parameter)
-      .def_readonly("n_output", &CodegenStats::n_output)
-      .def_readonly("n_regions", &CodegenStats::n_regions)
-      .def_readonly("n_region_rows", &CodegenStats::n_region_rows)
-      .def_readonly("n_hyperplanes", &CodegenStats::n_hyperplanes)
-      .def_readonly("n_laws", &CodegenStats::n_laws)
-      .def_readonly("n_nodes", &CodegenStats::n_nodes)
-      .def_readonly("n_leaves", &CodegenStats::n_leaves)
-      .def_readonly("n_leaf_entries", &CodegenStats::n_leaf_entries)
-      .def_readonly("tree_depth", &CodegenStats::tree_depth)
-      .def_readonly("max_leaf_regions", &CodegenStats::max_leaf_regions)
-      .def_readonly("table_bytes", &CodegenStats::table_bytes)
-      .def("as_dict", [](const CodegenStats& s) {
+  py::class_<CodegenReport>(m, "CodegenReport", "Sizes of the generated tables.")
+      .def_readonly("n_parameter", &CodegenReport::n_parameter)
+      .def_readonly("n_output", &CodegenReport::n_output)
+      .def_readonly("n_regions", &CodegenReport::n_regions)
+      .def_readonly("n_region_rows", &CodegenReport::n_region_rows)
+      .def_readonly("n_hyperplanes", &CodegenReport::n_hyperplanes)
+      .def_readonly("n_laws", &CodegenReport::n_laws)
+      .def_readonly("n_nodes", &CodegenReport::n_nodes)
+      .def_readonly("n_leaves", &CodegenReport::n_leaves)
+      .def_readonly("n_leaf_entries", &CodegenReport::n_leaf_entries)
+      .def_readonly("tree_depth", &CodegenReport::tree_depth)
+      .def_readonly("max_leaf_regions", &CodegenReport::max_leaf_regions)
+      .def_readonly("table_bytes", &CodegenReport::table_bytes)
+      .def("as_dict", [](const CodegenReport& s) {
         py::dict d;
         d["n_parameter"] = s.n_parameter;
         d["n_output"] = s.n_output;
@@ -53,7 +53,7 @@ void bind_codegen(py::module_& m) {
       [](const explicit_::ExplicitController& law, const std::string& prefix, const std::string& real,
          const std::string& index, double tolerance, const std::string& source,
          const std::vector<std::string>& parameter_names, const std::vector<std::string>& output_names) {
-        CodegenOptions o;
+        CodegenSettings o;
         o.prefix = prefix;
         o.real = parse_real_type(real);
         o.index = parse_index_type(index);

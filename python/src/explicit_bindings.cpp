@@ -91,18 +91,18 @@ void bind_mpqp(py::module_& m) {
       });
   py::bind_vector<std::vector<CriticalRegion>>(m, "RegionList");
 
-  py::class_<MpqpDiagnostics>(m, "MpqpDiagnostics")
-      .def_readonly("regions", &MpqpDiagnostics::regions)
-      .def_readonly("active_sets_tried", &MpqpDiagnostics::active_sets_tried)
-      .def_readonly("active_sets_accepted", &MpqpDiagnostics::active_sets_accepted)
-      .def_readonly("lower_dimensional", &MpqpDiagnostics::lower_dimensional)
-      .def_readonly("licq_violations", &MpqpDiagnostics::licq_violations)
-      .def_readonly("weakly_active", &MpqpDiagnostics::weakly_active)
-      .def_readonly("equivalent_bases", &MpqpDiagnostics::equivalent_bases)
-      .def_readonly("lps_solved", &MpqpDiagnostics::lps_solved)
-      .def_readonly("ldps_solved", &MpqpDiagnostics::ldps_solved)
-      .def_readonly("seconds", &MpqpDiagnostics::seconds)
-      .def("as_dict", [](const MpqpDiagnostics& d) {
+  py::class_<MpqpReport>(m, "MpqpReport")
+      .def_readonly("regions", &MpqpReport::regions)
+      .def_readonly("active_sets_tried", &MpqpReport::active_sets_tried)
+      .def_readonly("active_sets_accepted", &MpqpReport::active_sets_accepted)
+      .def_readonly("lower_dimensional", &MpqpReport::lower_dimensional)
+      .def_readonly("licq_violations", &MpqpReport::licq_violations)
+      .def_readonly("weakly_active", &MpqpReport::weakly_active)
+      .def_readonly("equivalent_bases", &MpqpReport::equivalent_bases)
+      .def_readonly("lps_solved", &MpqpReport::lps_solved)
+      .def_readonly("ldps_solved", &MpqpReport::ldps_solved)
+      .def_readonly("seconds", &MpqpReport::seconds)
+      .def("as_dict", [](const MpqpReport& d) {
         py::dict out;
         out["regions"] = d.regions;
         out["active_sets_tried"] = d.active_sets_tried;

@@ -212,7 +212,7 @@ void append_wrapped(std::string& out, const std::vector<std::string>& items, con
 }  // namespace
 
 GeneratedCode generate_c(const explicit_::ExplicitController& law, const explicit_::SearchTree& tree,
-                         const CodegenOptions& options) {
+                         const CodegenSettings& options) {
   const std::string& prefix = options.prefix;
   require(is_c_identifier(prefix),
           fmt::format("codegen: prefix '{}' is not a C identifier (letters, digits and _, not starting with a digit, "
@@ -875,13 +875,13 @@ GeneratedCode generate_c(const explicit_::ExplicitController& law, const explici
   return out;
 }
 
-GeneratedCode generate_c(const explicit_::ExplicitController& law, const CodegenOptions& options) {
+GeneratedCode generate_c(const explicit_::ExplicitController& law, const CodegenSettings& options) {
   if (law.has_search_tree()) return generate_c(law, law.search_tree(), options);
   return generate_c(law, sequential_tree(law.n_regions(), law.n_parameter()), options);
 }
 
 GeneratedCode generate_c(const mpqp::ExplicitSolution& solution, Index n_output, const explicit_::SearchTree& tree,
-                         const CodegenOptions& options) {
+                         const CodegenSettings& options) {
   require(n_output >= 1 && n_output <= solution.n,
           fmt::format("codegen: n_output must be between 1 and {}, got {}", solution.n, n_output));
   for (std::size_t r = 0; r < solution.regions.size(); ++r) {
@@ -892,7 +892,7 @@ GeneratedCode generate_c(const mpqp::ExplicitSolution& solution, Index n_output,
   }
   const explicit_::ExplicitController law(solution, n_output);
   if (!options.parameter_names.empty() || solution.parameter_names.empty()) return generate_c(law, tree, options);
-  CodegenOptions o = options;
+  CodegenSettings o = options;
   o.parameter_names = solution.parameter_names;
   return generate_c(law, tree, o);
 }

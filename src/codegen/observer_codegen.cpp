@@ -95,7 +95,7 @@ std::string observer_matrix_table(const Matrix& M, const std::string& what, cons
 }  // namespace observer_c_detail
 
 GeneratedObserver generate_observer_c(const mpc::AugmentedObserver& observer, const mpc::ParameterLayout& layout,
-                                      const CodegenOptions& options) {
+                                      const CodegenSettings& options) {
   namespace d = observer_c_detail;
   const std::string& prefix = options.prefix;
   require(detail::is_c_identifier(prefix),

@@ -6,8 +6,8 @@
 
 namespace empc::explicit_ {
 
-TimingStats summarize_ns(std::vector<double>& ns) {
-  TimingStats s;
+TimingReport summarize_ns(std::vector<double>& ns) {
+  TimingReport s;
   s.samples = static_cast<long>(ns.size());
   if (ns.empty()) return s;
   std::sort(ns.begin(), ns.end());
@@ -108,7 +108,7 @@ WorstPathTiming time_worst_paths(const ExplicitController& law, const std::vecto
   volatile double sink = 0;
   std::vector<double> warm, cold;
   for (const WorstPath& w : worst) {
-    const TimingStats s = time_calls(
+    const TimingReport s = time_calls(
         calls, 1, [&](long) { sink = sink + static_cast<double>(law.evaluate_tree(w.theta.data(), u.data())); });
     warm.push_back(s.median_ns);
   }

@@ -2,7 +2,7 @@
 
 namespace empc::io {
 
-nlohmann::ordered_json to_json(const explicit_::TimingStats& s) {
+nlohmann::ordered_json to_json(const explicit_::TimingReport& s) {
   return {{"samples", s.samples},
           {"median_ns", s.median_ns},
           {"p99_ns", s.p99_ns},

@@ -9,7 +9,7 @@
 namespace empc::io {
 
 /// samples, median_ns, p99_ns, max_ns, mean_ns.
-nlohmann::ordered_json to_json(const explicit_::TimingStats& s);
+nlohmann::ordered_json to_json(const explicit_::TimingReport& s);
 /// depth, max_halfspace_tests, max_multiply_adds, law_multiply_adds.
 nlohmann::ordered_json to_json(const explicit_::EvaluationCost& c);
 /// reals, indices, bytes_double, bytes_float.

@@ -250,7 +250,7 @@ struct Worker {
   Vector lam_c, hbuf;
   Eigen::RowVectorXd grow;
   std::vector<char> in_set;
-  MpqpDiagnostics diag;
+  MpqpReport diag;
 };
 
 // What examining one active set produced: its verdict, its region when it has one, and the

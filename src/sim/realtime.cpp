@@ -55,7 +55,7 @@ std::string policy_name(int policy) {
 /// policy, affinity and memory locking afterwards (also when the loop throws).
 class ScopedScheduling {
 public:
-  ScopedScheduling(const RealtimeOptions& o, SchedulingReport& report) {
+  ScopedScheduling(const RealtimeSettings& o, SchedulingReport& report) {
     const pthread_t self = ::pthread_self();
     if (o.cpu >= 0) {
       if (o.cpu >= CPU_SETSIZE) {
@@ -126,9 +126,9 @@ private:
   sched_param old_param_{};
 };
 
-TimeStats summarize(std::vector<double>& ns) {
-  const explicit_::TimingStats s = explicit_::summarize_ns(ns);  // sorts ns
-  TimeStats t;
+TickTimeReport summarize(std::vector<double>& ns) {
+  const explicit_::TimingReport s = explicit_::summarize_ns(ns);  // sorts ns
+  TickTimeReport t;
   t.samples = s.samples;
   if (ns.empty()) return t;
   t.min_ns = ns.front();
@@ -140,7 +140,7 @@ TimeStats summarize(std::vector<double>& ns) {
 }
 
 template <class Field>
-TimeStats stats_of(const std::vector<TickRecord>& ticks, std::size_t first, Field field) {
+TickTimeReport stats_of(const std::vector<TickRecord>& ticks, std::size_t first, Field field) {
   std::vector<double> v;
   v.reserve(ticks.size());
   for (std::size_t i = first; i < ticks.size(); ++i) v.push_back(static_cast<double>(field(ticks[i])));
@@ -151,7 +151,7 @@ void presize(std::vector<Vector>& rows, std::size_t n, Index size) { rows.assign
 
 }  // namespace
 
-void RealtimeOptions::validate() const {
+void RealtimeSettings::validate() const {
   require(priority >= 0 && priority <= 99,
           fmt::format("realtime: priority must be between 0 (none) and 99 (SCHED_FIFO), got {}", priority));
   require(cpu >= -1, fmt::format("realtime: cpu must be >= 0 (or -1: no pinning), got {}", cpu));
@@ -160,7 +160,7 @@ void RealtimeOptions::validate() const {
 }
 
 RealtimeReport run_realtime(Plant& plant, Sensor& sensor, Controller& controller, const Reference& reference, Index nr,
-                            const SimulationSettings& settings, const RealtimeOptions& options) {
+                            const SimulationSettings& settings, const RealtimeSettings& options) {
   const Index nx = plant.nx();
   const Index nu = plant.nu();
   require(controller.nu() == nu, fmt::format("run_realtime: controller '{}' has {} inputs, the plant {}",

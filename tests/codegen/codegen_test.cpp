@@ -105,7 +105,7 @@ struct Comparison {
   long found = 0, outside = 0;  // as the library says
   long near_boundary = 0;       // mismatches excused by a facet closer than the skip distance
   double max_du = 0;            // over points both found
-  CodegenStats stats;
+  CodegenReport stats;
 };
 
 void check_with_library(const explicit_::ExplicitController& law, const std::vector<Vector>& thetas,
@@ -118,7 +118,7 @@ void check_with_library(const explicit_::ExplicitController& law, const std::vec
 Comparison compare(const explicit_::ExplicitController& law, const explicit_::SearchTree& tree,
                    const std::vector<Vector>& thetas, RealType real, const std::string& name, double tol_u, bool rel,
                    double skip) {
-  CodegenOptions o;
+  CodegenSettings o;
   o.prefix = "ctl_" + name;
   o.real = real;
   o.source = name;
@@ -232,7 +232,7 @@ TEST(Generate, IndexTypeTooSmallIsAnError) {
   for (int k = 0; k < 29; ++k)
     long_tree.leaf_regions[0].insert(long_tree.leaf_regions[0].end(), tree.leaf_regions[0].begin(),
                                      tree.leaf_regions[0].end());
-  CodegenOptions o;
+  CodegenSettings o;
   for (IndexType t : {IndexType::int8, IndexType::uint8, IndexType::int16}) {
     o.index = t;
     // 1183 regions need more than 8 bits.
@@ -254,7 +254,7 @@ TEST(Generate, IndexTypeTooSmallIsAnError) {
 TEST(Generate, AutomaticIndexTypesAreTheNarrowestPerTable) {
   const Problem& pr = fj(4);
   const auto tree = sequential_tree(static_cast<Index>(pr.solution.regions.size()), pr.solution.p);
-  CodegenOptions o;
+  CodegenSettings o;
   EXPECT_EQ(o.index, IndexType::automatic);  // the default
   EXPECT_EQ(parse_index_type("auto"), IndexType::automatic);
   const auto narrow = generate_c(pr.solution, 1, tree, o);
@@ -293,7 +293,7 @@ TEST(Generate, LeavesWithTheSameListAreStoredOnce) {
   tree.node_true = {-1};
   tree.node_false = {-2};
   tree.leaf_regions.push_back(tree.leaf_regions[0]);
-  const auto code = generate_c(pr.solution, 2, tree, CodegenOptions{});
+  const auto code = generate_c(pr.solution, 2, tree, CodegenSettings{});
   EXPECT_EQ(code.stats.n_nodes, 1);
   EXPECT_EQ(code.stats.n_leaves, 1);
   EXPECT_EQ(code.stats.n_leaf_entries, n);
@@ -320,7 +320,7 @@ TEST(Generate, RefusesNonFiniteNumbers) {
     auto s = pr.solution;
     s.regions[0].K(0, 0) = 1e300;  // finite in double, not in float
     EXPECT_NO_THROW(generate_c(s, 2, tree));
-    CodegenOptions o;
+    CodegenSettings o;
     o.real = RealType::float32;
     EXPECT_THROW(generate_c(s, 2, tree, o), Error);
   }
@@ -331,7 +331,7 @@ TEST(Generate, RefusesInvalidTreesAndPrefixes) {
   const auto nr = static_cast<Index>(pr.solution.regions.size());
   auto good = sequential_tree(nr, pr.solution.p);
   EXPECT_NO_THROW(generate_c(pr.solution, 2, good));
-  CodegenOptions o;
+  CodegenSettings o;
   for (const char* bad : {"", "9lives", "int", "a-b", "with space"}) {
     o.prefix = bad;
     EXPECT_THROW(generate_c(pr.solution, 2, good, o), Error) << bad;
@@ -362,7 +362,7 @@ TEST(Generate, RefusesInvalidTreesAndPrefixes) {
 TEST(Generate, BannerSizesAndStructure) {
   const Problem& pr = random_problem();
   const auto nr = static_cast<Index>(pr.solution.regions.size());
-  CodegenOptions o;
+  CodegenSettings o;
   o.prefix = "mpc_law";
   o.source = "/data/solutions/rand.empc";
   const GeneratedCode code = generate_c(pr.solution, 2, sequential_tree(nr, pr.solution.p), o);
@@ -480,7 +480,7 @@ TEST_F(Compiled, HandBuiltTreeWalksBothBranches) {
   empty.leaf_regions[2].clear();
   const auto c = compare(pr, t, RealType::float64, "rand_hand", 20000, 14, 1e-9, false, 0);
   EXPECT_GT(c.found, 2000);
-  CodegenOptions o;
+  CodegenSettings o;
   o.prefix = "ctl_empty";
   const auto code_empty = generate_c(pr.solution, 2, empty, o);
   Vector lo, hi;
@@ -523,7 +523,7 @@ TEST_F(Compiled, Fj4FloatSequential) {
 
 TEST_F(Compiled, ExampleAndCMakeBuild) {
   const Problem& pr = random_problem();
-  CodegenOptions o;
+  CodegenSettings o;
   o.prefix = "example_law";
   o.real = RealType::float32;
   o.index = IndexType::uint16;
@@ -582,7 +582,7 @@ TEST_F(Compiled, Fj3DoubleBuiltTree) {
   EXPECT_GT(r.outside, 1000);
   // With law leaves every leaf has at most one (pseudo-)region: the leaf children name it, and the
   // leaf tables are not emitted; region leaves list several and keep them.
-  CodegenOptions o;
+  CodegenSettings o;
   EXPECT_EQ(generate_c(law, tree, o).source.find("_leaf_start"), std::string::npos);
   ASSERT_GT(r.stats.max_leaf_regions, 1);
   EXPECT_NE(generate_c(law, tree_r, o).source.find("_leaf_start"), std::string::npos);
@@ -612,7 +612,7 @@ TEST_F(Compiled, Fj3PointSymmetricHalfDoubleAndFloat) {
   for (RealType real : {RealType::float64, RealType::float32}) {
     const bool f = real == RealType::float32;
     const std::string name = f ? "fj3_sym_f" : "fj3_sym_d";
-    CodegenOptions o;
+    CodegenSettings o;
     o.prefix = "ctl_" + name;
     o.real = real;
     o.source = name;
@@ -650,7 +650,7 @@ TEST_F(Compiled, Fj3TreeWithMpcLimitsDoubleAndFloat) {
   // Lattice leaves (the default) are among the leaves compared: their tables are emitted.
   ASSERT_GT(rep.lattice_leaves, 0);
   {
-    CodegenOptions o;
+    CodegenSettings o;
     const GeneratedCode code = generate_c(law, tree, o);
     EXPECT_NE(code.source.find("_term_mask["), std::string::npos);
     EXPECT_NE(code.header.find("_MAX_LATTICE_LAWS"), std::string::npos);
@@ -756,7 +756,7 @@ TEST(CortexM4, FlexibleJointFloatControllersFitInFlash) {
                                                           : explicit_::ExplicitController(k.problem->solution, 1));
     if (sym) law = explicit_::symmetric_half(law);
     const auto tree = k.tree ? explicit_::build_search_tree(law) : sequential_tree(law.n_regions(), law.n_parameter());
-    CodegenOptions o;
+    CodegenSettings o;
     o.prefix = "m4_" + k.name;
     o.real = RealType::float32;
     o.index = IndexType::automatic;  // the narrowest type per table
@@ -911,7 +911,7 @@ TEST(CortexM4, EmulatedControllerAgreesWithTheLibrary) {
     std::vector<Vector> thetas = samples(pr.solution, k.count, 40 + static_cast<unsigned>(k.horizon));
     for (Vector& t : thetas)
       for (Index j = 0; j < t.size(); ++j) t(j) = static_cast<double>(static_cast<float>(t(j)));
-    CodegenOptions o;
+    CodegenSettings o;
     o.prefix = "m4e_" + k.name;
     o.real = RealType::float32;
     o.index = IndexType::automatic;

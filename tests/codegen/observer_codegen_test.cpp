@@ -274,7 +274,7 @@ constexpr int kObserverSamples = 200;
 
 TEST(ObserverCodegen, HeaderAndSourceHaveTheApi) {
   const ObserverCase& fc = fj5_input_observer();
-  CodegenOptions o;
+  CodegenSettings o;
   o.prefix = "fj5";
   o.source = "observer_codegen_test";
   const GeneratedObserver g = generate_observer_c(fc.observer, fc.layout, o);
@@ -302,7 +302,7 @@ TEST(ObserverCodegen, DoubleAgreesWithTheEquationsAndFindsTheDisturbance) {
   const ObserverCase& fc = fj5_input_observer();
   const ObserverSamples run = observer_plant_run(fc.sys, fc.layout.nr, kObserverSamples);
   const std::vector<ObserverStep> ref = observer_reference_run(fc.observer, fc.layout, run);
-  CodegenOptions o;
+  CodegenSettings o;
   o.prefix = "fj_obs";
   o.real = RealType::float64;
   const GeneratedObserver g = generate_observer_c(fc.observer, fc.layout, o);
@@ -333,7 +333,7 @@ TEST(ObserverCodegen, FloatAgreesWithTheEquations) {
   const ObserverCase& fc = fj5_input_observer();
   const ObserverSamples run = observer_plant_run(fc.sys, fc.layout.nr, kObserverSamples);
   const std::vector<ObserverStep> ref = observer_reference_run(fc.observer, fc.layout, run);
-  CodegenOptions o;
+  CodegenSettings o;
   o.prefix = "fj_obs_f";
   o.real = RealType::float32;
   const GeneratedObserver g = generate_observer_c(fc.observer, fc.layout, o);
@@ -394,7 +394,7 @@ TEST(ObserverCodegen, ComposesWithTheGeneratedLaw) {
   const mpqp::ExplicitSolution solution = mpqp::solve_mpqp(cm.qp);
   const explicit_::ExplicitController law(solution, cm.nu);
   const mpc::AugmentedObserver ob = mpc::design_observer(problem.model, mpc::disturbance_model(problem.model, "input"));
-  CodegenOptions o;
+  CodegenSettings o;
   o.prefix = "fj3d";
   const GeneratedCode law_code = generate_c(law, o);
   const GeneratedObserver g = generate_observer_c(ob, cm.layout, o);
@@ -438,7 +438,7 @@ TEST(ObserverCodegen, ComposesWithTheGeneratedLaw) {
 
 TEST(ObserverCodegen, WritesBothFiles) {
   const ObserverCase& fc = fj5_input_observer();
-  CodegenOptions o;
+  CodegenSettings o;
   o.prefix = "written";
   const GeneratedObserver g = generate_observer_c(fc.observer, fc.layout, o);
   const std::string dir = testing::temp_folder("observer_write") + "/sub";
@@ -456,7 +456,7 @@ TEST(ObserverCodegen, CompilesForTheCortexM4) {
   if (!testing::have_program("arm-none-eabi-gcc") || !testing::have_program("arm-none-eabi-size"))
     GTEST_SKIP() << "arm-none-eabi-gcc not installed";
   const ObserverCase& fc = fj5_input_observer();
-  CodegenOptions o;
+  CodegenSettings o;
   o.real = RealType::float32;
   const GeneratedObserver g = generate_observer_c(fc.observer, fc.layout, o);
   const std::string dir = testing::temp_folder("observer_arm");
@@ -485,8 +485,8 @@ TEST(ObserverCodegen, CompilesForTheCortexM4) {
 
 TEST(ObserverCodegen, RefusesMisuse) {
   const ObserverCase& fc = fj5_input_observer();
-  const CodegenOptions o;
-  auto throws_with = [&](const mpc::AugmentedObserver& ob, const mpc::ParameterLayout& lay, const CodegenOptions& opt,
+  const CodegenSettings o;
+  auto throws_with = [&](const mpc::AugmentedObserver& ob, const mpc::ParameterLayout& lay, const CodegenSettings& opt,
                          const std::string& text) {
     try {
       generate_observer_c(ob, lay, opt);
@@ -538,14 +538,14 @@ TEST(ObserverCodegen, RefusesMisuse) {
   {
     mpc::AugmentedObserver ob = fc.observer;
     ob.L(0, 0) = 1e300;  // finite, but not a float
-    CodegenOptions of = o;
+    CodegenSettings of = o;
     of.real = RealType::float32;
     throws_with(ob, fc.layout, of, "L(0, 0)");
     EXPECT_NO_THROW(generate_observer_c(ob, fc.layout, o));
   }
   // Prefixes that are no C identifier.
   for (const char* bad : {"", "1abc", "my-prefix", "int", "a b"}) {
-    CodegenOptions ob = o;
+    CodegenSettings ob = o;
     ob.prefix = bad;
     throws_with(fc.observer, fc.layout, ob, "prefix");
   }

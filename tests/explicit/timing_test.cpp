@@ -18,14 +18,14 @@ using namespace cases;
 TEST(Timing, SummaryOfKnownTimes) {
   std::vector<double> ns;
   for (int k = 100; k >= 1; --k) ns.push_back(k);  // 1 .. 100, unsorted
-  const TimingStats s = summarize_ns(ns);
+  const TimingReport s = summarize_ns(ns);
   EXPECT_EQ(s.samples, 100);
   EXPECT_NEAR(s.median_ns, 50.5, 0.5);
   EXPECT_NEAR(s.p99_ns, 99.0, 1.0);
   EXPECT_EQ(s.max_ns, 100.0);
   EXPECT_DOUBLE_EQ(s.mean_ns, 50.5);
   long calls = 0;
-  const TimingStats t = time_calls(10, 3, [&](long) { ++calls; });
+  const TimingReport t = time_calls(10, 3, [&](long) { ++calls; });
   EXPECT_EQ(calls, 40);  // one warm-up pass and three timed ones
   EXPECT_EQ(t.samples, 30);
   EXPECT_GE(timer_overhead_ns(1000), 0.0);

@@ -130,7 +130,7 @@ RealtimeReport run_without_misses(Plant& plant, Sensor& sensor, Controller& cont
   return rep;
 }
 
-void expect_ordered(const TimeStats& s, const char* what) {
+void expect_ordered(const TickTimeReport& s, const char* what) {
   EXPECT_LE(s.min_ns, s.median_ns) << what;
   EXPECT_LE(s.median_ns, s.p99_ns) << what;
   EXPECT_LE(s.p99_ns, s.max_ns) << what;
@@ -310,7 +310,7 @@ TEST(Realtime, NothingIsAllocatedInsideTheLoop) {
       }
       auto controller = make(kind);
       long first = -1, last = -1, calls = 0;
-      RealtimeOptions o;
+      RealtimeSettings o;
       o.progress_interval = 0;  // after every tick
       o.progress = [&](const RealtimeProgress&) {
         const long a = testing::g_allocations.load();
@@ -334,7 +334,7 @@ TEST(Realtime, ProgressIsReportedAboutOncePerInterval) {
   LinearPlant plant(model_at(0.002));
   IdealSensor sensor;
   auto lqr = make("lqr");
-  RealtimeOptions o;
+  RealtimeSettings o;
   o.progress_interval = 0.05;
   std::vector<RealtimeProgress> seen;
   seen.reserve(100);
@@ -366,7 +366,7 @@ TEST(Realtime, SchedulingRequestsAreReportedAndUndone) {
   LinearPlant plant(model_at(0.02));
   IdealSensor sensor;
   auto lqr = make("lqr");
-  RealtimeOptions o;
+  RealtimeSettings o;
   o.priority = 10;
   o.lock_memory = true;
   o.cpu = cpu;
@@ -405,13 +405,13 @@ TEST(Realtime, MisuseIsRefused) {
   IdealSensor sensor;
   auto lqr = make("lqr");
   const Reference ref = Reference::parse("step:0.5");
-  auto run = [&](const SimulationSettings& s, const RealtimeOptions& o = {}) {
+  auto run = [&](const SimulationSettings& s, const RealtimeSettings& o = {}) {
     return run_realtime(plant, sensor, *lqr, ref, 1, s, o);
   };
-  RealtimeOptions bad_priority;
+  RealtimeSettings bad_priority;
   bad_priority.priority = 100;
   EXPECT_THROW(run(settings(0.1), bad_priority), Error);
-  RealtimeOptions bad_cpu;
+  RealtimeSettings bad_cpu;
   bad_cpu.cpu = -2;
   EXPECT_THROW(run(settings(0.1), bad_cpu), Error);
   EXPECT_THROW(run(settings(0.009)), Error);       // less than half a period: no release
@@ -456,7 +456,7 @@ TEST(Realtime, CsvHasTheTraceAndThePerTickTimings) {
   EXPECT_EQ(last[12], "0.5");  // r
   for (std::size_t i : {11u, 13u, 14u, 16u, 20u}) EXPECT_EQ(last[i], "") << i;
 
-  RealtimeOptions o;
+  RealtimeSettings o;
   o.record_trace = false;
   const RealtimeReport bare = run_realtime(plant, sensor, *lqr, Reference::parse("step:0.5"), 1, settings(0.04), o);
   EXPECT_FALSE(bare.trace_recorded);

@@ -40,7 +40,7 @@ IndexType parse_index_type(std::string_view name);
 /// Largest value the index type holds (for `automatic`, that of uint32_t).
 std::int64_t index_max(IndexType t);
 
-struct CodegenOptions {
+struct CodegenSettings {
   std::string prefix = "empc_controller";  ///< C identifier: functions <prefix>_..., macros <PREFIX>_...
   RealType real = RealType::float64;
   IndexType index = IndexType::automatic;
@@ -56,7 +56,7 @@ struct CodegenOptions {
 };
 
 /// Sizes of the generated tables.
-struct CodegenStats {
+struct CodegenReport {
   Index n_parameter = 0, n_output = 0;
   Index n_regions = 0;         ///< regions in the tables (<PREFIX>_N_REGIONS): the law's kept and pseudo-regions
   Index n_law_regions = 0;     ///< regions of the law given to generate_c
@@ -75,7 +75,7 @@ struct CodegenStats {
 struct GeneratedCode {
   std::string prefix;
   std::string header, source, cmake, example_main;  ///< <prefix>.h, <prefix>.c, CMakeLists.txt, main.c
-  CodegenStats stats;
+  CodegenReport stats;
 };
 
 /// Generates the controller for `law` located with `tree` (a tree for this controller, e.g. from
@@ -84,12 +84,12 @@ struct GeneratedCode {
 /// a tree that does not match the controller (sizes, indices out of range, a cycle), non-finite
 /// numbers (or finite doubles that overflow float), or an index type too small for a table's count.
 GeneratedCode generate_c(const explicit_::ExplicitController& law, const explicit_::SearchTree& tree,
-                         const CodegenOptions& options = {});
+                         const CodegenSettings& options = {});
 /// With the controller's installed tree, or sequential search when it has none.
-GeneratedCode generate_c(const explicit_::ExplicitController& law, const CodegenOptions& options = {});
+GeneratedCode generate_c(const explicit_::ExplicitController& law, const CodegenSettings& options = {});
 /// For the law z.head(n_output) of `solution` (its parameter names go into the comments).
 GeneratedCode generate_c(const mpqp::ExplicitSolution& solution, Index n_output, const explicit_::SearchTree& tree,
-                         const CodegenOptions& options = {});
+                         const CodegenSettings& options = {});
 
 /// Writes the four files into `folder` (created when missing), each atomically. Returns their paths.
 std::vector<std::string> write_generated(const std::string& folder, const GeneratedCode& code);

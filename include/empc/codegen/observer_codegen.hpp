@@ -30,7 +30,7 @@ struct GeneratedObserver {
 /// that disagree with each other or with the layout, a layout whose parts do not tile theta, an invalid
 /// prefix, non-finite numbers (or finite doubles that overflow float).
 GeneratedObserver generate_observer_c(const mpc::AugmentedObserver& observer, const mpc::ParameterLayout& layout,
-                                      const CodegenOptions& options = {});
+                                      const CodegenSettings& options = {});
 
 /// Writes `<prefix>_observer.h` and `<prefix>_observer.c` into `folder` (created when missing), each
 /// atomically. Returns their paths.

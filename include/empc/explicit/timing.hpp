@@ -11,13 +11,13 @@
 namespace empc::explicit_ {
 
 /// Median, 99th percentile and maximum of per-call times [ns] (the timer's own cost included).
-struct TimingStats {
+struct TimingReport {
   long samples = 0;
   double median_ns = 0, p99_ns = 0, max_ns = 0, mean_ns = 0;
 };
 
 /// Statistics of `ns` (sorted in place).
-TimingStats summarize_ns(std::vector<double>& ns);
+TimingReport summarize_ns(std::vector<double>& ns);
 
 /// Median cost of two back-to-back steady_clock reads [ns]: included in every per-call figure.
 double timer_overhead_ns(int samples = 20000);
@@ -25,7 +25,7 @@ double timer_overhead_ns(int samples = 20000);
 /// Times `call(k)` for k = 0 .. calls-1, one steady_clock pair per call; `passes` repetitions after one
 /// warm-up pass.
 template <class Call>
-TimingStats time_calls(long calls, int passes, Call&& call) {
+TimingReport time_calls(long calls, int passes, Call&& call) {
   std::vector<double> ns;
   ns.reserve(static_cast<std::size_t>(calls * passes));
   for (long k = 0; k < calls; ++k) call(k);
@@ -61,7 +61,7 @@ std::vector<WorstPath> costliest_paths(const ExplicitController& law, int count)
 struct WorstPathTiming {
   long tests = 0;  ///< half-space tests of the costliest path found
   int paths = 0;   ///< paths timed
-  TimingStats warm, cold;
+  TimingReport warm, cold;
 };
 WorstPathTiming time_worst_paths(const ExplicitController& law, const std::vector<Vector>& disturb, int paths = 16,
                                  long calls = 2000);

@@ -70,7 +70,7 @@ struct CriticalRegion {
   std::vector<int> neighbours;
 };
 
-struct MpqpDiagnostics {
+struct MpqpReport {
   long regions = 0;               ///< full-dimensional critical regions stored
   long active_sets_tried = 0;     ///< candidate active sets examined
   long active_sets_accepted = 0;  ///< candidates whose region is non-empty (incl. lower-dimensional)
@@ -96,7 +96,7 @@ struct ExplicitSolution {
   Matrix theta_A;
   Vector theta_b;
   std::vector<CriticalRegion> regions;
-  MpqpDiagnostics diagnostics;
+  MpqpReport diagnostics;
 };
 
 /// Solves the mpQP. Throws empc::Error on an invalid problem (see ParametricQp::validate); every

@@ -23,7 +23,7 @@ namespace empc::sim {
 /// The most releases one run accepts (duration / period, rounded).
 inline constexpr long kMaxRealtimePeriods = 10'000'000;
 
-/// Handed to RealtimeOptions::progress between ticks.
+/// Handed to RealtimeSettings::progress between ticks.
 struct RealtimeProgress {
   long ticks = 0;            ///< ticks served so far
   long periods = 0;          ///< releases in the whole run
@@ -32,7 +32,7 @@ struct RealtimeProgress {
   double elapsed = 0;        ///< [s] since the first release
 };
 
-struct RealtimeOptions {
+struct RealtimeSettings {
   int priority = 0;          ///< SCHED_FIFO priority to request for the run (1..99); 0: keep the policy
   bool lock_memory = false;  ///< mlockall(MCL_CURRENT | MCL_FUTURE) for the run (munlockall after)
   int cpu = -1;              ///< pin the calling thread to this CPU for the run; -1: no pinning
@@ -48,7 +48,7 @@ struct RealtimeOptions {
 
 /// Statistics of per-tick times [ns]: median and p99 as in explicit_::summarize_ns (sorted sample at
 /// n/2 and at floor(0.99 n)).
-struct TimeStats {
+struct TickTimeReport {
   long samples = 0;
   double min_ns = 0, median_ns = 0, p99_ns = 0, max_ns = 0, mean_ns = 0;
 };
@@ -87,11 +87,11 @@ struct RealtimeReport {
   long deadline_misses = 0;   ///< ticks whose work ended after the next release
   long late_wakeups = 0;      ///< of those, ticks that woke up after the next release (not the work's fault)
   long skipped_periods = 0;   ///< releases not served; ticks + skipped_periods = periods
-  TimeStats compute;          ///< sensor + controller per tick
-  TimeStats plant;            ///< plant step per tick
-  TimeStats work;             ///< whole tick (wake-up -> end of work)
-  TimeStats latency;          ///< wake-up latency (period jitter)
-  TimeStats interval;         ///< tick-to-tick period (ticks - 1 samples)
+  TickTimeReport compute;     ///< sensor + controller per tick
+  TickTimeReport plant;       ///< plant step per tick
+  TickTimeReport work;        ///< whole tick (wake-up -> end of work)
+  TickTimeReport latency;     ///< wake-up latency (period jitter)
+  TickTimeReport interval;    ///< tick-to-tick period (ticks - 1 samples)
   double compute_budget = 0;  ///< compute.max_ns / period: share of the sampling time used
   double work_budget = 0;     ///< work.max_ns / period
   SchedulingReport scheduling;
@@ -113,6 +113,6 @@ struct RealtimeReport {
 /// simulate(): x0, u0, saturation, C). Throws empc::Error on misuse (sizes, invalid settings or
 /// options, fewer than 1 or more than kMaxRealtimePeriods releases) before the loop starts.
 RealtimeReport run_realtime(Plant& plant, Sensor& sensor, Controller& controller, const Reference& reference, Index nr,
-                            const SimulationSettings& settings, const RealtimeOptions& options = {});
+                            const SimulationSettings& settings, const RealtimeSettings& options = {});
 
 }  // namespace empc::sim
