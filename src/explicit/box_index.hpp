@@ -5,8 +5,8 @@
 // the parameter. It answers as the sequential search does (the first region holding the parameter)
 // in about the time of a few tree levels instead of one pass over every region.
 //
-// A region's box comes from 2p LPs (the outer simplex of its Chebyshev ball is far too loose: on
-// POP100 083 its boxes' median width was half the parameter box's), computed on every hardware thread.
+// A region's box comes from 2p LPs (exact: the outer simplex of its Chebyshev ball would be valid but
+// far looser, docs/explicit.md), computed on every hardware thread.
 #include <vector>
 
 #include "empc/explicit/explicit_controller.hpp"

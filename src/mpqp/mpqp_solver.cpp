@@ -736,7 +736,7 @@ void Explorer::minimal_rows(Worker& w) const {
   // The outer simplex: when exactly p + 1 rows touch the Chebyshev ball (the usual case), they bound
   // a simplex that holds the region (its rows are some of the region's). A row that holds with a
   // margin at each of the simplex's p + 1 vertices holds on the whole simplex, so it is redundant:
-  // no least-distance problem is needed for it (about half of the redundant rows on POP100 051).
+  // no least-distance problem is needed for it.
   {
     std::vector<Index>& touching = w.touching;
     touching.clear();

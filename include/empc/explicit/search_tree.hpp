@@ -51,9 +51,9 @@ struct SearchTree {
   std::vector<std::vector<unsigned>> leaf_lattice_terms;
   static constexpr int kMaxLatticeLaws = 16;  ///< laws of one lattice leaf at most
   /// The work of a lattice leaf beyond one law, in half-space tests: kLatticeBaseTests, one per extra
-  /// law and one per kLatticeEntriesPerTest entries of its terms. Measured on FJ-5 (about 2.5 ns a
-  /// test; a lattice leaf about 9 ns more, an extra law 1.7 ns, a term entry 0.75 ns) and rounded up,
-  /// since a lattice leaf on the tree's worst path must not make it slower.
+  /// law and one per kLatticeEntriesPerTest entries of its terms: the relative costs of those steps
+  /// against one half-space test (docs/explicit.md, "Lattice leaves"), rounded up, since a lattice
+  /// leaf on the tree's worst path must not make it slower.
   static constexpr long kLatticeBaseTests = 6;
   static constexpr long kLatticeEntriesPerTest = 2;
   static long lattice_extra_tests(std::size_t laws, const std::vector<unsigned>& terms) {
