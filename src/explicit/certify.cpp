@@ -180,6 +180,12 @@ CertifyReport certify(const SolutionFile& file, const model::DiscreteLti& model,
   N.block(L.x_offset, 0, nx, nu) = model.B;
   if (L.nu_prev > 0) N.block(L.u_prev_offset, 0, nu, nu) = Matrix::Identity(nu, nu);
   if (L.nr > 0) M.block(L.r_offset, L.r_offset, L.nr, L.nr) = Matrix::Identity(L.nr, L.nr);
+  if (L.nd > 0) {  // offset-free: the nominal model carries the constant disturbance, x+ += Bd d, d+ = d
+    const mpc::AugmentedObserver& o = file.observer;
+    require(o.nx == nx && o.nd == L.nd, "certify: an offset-free law needs its observer's augmented model");
+    M.block(L.x_offset, L.d_offset, nx, L.nd) = o.A.block(0, nx, nx, L.nd);
+    M.block(L.d_offset, L.d_offset, L.nd, L.nd) = Matrix::Identity(L.nd, L.nd);
+  }
   std::vector<LeavingRegion> leaving;
   std::vector<char> leaves(sol.regions.size(), 0);
   for (std::size_t r = 0; r < sol.regions.size(); ++r) {

@@ -6,6 +6,7 @@
 
 #include "empc/core/error.hpp"
 #include "empc/explicit/explicit_controller.hpp"
+#include "empc/mpc/disturbance.hpp"
 #include "empc/mpc/mpc_problem.hpp"
 #include "empc/mpqp/mpqp_solver.hpp"
 
@@ -87,6 +88,64 @@ TEST(Certify, AStableLawIsCertifiedAndAnUnstableOneIsNotWithAWitness) {
   EXPECT_GT(bad.leaving_share, 0.0);
   EXPECT_LT(bad.leaving_share, 1.0);
   EXPECT_TRUE(some_successor_leaves(unstable, 2.0));
+}
+
+// An offset-free law (an input disturbance d a parameter): the successor carries d, x+ = a x + u + d,
+// d+ = d. The verdict agrees with sampling the law's own successors, and a witness's successor is the
+// nominal model's with its disturbance.
+TEST(Certify, OffsetFreeLawsCarryTheirDisturbance) {
+  for (const double a : {0.9, 2.0}) {
+    mpc::MpcProblem p;
+    p.model =
+        model::DiscreteLti(Matrix::Constant(1, 1, a), Matrix::Ones(1, 1), Matrix::Ones(1, 1), Matrix::Zero(1, 1), 1.0);
+    p.horizon = a < 1 ? 2 : 1;
+    p.Q = Matrix::Ones(1, 1);
+    p.R = Matrix::Constant(1, 1, 0.1);
+    p.P = Matrix::Ones(1, 1);
+    p.u_min = Vector::Constant(1, -1.0);
+    p.u_max = Vector::Constant(1, 1.0);
+    p.x_min = Vector::Constant(1, -10.0);
+    p.x_max = Vector::Constant(1, 10.0);
+    p.x_lb = Vector::Constant(1, -10.0);
+    p.x_ub = Vector::Constant(1, 10.0);
+    p.disturbance = "input";
+    const auto cm = mpc::condense(p);
+    ASSERT_EQ(cm.layout.d_offset, 1);
+    SolutionFile f;
+    f.solution = mpqp::solve_mpqp(cm.qp);
+    f.kind = "mpc";
+    f.n_output = 1;
+    f.layout = cm.layout;
+    f.u_min = p.u_min;
+    f.u_max = p.u_max;
+    f.dt = 1.0;
+    f.observer = mpc::design_observer(p.model, cm.disturbance);
+    const CertifyReport rep = certify(f, p.model);
+    // Sampled successors of the law on its domain.
+    const ExplicitController law(f.solution, 1);
+    std::mt19937 gen(5);
+    std::uniform_real_distribution<double> ux(-10.0, 10.0), ud(f.solution.theta_lb(1), f.solution.theta_ub(1));
+    bool leaves = false;
+    for (int k = 0; k < 20000 && !leaves; ++k) {
+      const double th[2] = {ux(gen), ud(gen)};
+      double u = 0;
+      if (law.evaluate(th, &u) != EvalStatus::found) continue;
+      const double next[2] = {a * th[0] + u + th[1], th[1]};
+      double v = 0;
+      leaves = law.evaluate(next, &v) != EvalStatus::found;
+    }
+    EXPECT_EQ(rep.certified, !leaves) << "a = " << a;
+    if (!rep.certified) {
+      ASSERT_FALSE(rep.listed.empty());
+      const LeavingRegion& w = rep.listed.front();
+      double u = 0;
+      ASSERT_EQ(law.evaluate(w.witness.data(), &u), EvalStatus::found);
+      EXPECT_NEAR(w.successor(0), a * w.witness(0) + u + w.witness(1), 1e-9);
+      EXPECT_NEAR(w.successor(1), w.witness(1), 1e-12);
+    }
+    f.observer = {};
+    EXPECT_THROW(certify(f, p.model), Error);  // without the augmented model there is no successor
+  }
 }
 
 TEST(Certify, RejectsAnIncompleteSolutionAndAnotherModel) {

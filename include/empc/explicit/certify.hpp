@@ -3,14 +3,14 @@
 // domain, does the next step's parameter lie in the domain again? With the law's first move
 // u0 = K_u theta + k_u on region R, the successor of theta = (x, u_prev, r) is
 //   theta+ = (A x + B u0, u0, r),
-// affine on R. The domain D (the union of the regions: the feasible set within the region of
-// interest) is convex; its H-representation is the set of region rows with no region beyond them
-// (with the QP given: rows that support the QP's feasible set, by LP; else: a point just past an
-// interior point of the facet lies in no region), deduplicated. The law is
-// certified when, for every region and every such row, the LP  max_{theta in R} g'theta+  stays
-// within the row; otherwise the report lists the regions from which the next step can leave, with a
-// witness parameter and its successor, and the share of the domain they cover (estimated on random
-// parameters).
+// (offset-free laws, theta = (x, u_prev, r, d): theta+ = (A x + B u0 + Bd d, u0, r, d), Bd from the
+// observer's augmented model: the nominal model with its constant disturbance), affine on R. The domain D (the union of
+// the regions: the feasible set within the region of interest) is convex; its H-representation is the set of region
+// rows with no region beyond them (with the QP given: rows that support the QP's feasible set, by LP; else: a point
+// just past an interior point of the facet lies in no region), deduplicated. The law is certified when, for every
+// region and every such row, the LP  max_{theta in R} g'theta+  stays within the row; otherwise the report lists the
+// regions from which the next step can leave, with a witness parameter and its successor, and the share of the domain
+// they cover (estimated on random parameters).
 #include <string>
 #include <vector>
 
