@@ -143,7 +143,7 @@ void step_offset_free(Context& ctx) {
     runs.back()["online_mpc_max_input_difference"] = du;
     cases.push_back({{"name", c.name}, {"reference", c.reference}, {"duration", c.duration}, {"runs", runs}});
   }
-  const mpc::DisturbanceCheck check = mpc::check_disturbance_model(of.discrete, cm.disturbance);
+  const mpc::DisturbanceCheck check = mpc::check_disturbance_model(of.discrete, cm.disturbance, of.observer.measure);
   ctx.summary["offset_free"] = {{"N", L.horizon},
                                 {"disturbance", "input"},
                                 {"plant", plant},

@@ -124,7 +124,8 @@ void bind_mpc(py::module_& m) {
       .def(py::init<>())
       .def_readwrite("state_noise", &ObserverSettings::state_noise)
       .def_readwrite("disturbance_noise", &ObserverSettings::disturbance_noise)
-      .def_readwrite("measurement_noise", &ObserverSettings::measurement_noise);
+      .def_readwrite("measurement_noise", &ObserverSettings::measurement_noise)
+      .def_readwrite("measure", &ObserverSettings::measure, "\"outputs\" (y = C x + Cd d) or \"states\" (y = x)");
   py::class_<AugmentedObserver>(m, "AugmentedObserver", "z = [x; d], z+ = A z + B u, y = C z, correction gain L.")
       .def_readonly("A", &AugmentedObserver::A)
       .def_readonly("B", &AugmentedObserver::B)
@@ -136,6 +137,7 @@ void bind_mpc(py::module_& m) {
   m.def("disturbance_model", &disturbance_model, py::arg("sys"), py::arg("kind"),
         "The disturbance model \"none\", \"input\" or \"output\" of a discrete model.");
   m.def("check_disturbance_model", &check_disturbance_model, py::arg("sys"), py::arg("model"),
+        py::arg("measure") = "outputs",
         "rank [A - I, Bd; C, Cd] and (A, C) detectability.");
   m.def("design_observer", &design_observer, py::arg("sys"), py::arg("model"), py::arg("settings") = ObserverSettings{},
         "The steady-state Kalman observer of [x; d].");

@@ -407,15 +407,19 @@ Spec parse_spec(std::string_view text, const std::string& path, const std::vecto
   m.disturbance = ct.string("disturbance", "none", {"none", "input", "output"});
   {
     const TableReader ot(ct.table("observer"), "mpc.observer", path,
-                         {"state_noise", "disturbance_noise", "measurement_noise"});
-    if (m.disturbance == "none" && ct.has("observer"))
-      ct.fail("observer", "only used with an offset-free MPC (mpc.disturbance = \"input\" or \"output\")");
+                         {"state_noise", "disturbance_noise", "measurement_noise", "measure"});
     auto& o = spec.observer;
     o.state_noise = ot.positive("state_noise", o.state_noise);
     o.disturbance_noise = ot.positive("disturbance_noise", o.disturbance_noise);
     o.measurement_noise = ot.positive("measurement_noise", o.measurement_noise);
+    o.measure = ot.string("measure", o.measure, {"outputs", "states"});
+    if (o.measure == "states" && m.disturbance == "output")
+      ot.fail("measure",
+              "\"states\" measures the states, not the outputs an output disturbance adds to (use it with "
+              "mpc.disturbance = \"input\")");
     if (m.disturbance != "none") {
-      spec.disturbance_check = mpc::check_disturbance_model(m.model, mpc::disturbance_model(m.model, m.disturbance));
+      spec.disturbance_check =
+          mpc::check_disturbance_model(m.model, mpc::disturbance_model(m.model, m.disturbance), o.measure);
       if (!spec.disturbance_check.detectable)
         ct.fail("disturbance",
                 fmt::format("\"{}\": the augmented model is not detectable, so the disturbance cannot be "

@@ -30,8 +30,18 @@ DisturbanceModel disturbance_model(const model::DiscreteLti& sys, const std::str
   return dm;
 }
 
-DisturbanceCheck check_disturbance_model(const model::DiscreteLti& sys, const DisturbanceModel& dm) {
-  const Index nx = sys.nx(), ny = sys.ny(), nd = dm.size();
+DisturbanceCheck check_disturbance_model(const model::DiscreteLti& sys, const DisturbanceModel& dm,
+                                         const std::string& measure) {
+  if (measure != "outputs" && measure != "states")
+    throw Error(fmt::format("mpc.observer.measure: expected \"outputs\" or \"states\", got \"{}\"", measure));
+  if (measure == "states" && dm.kind == "output")
+    throw Error(
+        "mpc.observer.measure = \"states\" measures the states, not the outputs an output disturbance adds "
+        "to: use it with mpc.disturbance = \"input\"");
+  const bool states = measure == "states";
+  const Matrix Cm = states ? Matrix(Matrix::Identity(sys.nx(), sys.nx())) : sys.C;
+  const Matrix Cdm = states ? Matrix(Matrix::Zero(sys.nx(), dm.size())) : dm.Cd;
+  const Index nx = sys.nx(), ny = Cm.rows(), nd = dm.size();
   DisturbanceCheck c;
   c.nd = nd;
   c.ny = ny;
@@ -39,13 +49,13 @@ DisturbanceCheck check_disturbance_model(const model::DiscreteLti& sys, const Di
   Matrix M(nx + ny, nx + nd);
   M.topLeftCorner(nx, nx) = sys.A - Matrix::Identity(nx, nx);
   M.topRightCorner(nx, nd) = dm.Bd;
-  M.bottomLeftCorner(ny, nx) = sys.C;
-  M.bottomRightCorner(ny, nd) = dm.Cd;
+  M.bottomLeftCorner(ny, nx) = Cm;
+  M.bottomRightCorner(ny, nd) = Cdm;
   Eigen::ColPivHouseholderQR<Matrix> qr(M);
   qr.setThreshold(1e-10);
   c.rank = qr.rank();
   // (A, C) detectable iff (A', C') stabilisable.
-  c.pair_detectable = ny > 0 && model::is_stabilisable(sys.A.transpose(), sys.C.transpose());
+  c.pair_detectable = ny > 0 && model::is_stabilisable(sys.A.transpose(), Cm.transpose());
   c.detectable = c.pair_detectable && c.rank == c.required;
   if (ny == 0) {
     c.message = "the model has no outputs to measure";
@@ -70,6 +80,8 @@ void ObserverSettings::validate() const {
   positive(state_noise, "state_noise");
   positive(disturbance_noise, "disturbance_noise");
   positive(measurement_noise, "measurement_noise");
+  if (measure != "outputs" && measure != "states")
+    throw Error(fmt::format("mpc.observer.measure: expected \"outputs\" or \"states\", got \"{}\"", measure));
 }
 
 void AugmentedObserver::validate() const {
@@ -94,11 +106,12 @@ double AugmentedObserver::error_radius() const {
 AugmentedObserver design_observer(const model::DiscreteLti& sys, const DisturbanceModel& dm,
                                   const ObserverSettings& settings) {
   settings.validate();
-  const DisturbanceCheck check = check_disturbance_model(sys, dm);
+  const DisturbanceCheck check = check_disturbance_model(sys, dm, settings.measure);
   if (!check.detectable)
     throw Error(
         fmt::format("mpc.disturbance = \"{}\": the augmented model is not detectable: {}", dm.kind, check.message));
-  const Index nx = sys.nx(), nd = dm.size(), ny = sys.ny(), n = nx + nd;
+  const bool states = settings.measure == "states";
+  const Index nx = sys.nx(), nd = dm.size(), ny = states ? nx : sys.ny(), n = nx + nd;
   AugmentedObserver o;
   o.nx = nx;
   o.nd = nd;
@@ -108,8 +121,13 @@ AugmentedObserver design_observer(const model::DiscreteLti& sys, const Disturban
   o.B = Matrix::Zero(n, sys.nu());
   o.B.topRows(nx) = sys.B;
   o.C.resize(ny, n);
-  o.C.leftCols(nx) = sys.C;
-  o.C.rightCols(nd) = dm.Cd;
+  if (states) {
+    o.C.leftCols(nx).setIdentity();
+    o.C.rightCols(nd).setZero();
+  } else {
+    o.C.leftCols(nx) = sys.C;
+    o.C.rightCols(nd) = dm.Cd;
+  }
   Matrix W = Matrix::Zero(n, n);
   W.topLeftCorner(nx, nx).diagonal().setConstant(settings.state_noise);
   W.bottomRightCorner(nd, nd).diagonal().setConstant(settings.disturbance_noise);

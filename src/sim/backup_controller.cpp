@@ -36,7 +36,10 @@ void BackupController::reset() {
 
 ControlStatus BackupController::compute(const Vector& x, const Vector& u_prev, const Vector& r, Vector& u) {
   ControlStatus st = primary_->compute(x, u_prev, r, u);
-  if (st == ControlStatus::ok && all_finite(u)) return st;
+  if (st == ControlStatus::ok && all_finite(u)) {
+    if (backup_) backup_->observe(x, u_prev);  // its estimate follows every sample, used or not
+    return st;
+  }
   if (st == ControlStatus::ok) st = ControlStatus::failed;  // a non-finite output
   if (backup_ && backup_->compute(x, u_prev, r, u) == ControlStatus::ok && all_finite(u)) {
     ++backup_steps_;

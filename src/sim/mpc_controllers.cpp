@@ -70,6 +70,12 @@ OnlineMpcController::OnlineMpcController(mpc::CondensedMpc problem, Vector u_min
   warm_.reserve(static_cast<std::size_t>(cm_.qp.m()));
 }
 
+void OnlineMpcController::observe(const Vector& x, const Vector& u_prev) {
+  if (!observer_) return;
+  observer_->update(x, u_prev);
+  d_ = observer_->d_hat();
+}
+
 void OnlineMpcController::set_observer(const mpc::AugmentedObserver& observer) {
   observer_.emplace(make_observer(cm_.layout, cm_.nu, observer, "OnlineMpcController"));
   d_ = Vector::Zero(cm_.layout.nd);
@@ -98,6 +104,12 @@ ExplicitMpcController::ExplicitMpcController(explicit_::ExplicitController law, 
   require(layout_.size() == law_.n_parameter(),
           "ExplicitMpcController: the layout does not match the law's parameters");
   theta_.resize(layout_.size());
+}
+
+void ExplicitMpcController::observe(const Vector& x, const Vector& u_prev) {
+  if (!observer_) return;
+  observer_->update(x, u_prev);
+  d_ = observer_->d_hat();
 }
 
 void ExplicitMpcController::set_observer(const mpc::AugmentedObserver& observer) {

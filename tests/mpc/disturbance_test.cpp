@@ -80,6 +80,24 @@ TEST(DisturbanceModel, ObserverConvergesAndIsAugmented) {
   EXPECT_THROW(design_observer(sys, disturbance_model(sys, "input"), bad), Error);
 }
 
+// Measuring every state (measure = "states"): C = [I, 0], detectable for an input disturbance, and an
+// estimate at least as fast as from the outputs alone; an output model cannot be measured so.
+TEST(DisturbanceModel, MeasuringTheStates) {
+  const auto sys = flexible_joint_benchmark(2).model;
+  const DisturbanceModel in = disturbance_model(sys, "input");
+  EXPECT_TRUE(check_disturbance_model(sys, in, "states").detectable);
+  ObserverSettings st;
+  st.measure = "states";
+  const AugmentedObserver o = design_observer(sys, in, st);
+  ASSERT_EQ(o.C.rows(), 4);
+  EXPECT_EQ(o.C.leftCols(4), Matrix::Identity(4, 4));
+  EXPECT_EQ(o.C.rightCols(1).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_LE(o.error_radius(), design_observer(sys, in).error_radius() + 1e-12);
+  EXPECT_THROW(check_disturbance_model(sys, disturbance_model(sys, "output"), "states"), Error);
+  st.measure = "all";
+  EXPECT_THROW(design_observer(sys, in, st), Error);
+}
+
 // The steady state that tracks r under d: x_s = A x_s + B u_s + Bd d and C_t x_s + Cd_t d = r.
 TEST(DisturbanceModel, TargetCancelsTheDisturbance) {
   for (const char* kind : {"input", "output"}) {

@@ -10,6 +10,7 @@
 
 #include "empc/core/error.hpp"
 #include "empc/mpqp/mpqp_solver.hpp"
+#include "empc/sim/backup_controller.hpp"
 #include "empc/sim/closed_loop.hpp"
 #include "empc/sim/mpc_controllers.hpp"
 
@@ -114,6 +115,54 @@ TEST(OffsetFree, RemovesAnInputDisturbanceOnlineAndExplicit) {
   EXPECT_LT(final_error(t2), 1e-6);
   for (std::size_t k = 0; k < t1.u.size(); ++k) ASSERT_NEAR(t1.u[k](0), t2.u[k](0), 1e-8) << "step " << k;
   EXPECT_EQ(compute_metrics(t2, limits_of(standard)).constraint_violations, 0);
+}
+
+// A primary that fails on some steps (here: steps 20 .. 39) and otherwise is the offset-free MPC.
+class FailingSometimes final : public Controller {
+public:
+  explicit FailingSometimes(std::unique_ptr<OnlineMpcController> inner) : inner_(std::move(inner)) {}
+  std::string name() const override { return "failing"; }
+  Index nu() const override { return inner_->nu(); }
+  void reset() override {
+    inner_->reset();
+    k_ = 0;
+  }
+  ControlStatus compute(const Vector& x, const Vector& u_prev, const Vector& r, Vector& u) override {
+    const ControlStatus st = inner_->compute(x, u_prev, r, u);
+    const long k = k_++;
+    return k >= 20 && k < 40 ? ControlStatus::failed : st;
+  }
+  void observe(const Vector& x, const Vector& u_prev) override { inner_->observe(x, u_prev); }
+  const Vector* disturbance_estimate() const override { return inner_->disturbance_estimate(); }
+
+private:
+  std::unique_ptr<OnlineMpcController> inner_;
+  long k_ = 0;
+};
+
+// The backup of an offset-free MPC keeps its own estimate current on the steps it is not used: when it
+// takes over, and at the end, its estimate is the primary's (both observers saw every sample).
+TEST(OffsetFree, TheBackupsEstimateFollowsEverySample) {
+  mpc::MpcProblem p = mpc::flexible_joint_benchmark(4);
+  p.disturbance = "input";
+  const auto cm = mpc::condense(p);
+  const auto observer = mpc::design_observer(p.model, cm.disturbance);
+  auto inner = std::make_unique<OnlineMpcController>(cm, p.u_min, p.u_max);
+  inner->set_observer(observer);
+  auto backup = std::make_unique<OnlineMpcController>(cm, p.u_min, p.u_max);
+  backup->set_observer(observer);
+  BackupController c(std::make_unique<FailingSometimes>(std::move(inner)), std::move(backup), FailurePolicy::soft,
+                     p.u_min, p.u_max, p.du_min, p.du_max);
+  InputDisturbedPlant plant(std::make_unique<LinearPlant>(p.model), Vector::Constant(1, 0.1));
+  IdealSensor sensor;
+  const Trace t = simulate(plant, sensor, c, Reference::parse("step:0.3"), 1, settings_of(p, 4.0));
+  EXPECT_EQ(c.backup_steps(), 20);
+  const Vector* dp = c.primary().disturbance_estimate();
+  const Vector* db = c.backup()->disturbance_estimate();
+  ASSERT_TRUE(dp && db);
+  EXPECT_NEAR((*dp)(0), (*db)(0), 1e-12);
+  EXPECT_NEAR((*db)(0), 0.1, 1e-6);
+  EXPECT_LT(final_error(t), 1e-6);
 }
 
 // A stable plant whose actuator gain is 30 % above the model's and whose pole is off: the standard

@@ -7,8 +7,9 @@
 //   "input":  d acts on the inputs, Bd = B, Cd = D (nd = nu): a load, an actuator offset, friction;
 //   "output": d adds to the outputs, Bd = 0, Cd = I (nd = ny): a model error seen at the outputs.
 // The observer estimates z = [x; d] from the measured outputs y_m = C x (+ Cd d), the rows of the
-// model's C, with the steady-state Kalman gain of the augmented model; the MPC takes d_hat as a
-// parameter and steers to the steady state that cancels it.
+// model's C (or, with measure = "states", from every state the sensor gives: y_m = x), with the
+// steady-state Kalman gain of the augmented model; the MPC takes d_hat as a parameter and steers to
+// the steady state that cancels it.
 #include <string>
 
 #include "empc/model/lti.hpp"
@@ -38,7 +39,10 @@ struct DisturbanceCheck {
   Index nd = 0, ny = 0;
   std::string message;  ///< why not, or "" when detectable
 };
-DisturbanceCheck check_disturbance_model(const model::DiscreteLti& sys, const DisturbanceModel& dm);
+/// `measure`: "outputs" (C, Cd of the model) or "states" (C = I, Cd = 0: the whole state measured;
+/// input disturbances only).
+DisturbanceCheck check_disturbance_model(const model::DiscreteLti& sys, const DisturbanceModel& dm,
+                                         const std::string& measure = "outputs");
 
 struct ObserverSettings {
   /// Kalman covariances: process noise on the states and on the disturbance, measurement noise
@@ -46,6 +50,10 @@ struct ObserverSettings {
   double state_noise = 1e-6;
   double disturbance_noise = 1e-4;
   double measurement_noise = 1e-6;
+  /// What the observer measures: "outputs" (y_m = C x + Cd d from the sensor's state) or "states"
+  /// (y_m = x: every state the sensor gives, e.g. the flexible joint's encoder angles and observed
+  /// velocities; an input disturbance model only).
+  std::string measure = "outputs";
   void validate() const;  ///< throws empc::Error naming the setting
 };
 

@@ -27,9 +27,14 @@ public:
   void reset() override;
   ControlStatus compute(const Vector& x, const Vector& u_prev, const Vector& r, Vector& u) override;
   const Vector* disturbance_estimate() const override { return primary_->disturbance_estimate(); }
+  void observe(const Vector& x, const Vector& u_prev) override {
+    primary_->observe(x, u_prev);
+    if (backup_) backup_->observe(x, u_prev);
+  }
 
   FailurePolicy policy() const { return policy_; }
   const Controller& primary() const { return *primary_; }
+  const Controller* backup() const { return backup_.get(); }
   /// Steps at which the backup's input was applied (its own failures fall back to holding).
   long backup_steps() const { return backup_steps_; }
 

@@ -25,6 +25,13 @@ public:
   /// Computes u from the state estimate x, the previously applied input u_prev and the reference r
   /// (one entry per tracked output). Must not allocate once u has the right size.
   virtual ControlStatus compute(const Vector& x, const Vector& u_prev, const Vector& r, Vector& u) = 0;
+  /// Advances the controller's own state estimate by one sample without computing an input (offset-free
+  /// MPC: its observer), so that a backup that is not asked for an input keeps its estimate current.
+  /// compute() does the same step itself; a controller without such a state ignores the call.
+  virtual void observe(const Vector& x, const Vector& u_prev) {
+    (void)x;
+    (void)u_prev;
+  }
   /// The estimate of a constant disturbance made by the last compute() (offset-free MPC), or nullptr
   /// when the controller makes none.
   virtual const Vector* disturbance_estimate() const { return nullptr; }

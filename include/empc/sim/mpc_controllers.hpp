@@ -35,6 +35,7 @@ public:
     if (observer_) observer_->reset();
   }
   ControlStatus compute(const Vector& x, const Vector& u_prev, const Vector& r, Vector& u) override;
+  void observe(const Vector& x, const Vector& u_prev) override;
   const qp::QpResult& last_result() const { return result_; }
   const mpc::CondensedMpc& problem() const { return cm_; }
   /// The observer of [x; d]; required when the problem has a disturbance model (sizes checked).
@@ -64,6 +65,7 @@ public:
     if (observer_) observer_->reset();
   }
   ControlStatus compute(const Vector& x, const Vector& u_prev, const Vector& r, Vector& u) override;
+  void observe(const Vector& x, const Vector& u_prev) override;
   const explicit_::ExplicitController& law() const { return law_; }
   /// As OnlineMpcController::set_observer.
   void set_observer(const mpc::AugmentedObserver& observer);
