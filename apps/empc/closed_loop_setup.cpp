@@ -74,11 +74,12 @@ explicit_::SolutionFile explicit_solution(const io::Spec& spec, const std::strin
     if (f.kind != "mpc") return f;  // make_explicit_mpc names the problem
     const auto& a = f.layout;
     const auto& b = cm.layout;
-    if (a.nx != b.nx || a.nu_prev != b.nu_prev || a.nr != b.nr || f.n_output != cm.nu)
-      throw InputError(solution_path, "layout",
-                       fmt::format("the solution was made for {} states, {} previous inputs, {} references and {} "
-                                   "inputs; the spec {} has {}, {}, {} and {}",
-                                   a.nx, a.nu_prev, a.nr, f.n_output, spec.path, b.nx, b.nu_prev, b.nr, cm.nu));
+    if (a.nx != b.nx || a.nu_prev != b.nu_prev || a.nr != b.nr || a.nd != b.nd || f.n_output != cm.nu)
+      throw InputError(
+          solution_path, "layout",
+          fmt::format("the solution was made for {} states, {} previous inputs, {} references, {} "
+                      "disturbances and {} inputs; the spec {} has {}, {}, {}, {} and {}",
+                      a.nx, a.nu_prev, a.nr, a.nd, f.n_output, spec.path, b.nx, b.nu_prev, b.nr, b.nd, cm.nu));
     if (std::abs(f.dt - spec.discrete.dt) > 1e-9 * spec.discrete.dt)
       throw InputError(solution_path, "dt",
                        fmt::format("the solution was made at dt = {} s, the spec {} samples at {} s (solve the spec "

@@ -145,9 +145,10 @@ void print_summary(const Context& ctx, double seconds) {
         }
       }
       fmt::print(
-          "  offset-free (N = {}, {} regions; plant with friction/mismatch/load): step error {:.3g} (explicit MPC "
-          "{:.3g}), {} violating samples\n",
-          of["N"].get<int>(), of["regions"].get<long>(), offset_free, standard, violations);
+          "  offset-free (N = {}, {} regions; {} plant with the model's errors of step 9): step error {:.3g} "
+          "(explicit MPC {:.3g}), {} violating samples\n",
+          of["N"].get<int>(), of["regions"].get<long>(), of["plant"]["kind"].get<std::string>(), offset_free, standard,
+          violations);
     }
   }
   fmt::print("  {} files in {:.1f} s; report: {}\n", ctx.files.size(), seconds, ctx.path("report.md"));
