@@ -898,22 +898,10 @@ GeneratedCode generate_c(const mpqp::ExplicitSolution& solution, Index n_output,
 }
 
 std::vector<std::string> write_generated(const std::string& folder, const GeneratedCode& code) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  fs::create_directories(folder, ec);
-  if (!fs::is_directory(folder))
-    throw Error(fmt::format("{}: cannot create the folder: {}", folder, ec ? ec.message() : "not a folder"));
-  const std::vector<std::pair<std::string, const std::string*>> files = {{code.prefix + ".h", &code.header},
-                                                                         {code.prefix + ".c", &code.source},
-                                                                         {"CMakeLists.txt", &code.cmake},
-                                                                         {"main.c", &code.example_main}};
-  std::vector<std::string> paths;
-  for (const auto& [name, text] : files) {
-    const std::string path = (fs::path(folder) / name).string();
-    write_file_atomic(path, *text);
-    paths.push_back(path);
-  }
-  return paths;
+  return detail::write_files(folder, {{code.prefix + ".h", &code.header},
+                                      {code.prefix + ".c", &code.source},
+                                      {"CMakeLists.txt", &code.cmake},
+                                      {"main.c", &code.example_main}});
 }
 
 }  // namespace empc::codegen

@@ -248,22 +248,10 @@ GeneratedObserver generate_observer_c(const mpc::AugmentedObserver& observer, co
 }
 
 std::vector<std::string> write_generated_observer(const std::string& folder, const GeneratedObserver& code) {
-  namespace fs = std::filesystem;
   require(detail::is_c_identifier(code.prefix),
           fmt::format("observer codegen: prefix '{}' is not a C identifier", code.prefix));
-  std::error_code ec;
-  fs::create_directories(folder, ec);
-  if (!fs::is_directory(folder))
-    throw Error(fmt::format("{}: cannot create the folder: {}", folder, ec ? ec.message() : "not a folder"));
-  const std::vector<std::pair<std::string, const std::string*>> files = {{code.prefix + "_observer.h", &code.header},
-                                                                         {code.prefix + "_observer.c", &code.source}};
-  std::vector<std::string> paths;
-  for (const auto& [name, text] : files) {
-    const std::string path = (fs::path(folder) / name).string();
-    write_file_atomic(path, *text);
-    paths.push_back(path);
-  }
-  return paths;
+  return detail::write_files(
+      folder, {{code.prefix + "_observer.h", &code.header}, {code.prefix + "_observer.c", &code.source}});
 }
 
 }  // namespace empc::codegen

@@ -6,8 +6,8 @@
 
 namespace empc::sim {
 
-void fill_parameter(const mpc::ParameterLayout& layout, const Vector& x, const Vector& u_prev, const Vector& r,
-                    Vector& theta, const Vector* d) {
+void fill_parameter(const mpc::ParameterLayout& layout, const Eigen::Ref<const Vector>& x, const Vector& u_prev,
+                    const Vector& r, Vector& theta, const Vector* d) {
   theta.segment(layout.x_offset, layout.nx) = x.head(layout.nx);
   if (layout.u_prev_offset >= 0) theta.segment(layout.u_prev_offset, layout.nu_prev) = u_prev.head(layout.nu_prev);
   if (layout.r_offset >= 0) theta.segment(layout.r_offset, layout.nr) = r.head(layout.nr);
@@ -43,11 +43,7 @@ void observed_parameter(const mpc::ParameterLayout& layout, std::optional<Distur
     throw Error(fmt::format("{}: the problem has a disturbance model, but no observer was set (set_observer)", who));
   observer->update(x, u_prev);
   d = observer->d_hat();
-  const Vector& z = observer->estimate();
-  theta.segment(layout.x_offset, layout.nx) = z.head(layout.nx);
-  if (layout.u_prev_offset >= 0) theta.segment(layout.u_prev_offset, layout.nu_prev) = u_prev.head(layout.nu_prev);
-  if (layout.r_offset >= 0) theta.segment(layout.r_offset, layout.nr) = r.head(layout.nr);
-  theta.segment(layout.d_offset, layout.nd) = d;
+  fill_parameter(layout, observer->estimate().head(layout.nx), u_prev, r, theta, &d);
 }
 
 }  // namespace

@@ -130,6 +130,20 @@ inline int run_logged(const std::string& command, const std::string& log) {
 
 inline bool have_program(const std::string& name) { return run("command -v " + name) == 0; }
 
+/// `src` with @p replaced by `prefix` and @P by `macro` (a C program written for any prefix).
+inline std::string with_prefix(const std::string& src, const std::string& prefix, const std::string& macro) {
+  std::string outs;
+  for (std::size_t i = 0; i < src.size(); ++i) {
+    if (src[i] == '@' && i + 1 < src.size() && (src[i + 1] == 'p' || src[i + 1] == 'P')) {
+      outs += src[i + 1] == 'p' ? prefix : macro;
+      ++i;
+    } else {
+      outs += src[i];
+    }
+  }
+  return outs;
+}
+
 /// The driver program: reads parameter vectors from argv[1], writes "status u..." lines to argv[2].
 inline std::string driver_source(const std::string& prefix) {
   std::string P = prefix;
@@ -164,16 +178,7 @@ int main(int argc, char **argv) {
   return fclose(out) == 0 ? 0 : 3;
 }
 )";
-  std::string outs;
-  for (std::size_t i = 0; i < src.size(); ++i) {
-    if (src[i] == '@' && i + 1 < src.size() && (src[i + 1] == 'p' || src[i + 1] == 'P')) {
-      outs += src[i + 1] == 'p' ? prefix : P;
-      ++i;
-    } else {
-      outs += src[i];
-    }
-  }
-  return outs;
+  return with_prefix(src, prefix, P);
 }
 
 struct CResult {

@@ -168,16 +168,7 @@ int main(int argc, char** argv) {
   return fclose(out) == 0 ? 0 : 3;
 }
 )";
-  std::string outs;
-  for (std::size_t i = 0; i < src.size(); ++i) {
-    if (src[i] == '@' && i + 1 < src.size() && (src[i + 1] == 'p' || src[i + 1] == 'P')) {
-      outs += src[i + 1] == 'p' ? prefix : P;
-      ++i;
-    } else {
-      outs += src[i];
-    }
-  }
-  return outs;
+  return testing::with_prefix(src, prefix, P);
 }
 
 struct ObserverCRun {

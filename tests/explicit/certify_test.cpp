@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <string>
 
 #include "empc/core/error.hpp"
 #include "empc/explicit/explicit_controller.hpp"
@@ -13,8 +14,9 @@
 namespace empc::explicit_ {
 namespace {
 
-// x+ = a x + u, |u| <= 1, |x| <= 10 on x_1 .. x_N, regulated to 0; the law's file.
-SolutionFile scalar_law(double a, int N, double x_box) {
+// x+ = a x + u, |u| <= 1, |x| <= 10 on x_1 .. x_N, regulated to 0; the law's file (with an input
+// disturbance model: offset-free, the observer in the file).
+SolutionFile scalar_law(double a, int N, double x_box, const std::string& disturbance = "none") {
   mpc::MpcProblem p;
   p.model =
       model::DiscreteLti(Matrix::Constant(1, 1, a), Matrix::Ones(1, 1), Matrix::Ones(1, 1), Matrix::Zero(1, 1), 1.0);
@@ -28,6 +30,7 @@ SolutionFile scalar_law(double a, int N, double x_box) {
   p.x_max = Vector::Constant(1, 10.0);
   p.x_lb = Vector::Constant(1, -x_box);
   p.x_ub = Vector::Constant(1, x_box);
+  p.disturbance = disturbance;
   const auto cm = mpc::condense(p);
   SolutionFile f;
   f.solution = mpqp::solve_mpqp(cm.qp);
@@ -37,6 +40,7 @@ SolutionFile scalar_law(double a, int N, double x_box) {
   f.u_min = p.u_min;
   f.u_max = p.u_max;
   f.dt = 1.0;
+  if (disturbance != "none") f.observer = mpc::design_observer(p.model, cm.disturbance);
   return f;
 }
 
@@ -95,32 +99,11 @@ TEST(Certify, AStableLawIsCertifiedAndAnUnstableOneIsNotWithAWitness) {
 // nominal model's with its disturbance.
 TEST(Certify, OffsetFreeLawsCarryTheirDisturbance) {
   for (const double a : {0.9, 2.0}) {
-    mpc::MpcProblem p;
-    p.model =
-        model::DiscreteLti(Matrix::Constant(1, 1, a), Matrix::Ones(1, 1), Matrix::Ones(1, 1), Matrix::Zero(1, 1), 1.0);
-    p.horizon = a < 1 ? 2 : 1;
-    p.Q = Matrix::Ones(1, 1);
-    p.R = Matrix::Constant(1, 1, 0.1);
-    p.P = Matrix::Ones(1, 1);
-    p.u_min = Vector::Constant(1, -1.0);
-    p.u_max = Vector::Constant(1, 1.0);
-    p.x_min = Vector::Constant(1, -10.0);
-    p.x_max = Vector::Constant(1, 10.0);
-    p.x_lb = Vector::Constant(1, -10.0);
-    p.x_ub = Vector::Constant(1, 10.0);
-    p.disturbance = "input";
-    const auto cm = mpc::condense(p);
-    ASSERT_EQ(cm.layout.d_offset, 1);
-    SolutionFile f;
-    f.solution = mpqp::solve_mpqp(cm.qp);
-    f.kind = "mpc";
-    f.n_output = 1;
-    f.layout = cm.layout;
-    f.u_min = p.u_min;
-    f.u_max = p.u_max;
-    f.dt = 1.0;
-    f.observer = mpc::design_observer(p.model, cm.disturbance);
-    const CertifyReport rep = certify(f, p.model);
+    SolutionFile f = scalar_law(a, a < 1 ? 2 : 1, 10.0, "input");
+    ASSERT_EQ(f.layout.d_offset, 1);
+    const model::DiscreteLti model(Matrix::Constant(1, 1, a), Matrix::Ones(1, 1), Matrix::Ones(1, 1),
+                                   Matrix::Zero(1, 1), 1.0);
+    const CertifyReport rep = certify(f, model);
     // Sampled successors of the law on its domain.
     const ExplicitController law(f.solution, 1);
     std::mt19937 gen(5);
@@ -144,7 +127,7 @@ TEST(Certify, OffsetFreeLawsCarryTheirDisturbance) {
       EXPECT_NEAR(w.successor(1), w.witness(1), 1e-12);
     }
     f.observer = {};
-    EXPECT_THROW(certify(f, p.model), Error);  // without the augmented model there is no successor
+    EXPECT_THROW(certify(f, model), Error);  // without the augmented model there is no successor
   }
 }
 

@@ -17,8 +17,8 @@ namespace empc::sim {
 
 /// Writes theta from (x, u_prev, r) in `layout`; theta must have layout.size() entries. A layout
 /// with d takes it from `d` (nullptr: zeros).
-void fill_parameter(const mpc::ParameterLayout& layout, const Vector& x, const Vector& u_prev, const Vector& r,
-                    Vector& theta, const Vector* d = nullptr);
+void fill_parameter(const mpc::ParameterLayout& layout, const Eigen::Ref<const Vector>& x, const Vector& u_prev,
+                    const Vector& r, Vector& theta, const Vector* d = nullptr);
 
 /// The previous input clipped to [u_min, u_max] (empty bounds: none): the fallback of both.
 void hold_input(const Vector& u_prev, const Vector& u_min, const Vector& u_max, Vector& u);
