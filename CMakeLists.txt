@@ -36,7 +36,7 @@ endif()
 # The library is laid out by pipeline stage. Each stage is an object library so that a stage's
 # tests build against that stage and the stages to its left only; the exported library `empc`
 # holds the objects of every stage.
-set(EMPC_STAGES core model qp mpc mpqp explicit codegen sim io)
+set(EMPC_STAGES core model qp mpc mpqp explicit codegen sim io design)
 set(empc_deps_core)
 set(empc_deps_model core)
 set(empc_deps_qp core)
@@ -46,6 +46,7 @@ set(empc_deps_explicit core model qp mpc mpqp)
 set(empc_deps_codegen core model qp mpc mpqp explicit)
 set(empc_deps_sim core model qp mpc mpqp explicit)
 set(empc_deps_io core model qp mpc mpqp explicit codegen sim)
+set(empc_deps_design core model qp mpc mpqp explicit codegen sim io)
 
 # The version, for the code: <build>/include/empc/core/version.hpp (installed with the headers).
 configure_file(cmake/version.hpp.in ${PROJECT_BINARY_DIR}/include/empc/core/version.hpp @ONLY)
@@ -72,6 +73,18 @@ foreach(stage IN LISTS EMPC_STAGES)
   target_link_libraries(empc_${stage} PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt empc_flags)
   target_sources(empc PRIVATE $<TARGET_OBJECTS:empc_${stage}>)
 endforeach()
+
+# The design stage writes its figure script (python/empc/design_figures.py) next to its results: it is
+# embedded at build time as a raw string literal.
+set(design_figures_py ${PROJECT_SOURCE_DIR}/python/empc/design_figures.py)
+set(design_figures_hpp ${PROJECT_BINARY_DIR}/generated/design_figures_py.hpp)
+add_custom_command(OUTPUT ${design_figures_hpp}
+  COMMAND ${CMAKE_COMMAND} -DINPUT=${design_figures_py} -DOUTPUT=${design_figures_hpp} -DNAME=kDesignFiguresPy
+          -P ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
+  DEPENDS ${design_figures_py} ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
+  COMMENT "Embedding python/empc/design_figures.py")
+target_sources(empc_design PRIVATE ${design_figures_hpp})
+target_include_directories(empc_design PRIVATE ${PROJECT_BINARY_DIR}/generated)
 
 # empc_link_stage(target stage): links `target` with the objects of `stage` and of every stage to
 # its left.

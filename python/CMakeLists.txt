@@ -16,7 +16,7 @@ set_target_properties(empc_python PROPERTIES
 target_include_directories(empc_python PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(empc_python PRIVATE empc_flags)
 # The objects of every stage of the library (built with -fPIC).
-empc_link_stage(empc_python io)
+empc_link_stage(empc_python design)
 
 # Copy the pure-Python files next to the extension at build time.
 file(GLOB empc_python_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/empc/*.py)

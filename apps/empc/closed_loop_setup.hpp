@@ -12,9 +12,6 @@
 
 namespace empc::cli {
 
-/// The closed-loop metrics (non-finite values as null).
-nlohmann::ordered_json metrics_json(const sim::Metrics& m);
-
 /// A metric for the text report: "{:.4g}" and the unit, or "-" when it is undefined (not finite, e.g.
 /// the settling time of a run that never settles).
 std::string metric_text(double value, const std::string& unit = "");

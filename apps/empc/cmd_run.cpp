@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "closed_loop_setup.hpp"
+#include "io/result_json.hpp"
 #include "command.hpp"
 #include "empc/core/atomic_file.hpp"
 #include "empc/core/error.hpp"
@@ -219,7 +220,7 @@ int run_run(const RunOptions& o) {
            {"compute_budget", rep.compute_budget},
            {"work_budget", rep.work_budget},
            {"scheduling", scheduling_json(rep.scheduling)},
-           {"metrics", has_metrics ? metrics_json(metrics) : json(nullptr)}};
+           {"metrics", has_metrics ? io::to_json(metrics) : json(nullptr)}};
     std::cout << j.dump(2) << "\n";
     return has_metrics ? closed_loop_status(metrics, controller->name(), o.accept_failures) : 0;
   }

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "closed_loop_setup.hpp"
+#include "io/result_json.hpp"
 #include "command.hpp"
 #include "empc/core/atomic_file.hpp"
 #include "empc/core/error.hpp"
@@ -60,7 +61,7 @@ int run_simulate(const SimulateOptions& o) {
            {"dt", spec.discrete.dt},
            {"duration", spec.simulation.duration},
            {"horizon", spec.mpc.horizon},
-           {"metrics", metrics_json(metrics)}};
+           {"metrics", io::to_json(metrics)}};
     std::cout << j.dump(2) << "\n";
   } else {
     fmt::print("{} on the {} plant ({} sensor), reference {}, {} s at dt = {} s{}\n", controller->name(), plant_kind,

@@ -18,6 +18,8 @@ import math
 import numpy as np
 from matplotlib.figure import Figure
 
+from . import _empc
+
 __all__ = [
     "time_response",
     "partition",
@@ -156,36 +158,15 @@ def time_response(traces, labels=None, path=None, title=None, constraints=True, 
 
 
 def clip_polygon(vertices, a, b, tol=1e-12):
-    """Clips a convex polygon (k x 2 vertices, in order) by the half-plane ``a . x <= b``."""
-    verts = np.asarray(vertices, dtype=float)
-    if len(verts) == 0:
-        return verts.reshape(0, 2)
-    a = np.asarray(a, dtype=float)
-    s = verts @ a - b
-    if np.all(s <= tol):
-        return verts
-    if np.all(s > tol):
-        return verts[:0]
-    out = []
-    k = len(verts)
-    for i in range(k):
-        j = (i + 1) % k
-        si, sj = s[i], s[j]
-        if si <= tol:
-            out.append(verts[i])
-        if (si <= tol) != (sj <= tol):
-            w = si / (si - sj)
-            out.append(verts[i] + w * (verts[j] - verts[i]))
-    return np.array(out).reshape(-1, 2)
+    """Clips a convex polygon (k x 2 vertices, in order) by the half-plane ``a . x <= b``
+    (:func:`empc.clip_polygon`, the geometry of the C++ library)."""
+    verts = np.asarray(vertices, dtype=float).reshape(-1, 2)
+    return _empc.clip_polygon(verts, float(a[0]), float(a[1]), float(b), float(tol))
 
 
 def polygon_area(vertices):
-    """Area of a simple polygon (shoelace formula)."""
-    v = np.asarray(vertices, dtype=float)
-    if len(v) < 3:
-        return 0.0
-    x, y = v[:, 0], v[:, 1]
-    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+    """Area of a simple polygon (shoelace formula; :func:`empc.polygon_area`)."""
+    return _empc.polygon_area(np.asarray(vertices, dtype=float).reshape(-1, 2))
 
 
 def _slice_box(solution, dims, box):
@@ -254,9 +235,10 @@ def slice_polygons(solution, dims=(0, 1), fixed=None, box=None, min_area=0.0):
     Returns a list of (region index, k x 2 vertex array) for the non-empty polygons.
 
     A slice that lies in the hyperplane of a facet (a row with no component along ``dims`` that the
-    fixed parameters meet with equality) touches the regions on both sides of it; the region is then
-    kept only on one side (the side the first non-zero coefficient of the row points away from), so
-    every point of the slice is drawn and counted once.
+    fixed parameters meet with equality) touches the regions on both sides of it; the plane is then
+    kept on one side only (:func:`empc.slice_polytope` perturbs it symbolically), so every point of the
+    slice is drawn and counted once. The geometry is the C++ library's (``explicit_::slice_polytope``),
+    the same that ``empc design`` draws its partition slice with.
     """
     p = int(solution.p)
     i, j = int(dims[0]), int(dims[1])
@@ -265,31 +247,11 @@ def slice_polygons(solution, dims=(0, 1), fixed=None, box=None, min_area=0.0):
     theta = _fixed_vector(solution, fixed)
     theta[i] = theta[j] = 0.0
     x0, x1, y0, y1 = _slice_box(solution, (i, j), box)
-    start = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
     out = []
     for idx, reg in enumerate(solution.regions):
-        E, e = np.asarray(reg.E), np.asarray(reg.e)
-        rhs = e - E @ theta
-        A2 = E[:, [i, j]]
-        poly = start
-        ok = True
-        for row in range(len(rhs)):
-            a = A2[row]
-            if abs(a[0]) + abs(a[1]) < 1e-14:
-                if rhs[row] < -1e-9:
-                    ok = False
-                    break
-                if rhs[row] <= 1e-9:  # the slice lies on this row's hyperplane: keep one side
-                    nz = np.flatnonzero(np.abs(E[row]) > 1e-14)
-                    if len(nz) and E[row, nz[0]] > 0:
-                        ok = False
-                        break
-                continue
-            poly = clip_polygon(poly, a, rhs[row])
-            if len(poly) < 3:
-                ok = False
-                break
-        if ok and polygon_area(poly) > min_area:
+        poly = _empc.slice_polytope(np.asarray(reg.E, dtype=float), np.asarray(reg.e, dtype=float), i, j, theta,
+                                    x0, x1, y0, y1)
+        if len(poly) >= 3 and polygon_area(poly) > min_area:
             out.append((idx, poly))
     return out
 

@@ -25,10 +25,12 @@ void bind_qp(py::module_& m);
 void bind_mpc(py::module_& m);
 void bind_mpqp(py::module_& m);
 void bind_explicit(py::module_& m);
+void bind_partition_slice(py::module_& m);
 void bind_verify(py::module_& m);
 void bind_codegen(py::module_& m);
 void bind_sim(py::module_& m);
 void bind_io(py::module_& m);
+void bind_design(py::module_& m);
 
 /// A matrix argument: a 2-D array, or a scalar (a Python number or a 0-d array) as a 1 x 1 matrix, as
 /// python-control accepts R = 1.0 for a single input.

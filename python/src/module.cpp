@@ -237,8 +237,10 @@ PYBIND11_MODULE(_empc, m) {
   empc::python::bind_mpc(m);
   empc::python::bind_mpqp(m);
   empc::python::bind_explicit(m);
+  empc::python::bind_partition_slice(m);
   empc::python::bind_verify(m);
   empc::python::bind_codegen(m);
   empc::python::bind_sim(m);
   empc::python::bind_io(m);
+  empc::python::bind_design(m);
 }

@@ -40,7 +40,7 @@ def design_dir(tmp_path_factory, source_dir):
 
 def test_written_script_is_the_embedded_source(design_dir, source_dir):
     written = (design_dir / "figures.py").read_bytes()
-    assert written == (source_dir / "apps" / "empc" / "design_figures.py").read_bytes()
+    assert written == (source_dir / "python" / "empc" / "design_figures.py").read_bytes()
 
 
 def test_figures_py_draws_every_figure_as_a_valid_png(design_dir):

@@ -1,8 +1,8 @@
 #pragma once
-// empc design: the paper's design procedure (Section 3.2 and 4) on one spec, step by step, with every
-// number in DIR/summary.json, CSV traces, a report (DIR/report.md) and figures drawn by an embedded
-// Python script (DIR/figures.py). See docs/design.md. The steps live in design_steps.cpp (1-5),
-// design_explicit.cpp (6-8) and design_report.cpp (the report); cmd_design.cpp runs them.
+// What the steps of the design procedure share (internal to src/design): the settings, the spec, the
+// output folder and the summary being built, and the helpers of several steps. The steps live in
+// steps.cpp (1-5), explicit_law.cpp (6), closed_loop.cpp (7), slice.cpp (8) and offset_free.cpp (9);
+// report.cpp writes the report and design.cpp runs them.
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -10,24 +10,16 @@
 #include <string_view>
 #include <vector>
 
-#include "closed_loop_setup.hpp"
+#include "empc/design/design.hpp"
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/solution_file.hpp"
 #include "empc/io/spec.hpp"
 #include "empc/sim/closed_loop.hpp"
+#include "io/result_json.hpp"
 
-namespace empc::cli::design {
+namespace empc::design {
 
 using json = nlohmann::ordered_json;
-
-struct Options {
-  std::string spec, output;
-  std::vector<std::string> sets;
-  std::vector<int> horizons{4, 5};                 ///< explicit MPC horizons (step 6)
-  std::string constraint_reference = "step:0.85";  ///< step 5
-  long timing_samples = 4000;                      ///< random parameters per timing (step 6)
-  bool no_figures = false;
-};
 
 /// One explicit law of step 6, used again by steps 7 and 8.
 struct ExplicitLaw {
@@ -39,7 +31,7 @@ struct ExplicitLaw {
 
 /// What the steps share: the spec, the output folder, the summary being built.
 struct Context {
-  Options options;
+  DesignSettings settings;
   io::Spec spec;
   std::filesystem::path dir;
   json summary = json::object();
@@ -70,7 +62,8 @@ Run run_loop(const io::Spec& spec, const io::Spec& limits, sim::Controller& cont
              double duration, const std::string& plant, const std::string& sensor, bool saturate,
              bool plant_effects = false);
 
-using cli::metrics_json;  // closed_loop_setup.hpp
+/// The closed-loop metrics as JSON (io::to_json).
+inline json metrics_json(const sim::Metrics& m) { return io::to_json(m); }
 /// Samples of `trace` beyond each limit of `limits` (per output name, "u" and "du").
 json violation_breakdown(const io::Spec& limits, const sim::Trace& trace);
 /// Median and maximum controller compute time of a trace [ns].
@@ -94,12 +87,9 @@ void step_constraints(Context& ctx);
 void step_explicit(Context& ctx);
 void step_closed_loop(Context& ctx);
 void step_slice(Context& ctx);
-void step_offset_free(Context& ctx);  // design_offset_free.cpp
+void step_offset_free(Context& ctx);
 
 /// The report (Markdown) from the summary.
 std::string report_markdown(const Context& ctx);
 
-/// The figure script embedded at build time (apps/empc/design_figures.py).
-std::string_view figures_script();
-
-}  // namespace empc::cli::design
+}  // namespace empc::design

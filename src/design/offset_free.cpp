@@ -11,12 +11,12 @@
 #include <vector>
 
 #include "core/json_util.hpp"
-#include "design.hpp"
+#include "design/context.hpp"
 #include "empc/core/error.hpp"
 #include "empc/io/setup.hpp"
 #include "empc/mpqp/mpqp_solver.hpp"
 
-namespace empc::cli::design {
+namespace empc::design {
 
 namespace {
 
@@ -80,10 +80,10 @@ void step_offset_free(Context& ctx) {
   const double dt = standard.discrete.dt;
 
   // The offset-free law at the same horizon, solved here.
-  std::vector<std::string> sets = ctx.options.sets;
+  std::vector<std::string> sets = ctx.settings.sets;
   sets.push_back(fmt::format("mpc.horizon={}", L.horizon));
   sets.push_back("mpc.disturbance=\"input\"");
-  io::Spec of = io::load_spec(ctx.options.spec, sets);
+  io::Spec of = io::load_spec(ctx.settings.spec, sets);
   of.simulation = standard.simulation;
   const mpc::CondensedMpc cm = mpc::condense(of.mpc);
   mpqp::MpqpSettings ms;
@@ -164,4 +164,4 @@ void step_offset_free(Context& ctx) {
                                 {"cases", cases}};
 }
 
-}  // namespace empc::cli::design
+}  // namespace empc::design

@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "design.hpp"
+#include "design/context.hpp"
 
-namespace empc::cli::design {
+namespace empc::design {
 namespace {
 
 // A number with `digits` significant digits, "-" for null.
@@ -66,9 +66,9 @@ std::string report_markdown(const Context& ctx) {
   const json& s = ctx.summary;
   std::string r;
   r += fmt::format("# Design report: {}\n\n",
-                   s.value("name", std::string()).empty() ? ctx.options.spec : s["name"].get<std::string>());
-  r += fmt::format("Spec `{}`", ctx.options.spec);
-  if (!ctx.options.sets.empty()) r += fmt::format(" with `--set {}`", fmt::join(ctx.options.sets, "`, `--set "));
+                   s.value("name", std::string()).empty() ? ctx.settings.spec : s["name"].get<std::string>());
+  r += fmt::format("Spec `{}`", ctx.settings.spec);
+  if (!ctx.settings.sets.empty()) r += fmt::format(" with `--set {}`", fmt::join(ctx.settings.sets, "`, `--set "));
   r += fmt::format(
       ", sampling time {} s, spec horizon N = {}. Written by `empc design` in {:.1f} s; every number "
       "below is in `summary.json`. The procedure and the comparison with the paper are described in "
@@ -417,4 +417,4 @@ std::string report_markdown(const Context& ctx) {
   return r;
 }
 
-}  // namespace empc::cli::design
+}  // namespace empc::design

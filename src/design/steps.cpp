@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "core/json_util.hpp"
-#include "design.hpp"
+#include "design/context.hpp"
 #include "empc/core/atomic_file.hpp"
 #include "empc/core/error.hpp"
 #include "empc/io/setup.hpp"
@@ -16,7 +16,7 @@
 #include "empc/mpc/mpc_problem.hpp"
 #include "empc/sim/mpc_controllers.hpp"
 
-namespace empc::cli::design {
+namespace empc::design {
 
 // ---- Shared helpers --------------------------------------------------------------------------------
 
@@ -394,7 +394,7 @@ void step_sampling(Context& ctx) {
 
 void step_constraints(Context& ctx) {
   const io::Spec& s = ctx.spec;
-  const std::string ref = ctx.options.constraint_reference;
+  const std::string ref = ctx.settings.constraint_reference;
   const double T = s.simulation.duration;
   json cases = json::array();
   int selected = -1;
@@ -466,4 +466,4 @@ void step_constraints(Context& ctx) {
                                 {"horizon_sweep", sweep}};
 }
 
-}  // namespace empc::cli::design
+}  // namespace empc::design

@@ -1,0 +1,251 @@
+// empc design, step 6: the explicit MPC (regions, merging, footprint, worst-case evaluation against
+// the sampling time).
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "core/json_util.hpp"
+#include "design/context.hpp"
+#include "empc/core/atomic_file.hpp"
+#include "empc/core/error.hpp"
+#include "io/result_json.hpp"
+#include "empc/explicit/certify.hpp"
+#include "empc/explicit/merge.hpp"
+#include "empc/explicit/timing.hpp"
+#include "empc/io/setup.hpp"
+#include "empc/mpqp/mpqp_solver.hpp"
+#include "empc/sim/mpc_controllers.hpp"
+
+namespace empc::design {
+namespace {
+
+// Half-space tests that the sequential search (ExplicitController::locate_sequential) makes for theta:
+// every region before the one found is rejected at its first violated row.
+long sequential_tests(const explicit_::ExplicitController& law, const double* theta) {
+  const auto& E = law.E_table();
+  const auto& e = law.e_table();
+  const auto& start = law.start_table();
+  const Index p = law.n_parameter();
+  long tests = 0;
+  for (Index r = 0; r < law.n_regions(); ++r) {
+    bool in = true;
+    for (Index i = start[static_cast<std::size_t>(r)]; i < start[static_cast<std::size_t>(r) + 1]; ++i) {
+      ++tests;
+      double v = 0;
+      for (Index j = 0; j < p; ++j) v += E[static_cast<std::size_t>(i * p + j)] * theta[j];
+      if (!(v <= e[static_cast<std::size_t>(i)] + law.tolerance())) {
+        in = false;
+        break;
+      }
+    }
+    if (in) break;
+  }
+  return tests;
+}
+
+// The paper's region counts (YALMIP + MPT3, Section 4) for the flexible joint.
+json paper_regions(const io::Spec& s, int N) {
+  if (!s.flexible_joint) return nullptr;
+  if (N == 4) return 1283;
+  if (N == 5) return 4766;
+  return nullptr;
+}
+
+}  // namespace
+
+// ---- Step 6: explicit MPC ---------------------------------------------------------------------------
+
+void step_explicit(Context& ctx) {
+  json rows = json::array();
+  for (int N : ctx.settings.horizons) {
+    ExplicitLaw L;
+    L.horizon = N;
+    std::vector<std::string> sets = ctx.settings.sets;
+    sets.push_back(fmt::format("mpc.horizon={}", N));
+    L.spec = io::load_spec(ctx.settings.spec, sets);
+    const double dt = L.spec.discrete.dt;
+    const mpc::CondensedMpc cm = mpc::condense(L.spec.mpc);
+    mpqp::MpqpSettings ms;
+    ms.time_limit = L.spec.explicit_solver.time_limit;
+    ms.region_limit = L.spec.explicit_solver.region_limit;
+    if (ctx.settings.solve_progress)
+      ms.progress = [&ctx, N](long r, long p, double s) { ctx.settings.solve_progress(N, r, p, s); };
+    L.file = io::solution_file_for(L.spec, cm, mpqp::solve_mpqp(cm.qp, ms));
+    const auto& sol = L.file.solution;
+    const std::string sol_file = fmt::format("explicit_N{}.solution", N);
+    explicit_::save_solution(ctx.path(sol_file), L.file);
+    ctx.files.push_back(sol_file);
+    L.law = explicit_::ExplicitController(sol, L.file.n_output);
+    const auto& law = L.law;
+
+    // Merging, with clipping to the input bounds when they are finite.
+    explicit_::MergeSettings mset;
+    if (L.file.u_min.size() == law.n_output() && L.file.u_max.size() == law.n_output() && L.file.u_min.allFinite() &&
+        L.file.u_max.allFinite()) {
+      mset.clip = true;
+      mset.out_min = L.file.u_min;
+      mset.out_max = L.file.u_max;
+    }
+    explicit_::MergeReport rep;
+    const explicit_::ExplicitController merged = explicit_::merge_regions(law, mset, &rep);
+
+    // Timings on random parameters of the region of interest (unbounded coordinates over the regions'
+    // extent), one call per parameter. The sequential search's worst case is bounded by its cost
+    // (every row of every region): the time per half-space test is measured on the costliest paths
+    // found, the parameters with the most half-space tests among the random ones and points of the last
+    // region (a full scan: every other region is rejected first), timed as the medians are: one call
+    // per parameter, each after one of the random parameters (untimed), so that caches and branch
+    // predictors are left as a stream of parameters leaves them.
+    Vector lo, hi;
+    explicit_::sampling_box(sol, lo, hi);
+    const Index p = law.n_parameter();
+    std::mt19937_64 rng(1);
+    std::vector<Vector> samples;
+    for (long k = 0; k < ctx.settings.timing_samples; ++k) {
+      Vector th(p);
+      for (Index j = 0; j < p; ++j) th(j) = std::uniform_real_distribution<double>(lo(j), hi(j))(rng);
+      samples.push_back(th);
+    }
+    long inside = 0, mismatches = 0;
+    std::vector<double> a(static_cast<std::size_t>(law.n_output())), b(a.size());
+    for (const auto& th : samples) {
+      const auto s1 = law.evaluate(th.data(), a.data());
+      const auto s2 = merged.evaluate(th.data(), b.data());
+      inside += s1 == explicit_::EvalStatus::found;
+      bool same = s1 == s2;
+      if (same && s1 == explicit_::EvalStatus::found)
+        for (std::size_t i = 0; i < a.size(); ++i) same = same && std::abs(a[i] - b[i]) <= 1e-8;
+      mismatches += same ? 0 : 1;
+    }
+    volatile double sink = 0;
+    const auto n = static_cast<long>(samples.size());
+    auto at = [&](long k) { return samples[static_cast<std::size_t>(k)].data(); };
+    const auto seq = explicit_::time_calls(n, 1, [&](long k) { sink = sink + double(law.evaluate(at(k), a.data())); });
+    const auto seq_merged =
+        explicit_::time_calls(n, 1, [&](long k) { sink = sink + double(merged.evaluate(at(k), a.data())); });
+    const auto cost = law.sequential_cost(), cost_merged = merged.sequential_cost();
+    json costliest = nullptr;
+    double ns_per_test = 0;
+    if (law.n_regions() > 0 && n > 0) {
+      const auto& last_region = sol.regions.back();
+      std::normal_distribution<double> gauss;
+      std::vector<std::pair<long, Vector>> pool;  // (tests, parameter)
+      for (const auto& th : samples) pool.emplace_back(sequential_tests(law, th.data()), th);
+      for (long k = 0; k < std::min<long>(n, 256); ++k) {
+        Vector d(p);
+        for (Index j = 0; j < p; ++j) d(j) = gauss(rng);
+        Vector th = last_region.center + (0.5 * last_region.radius / std::max(d.norm(), 1e-300)) * d;
+        pool.emplace_back(sequential_tests(law, th.data()), std::move(th));
+      }
+      const std::size_t keep = std::min<std::size_t>(64, pool.size());
+      std::partial_sort(pool.begin(), pool.begin() + static_cast<std::ptrdiff_t>(keep), pool.end(),
+                        [](const auto& x, const auto& y) { return x.first > y.first; });
+      const long fewest = pool[keep - 1].first, most = pool.front().first;
+      std::vector<double> ns;
+      ns.reserve(static_cast<std::size_t>(n));
+      for (long k = 0; k < n; ++k) {
+        sink = sink + double(law.evaluate(at(k), a.data()));  // an unrelated parameter first, untimed
+        const Vector& th = pool[static_cast<std::size_t>(k) % keep].second;
+        const auto t0 = std::chrono::steady_clock::now();
+        sink = sink + double(law.evaluate(th.data(), a.data()));
+        const auto t1 = std::chrono::steady_clock::now();
+        ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+      }
+      const explicit_::TimingReport st = explicit_::summarize_ns(ns);
+      // the fewest tests among them: an upper estimate of the time per test
+      ns_per_test = fewest > 0 ? st.median_ns / static_cast<double>(fewest) : 0.0;
+      costliest = io::to_json(st);
+      costliest["parameters"] = keep;
+      costliest["halfspace_tests_min"] = fewest;
+      costliest["halfspace_tests_max"] = most;
+      costliest["ns_per_halfspace_test"] = ns_per_test;
+    }
+    const double bound_ns = ns_per_test * static_cast<double>(cost.max_halfspace_tests);
+    const double bound_merged_ns = ns_per_test * static_cast<double>(cost_merged.max_halfspace_tests);
+    const json paper = paper_regions(L.spec, N);
+    json row{{"N", N},
+             {"status", std::string(mpqp::to_string(sol.status))},
+             {"complete", mpqp::complete(sol.status)},
+             {"regions", law.n_regions()},
+             {"paper_regions", paper},
+             {"solve_seconds", sol.diagnostics.seconds},
+             {"n", sol.n},
+             {"m", sol.m},
+             {"p", sol.p},
+             {"parameter_names", sol.parameter_names},
+             {"rows", law.n_rows()},
+             {"active_sets_tried", sol.diagnostics.active_sets_tried},
+             {"lps_solved", sol.diagnostics.lps_solved},
+             {"solution", sol_file},
+             {"merge",
+              {{"clip", mset.clip},
+               {"regions_before", rep.regions_before},
+               {"regions_after", rep.regions_after},
+               {"merges", rep.merges},
+               {"clipped_merges", rep.clipped_merges},
+               {"seconds", rep.seconds}}},
+             {"footprint", {{"regions", io::to_json(law.footprint())}, {"merged", io::to_json(merged.footprint())}}},
+             {"cost", {{"sequential", io::to_json(cost)}, {"merged_sequential", io::to_json(cost_merged)}}},
+             {"timing",
+              {{"sequential", io::to_json(seq)},
+               {"sequential_costliest", costliest},
+               {"merged_sequential", io::to_json(seq_merged)}}},
+             {"samples", {{"total", n}, {"inside", inside}, {"merged_mismatches", mismatches}}}};
+    row["real_time"] = {
+        {"dt", dt},
+        {"sequential_median_ns", seq.median_ns},
+        {"sequential_p99_ns", seq.p99_ns},
+        {"sequential_costliest_ns", costliest.is_null() ? json(nullptr) : costliest["median_ns"]},
+        {"sequential_costliest_p99_ns", costliest.is_null() ? json(nullptr) : costliest["p99_ns"]},
+        {"sequential_worst_case_ns", bound_ns},
+        {"merged_sequential_worst_case_ns", bound_merged_ns},
+        {"sequential_fits_in_dt", bound_ns * 1e-9 < dt},
+        {"dt_over_worst_case", bound_ns > 0 ? dt / (bound_ns * 1e-9) : 0.0},
+        {"multiply_adds_per_second_needed", static_cast<double>(cost.max_multiply_adds) / dt},
+        {"paper_multiply_adds_estimate", paper.is_null() || law.n_regions() == 0
+                                             ? json(nullptr)
+                                             : json(static_cast<double>(cost.max_multiply_adds) * paper.get<double>() /
+                                                    static_cast<double>(law.n_regions()))}};
+    // Recursive feasibility on the nominal model (empc certify).
+    if (mpqp::complete(sol.status)) {
+      explicit_::CertifySettings cs;
+      cs.qp = &cm.qp;  // the domain's boundary rows checked against the QP's feasible set
+      const explicit_::CertifyReport cert = explicit_::certify(L.file, L.spec.discrete, cs);
+      json witness = nullptr;
+      if (!cert.listed.empty())
+        witness = {
+            {"region", cert.listed.front().region},
+            {"theta", std::vector<double>(cert.listed.front().witness.data(),
+                                          cert.listed.front().witness.data() + cert.listed.front().witness.size())},
+            {"successor",
+             std::vector<double>(cert.listed.front().successor.data(),
+                                 cert.listed.front().successor.data() + cert.listed.front().successor.size())}};
+      row["certificate"] = {{"certified", cert.certified},
+                            {"leaving_regions", cert.leaving},
+                            {"leaving_share", cert.leaving_share},
+                            {"leaving_parameter_share", cert.leaving_parameter_share},
+                            {"boundary_rows", cert.boundary_rows},
+                            {"witness", witness},
+                            {"feasible_set_invariant", cert.feasible_set_invariant},
+                            {"terminal_set", L.spec.mpc.terminal_set}};
+    } else {
+      row["certificate"] = nullptr;
+    }
+    std::fprintf(stderr,
+                 "      N = %d: %ld regions (%s) in %.2f s, merged to %ld in %.2f s, sequential worst case %.0f us\n",
+                 N, static_cast<long>(law.n_regions()), std::string(mpqp::to_string(sol.status)).c_str(),
+                 sol.diagnostics.seconds, rep.regions_after, rep.seconds, bound_ns * 1e-3);
+    rows.push_back(row);
+    ctx.laws.push_back(std::move(L));
+  }
+  ctx.summary["explicit"] = {{"timing_samples", ctx.settings.timing_samples}, {"cases", rows}};
+}
+
+}  // namespace empc::design
