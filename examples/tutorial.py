@@ -3,7 +3,9 @@
 
 The paper's procedure -- model, discretisation, DLQR tuning, horizon choice, constrained MPC,
 explicit MPC, evaluation, closed-loop simulation -- applied to a plant of our own, the double
-integrator (examples/double_integrator.toml), and then, briefly, to the paper's flexible joint.
+integrator (examples/double_integrator.toml), step by step with the library's calls, then, briefly,
+to the paper's flexible joint, and finally as one call (empc.design, the library's design stage,
+which `empc design` runs too).
 
 Usage (from the repository, with the module built in build/):
 
@@ -185,6 +187,18 @@ def main(outdir):
     plot.partition(fj_file.solution, dims=(0, 2), fixed={5: 0.0}, path=out / "fj_partition.png",
                    title="FJ-3: theta-dtheta slice at alpha = dalpha = u_prev = r = 0")
     results["fj3_regions"] = len(fj_file.solution.regions)
+
+    # 11. The whole procedure in one call -----------------------------------------------------------
+    section("11. The whole procedure in one call: empc.design (as `empc design`)")
+    # Steps 1-8 above, and offset-free tracking, on the double integrator: summary.json with every
+    # number, report.md, the traces, the solution files and the figures, in one folder.
+    design = empc.design(DI_SPEC, str(out / "design"), horizons=[2, 3], timing_samples=1000)
+    print(design.summary_text(), end="")
+    if not design.figures.drawn:
+        print("figures not drawn:", design.figures.note)
+    summary = design.summary
+    results["design_regions"] = {c["N"]: c["regions"] for c in summary["explicit"]["cases"]}
+    results["design_figures_drawn"] = design.figures.drawn
 
     print(f"\nfigures and files in {out}/")
     return results

@@ -6,8 +6,10 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "command.hpp"
+#include "empc/core/error.hpp"
 #include "empc/design/design.hpp"
 
 namespace empc::cli {
@@ -18,6 +20,22 @@ struct DesignOptions {
   std::string output;
   bool no_figures = false;
 };
+
+// DesignSettings::validate names the setting; the command names its option instead.
+void validate_options(const design::DesignSettings& s) {
+  try {
+    s.validate();
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    for (const auto& [setting, option] :
+         {std::pair{"horizons", "--horizons"}, std::pair{"timing_samples", "--timing-samples"},
+          std::pair{"constraint_reference", "--constraint-reference"}}) {
+      const std::string prefix = std::string(setting) + ":";
+      if (what.rfind(prefix, 0) == 0) throw Error(option + what.substr(std::string(setting).size()));
+    }
+    throw;
+  }
+}
 
 int run_design_command(DesignOptions& o) {
   design::DesignSettings& s = o.settings;
@@ -30,11 +48,13 @@ int run_design_command(DesignOptions& o) {
       std::fprintf(stderr, "[%d/%d] %s ...\n", k, n, title.c_str());
     std::fflush(stderr);
   };
+  s.detail = [](const std::string& line) { std::fprintf(stderr, "      %s\n", line.c_str()); };
   s.solve_progress = [](int N, long regions, long pending, double seconds) {
     std::fprintf(stderr, "      N = %d: ", N);
     progress_line(regions, pending, seconds);
     if (::isatty(2)) std::fputc('\n', stderr);
   };
+  validate_options(s);
   const design::DesignResult r = design::run_design(s);
   if (!r.figures.drawn && s.draw_figures)
     std::fprintf(stderr, "empc: warning: figures not drawn: %s\n", r.figures.note.c_str());

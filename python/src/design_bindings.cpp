@@ -41,6 +41,7 @@ void bind_design(py::module_& m) {
         s.sets = sets;
         s.python = python;
         s.step_progress = progress;
+        if (progress) s.detail = [progress](const std::string& line) { progress(-1, 0, line); };
         py::gil_scoped_release release;  // the progress callback takes the GIL back itself
         return run_design(s);
       },
@@ -51,7 +52,7 @@ void bind_design(py::module_& m) {
       py::arg("progress") = std::function<void(int, int, const std::string&)>{},
       "The paper's design procedure on a spec (empc design): writes summary.json, report.md, traces, solution\n"
       "files and figures into `output` and returns a DesignResult. `progress(step, steps, title)` is called\n"
-      "before each step (step 0: the figures).");
+      "before each step (step 0: the figures; step -1: a line of detail on a step's result).");
   m.def("design_figure_files", &figure_files, "The figure files a design run draws.");
 }
 

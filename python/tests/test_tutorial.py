@@ -37,3 +37,7 @@ def test_tutorial_results(tmp_path):
     counts = res["region_counts"]
     assert counts[1] < counts[6] and all(c > 0 for c in counts.values())
     assert pathlib.Path(tmp_path / "out" / "closed_loop.png").exists()
+    # The one-call design on the same plant finds the regions of the step-by-step solves.
+    assert res["design_regions"][2] == counts[2] and res["design_regions"][3] == counts[3]
+    assert res["design_figures_drawn"]
+    assert pathlib.Path(tmp_path / "out" / "design" / "partition_slice.png").exists()

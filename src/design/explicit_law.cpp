@@ -238,10 +238,12 @@ void step_explicit(Context& ctx) {
     } else {
       row["certificate"] = nullptr;
     }
-    std::fprintf(stderr,
-                 "      N = %d: %ld regions (%s) in %.2f s, merged to %ld in %.2f s, sequential worst case %.0f us\n",
-                 N, static_cast<long>(law.n_regions()), std::string(mpqp::to_string(sol.status)).c_str(),
-                 sol.diagnostics.seconds, rep.regions_after, rep.seconds, bound_ns * 1e-3);
+    if (ctx.settings.detail)
+      ctx.settings.detail(
+          fmt::format("N = {}: {} regions ({}) in {:.2f} s, merged to {} in {:.2f} s, sequential worst "
+                      "case {:.0f} us",
+                      N, law.n_regions(), mpqp::to_string(sol.status), sol.diagnostics.seconds, rep.regions_after,
+                      rep.seconds, bound_ns * 1e-3));
     rows.push_back(row);
     ctx.laws.push_back(std::move(L));
   }

@@ -67,7 +67,7 @@ const DoubleIntegratorRun& double_integrator() {
   return run;
 }
 
-TEST(Design, EveryStepWritesItsSectionAndFiles) {
+TEST(DesignStage, EveryStepWritesItsSectionAndFiles) {
   const auto& r = double_integrator();
   EXPECT_EQ(r.steps.size(), 9u);
   for (const char* key : {"model", "dlqr", "horizon", "sampling_time", "constraints", "explicit", "closed_loop",
@@ -87,7 +87,7 @@ TEST(Design, EveryStepWritesItsSectionAndFiles) {
 
 // Step 6's region counts are those of an independent solve of the spec at each horizon, and the stored
 // solution files read back with them.
-TEST(Design, ExplicitLawsEqualAnIndependentSolve) {
+TEST(DesignStage, ExplicitLawsEqualAnIndependentSolve) {
   const auto& r = double_integrator();
   const auto& cases = r.summary["explicit"]["cases"];
   ASSERT_EQ(cases.size(), 2u);
@@ -103,7 +103,7 @@ TEST(Design, ExplicitLawsEqualAnIndependentSolve) {
 }
 
 // Step 7: the explicit law gives the online QP's inputs along every closed loop, and respects the limits.
-TEST(Design, ExplicitClosedLoopsMatchTheOnlineQp) {
+TEST(DesignStage, ExplicitClosedLoopsMatchTheOnlineQp) {
   const auto& r = double_integrator();
   int explicit_runs = 0;
   for (const auto& c : r.summary["closed_loop"]["cases"])
@@ -118,7 +118,7 @@ TEST(Design, ExplicitClosedLoopsMatchTheOnlineQp) {
 }
 
 // Step 8: the slice's polygons agree with point location on its grid, and cover the located points.
-TEST(Design, SliceAgreesWithPointLocation) {
+TEST(DesignStage, SliceAgreesWithPointLocation) {
   const auto& r = double_integrator();
   const auto& cases = r.summary["slice"]["cases"];
   ASSERT_EQ(cases.size(), 2u);
@@ -130,7 +130,7 @@ TEST(Design, SliceAgreesWithPointLocation) {
   }
 }
 
-TEST(Design, SummaryTextIsGeneratedFromTheNumbers) {
+TEST(DesignStage, SummaryTextIsGeneratedFromTheNumbers) {
   const auto& r = double_integrator();
   const std::string text = r.result.summary_text();
   const auto& c = r.summary["explicit"]["cases"][0];
@@ -139,7 +139,7 @@ TEST(Design, SummaryTextIsGeneratedFromTheNumbers) {
   EXPECT_NE(text.find(std::to_string(r.result.files.size()) + " files"), std::string::npos) << text;
 }
 
-TEST(Design, SettingsAreValidatedBeforeAnythingIsWritten) {
+TEST(DesignStage, SettingsAreValidatedBeforeAnythingIsWritten) {
   const fs::path dir = fresh_dir("invalid");
   auto expect_error = [&](DesignSettings s, const std::string& names) {
     s.spec = kDoubleIntegrator;
@@ -170,7 +170,7 @@ TEST(Design, SettingsAreValidatedBeforeAnythingIsWritten) {
   expect_error(s, "mpc.horizon");
 }
 
-TEST(Design, AMissingSpecIsAnInputErrorAndWritesNothing) {
+TEST(DesignStage, AMissingSpecIsAnInputErrorAndWritesNothing) {
   DesignSettings s;
   s.spec = std::string(EMPC_SOURCE_DIR) + "/examples/no_such_spec.toml";
   s.output = fresh_dir("missing");
@@ -179,7 +179,7 @@ TEST(Design, AMissingSpecIsAnInputErrorAndWritesNothing) {
 }
 
 // An interpreter that cannot run leaves the figures undrawn with a note; it is not a failure of the run.
-TEST(Design, AMissingInterpreterIsANoteNotAFailure) {
+TEST(DesignStage, AMissingInterpreterIsANoteNotAFailure) {
   DesignSettings s;
   s.spec = kDoubleIntegrator;
   s.output = fresh_dir("nopython");

@@ -25,6 +25,8 @@ struct DesignSettings {
   /// Called before each step (its 1-based index, the step count, its title), and with index 0 before the
   /// figures are drawn (the title is then the command line).
   std::function<void(int step, int steps, const std::string& title)> step_progress;
+  /// Called with a line of detail on a step's result (the regions of each explicit law of step 6).
+  std::function<void(const std::string& line)> detail;
   /// Called about once a second during a long mpQP solve of step 6 (horizon, regions, pending, seconds).
   std::function<void(int horizon, long regions, long pending, double seconds)> solve_progress;
 
