@@ -3,25 +3,14 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <array>
-#include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <random>
 #include <string>
 #include <vector>
 
-#include "core/json_util.hpp"
 #include "design/context.hpp"
-#include "empc/core/atomic_file.hpp"
-#include "empc/core/error.hpp"
-#include "io/result_json.hpp"
-#include "empc/explicit/certify.hpp"
-#include "empc/explicit/merge.hpp"
-#include "empc/explicit/timing.hpp"
 #include "empc/io/setup.hpp"
-#include "empc/mpqp/mpqp_solver.hpp"
 #include "empc/sim/mpc_controllers.hpp"
+#include "empc/sim/reference.hpp"
 
 namespace empc::design {
 
