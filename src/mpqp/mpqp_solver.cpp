@@ -20,6 +20,7 @@
 #include "empc/mpqp/feasible_extent.hpp"
 #include "mpqp/active_set_pool.hpp"
 #include "mpqp/ldp.hpp"
+#include "mpqp/minimal_rows.hpp"
 #include "mpqp/normalise.hpp"
 #include "mpqp/work_pool.hpp"
 
@@ -69,26 +70,10 @@ struct Candidate {
 
 // The per-thread part of the exploration: workspaces and counters.
 struct Worker {
-  LeastDistance ldp, clarkson_ldp;
-  Matrix clarkson_g;
-  std::vector<double> rows_g, clarkson_rows, clarkson_rhs;
-  std::vector<std::pair<Index, Index>> same_pairs;
-  std::vector<Index> row_order;
-  std::vector<char> row_alive;  // buffers of minimal_rows()
-  std::vector<int> row_same_as;
-  std::vector<signed char> row_state;
-  std::vector<char> row_touch;
-  std::vector<double> row_probe;
-  Vector row_slack, row_gd;
-  std::vector<Index> touching;
-  Vector clarkson_h;
-  std::vector<double> simplex_work;  // buffers of the outer simplex in minimal_rows()
-  Matrix simplex_v;
-  Matrix simplex_products;
-  std::vector<Index> simplex_cut;
-  std::vector<double> simplex_f;
+  LeastDistance ldp;
+  MinimalRows facets;
   Candidate cand;
-  std::vector<int> as, keep, adjacent;
+  std::vector<int> as;
   Matrix gaa, gram_q, lam_t, gbuf, v_buf, y_buf, my_buf;  // buffers of evaluate()
   Vector lam_c, hbuf;
   Eigen::RowVectorXd grow;
@@ -132,7 +117,9 @@ private:
   void store_region(Worker& w, Outcome& out) const;
   void primal_law(const Matrix& Aa, const std::vector<int>& as, Matrix& K, Vector& k) const;
   std::vector<int> initial_active_set(bool& feasible);
-  void minimal_rows(Worker& w) const;
+  void minimal_rows(Worker& w) const {
+    w.facets.find(w.cand.g, w.cand.h, w.cand.center, w.cand.radius, N_.t_lo, N_.t_hi, s_.remove_redundant, w.diag);
+  }
 
   const mpc::ParametricQp& qp_;
   const MpqpSettings& s_;
@@ -176,7 +163,7 @@ void Explorer::process(Worker& w, const std::uint64_t* key, Outcome& out) const 
     // primal rows. Rows proved to stay clear of the region are the only ones left out.
     minimal_rows(w);
     if (cand.verdict == V::region) store_region(w, out);
-    for (int q : w.adjacent) {
+    for (int q : w.facets.adjacent()) {
       const RowKind kind = cand.kind[static_cast<std::size_t>(q)];
       if (kind != RowKind::parameter) flip(cand.index[static_cast<std::size_t>(q)], kind == RowKind::primal);
     }
@@ -371,429 +358,6 @@ bool Explorer::lexicographically_optimal(Worker& w) const {
   return true;
 }
 
-// out_i = g_i d for the n rows of p entries stored one after the other; the sums in the order of
-// the entries, with p known at compile time for small p.
-template <int P>
-void row_products_fixed(const double* g, Index n, const double* d, double* out) {
-  for (Index i = 0; i < n; ++i, g += P) {
-    double v = 0.0;
-    for (int c = 0; c < P; ++c) v += g[c] * d[c];
-    out[i] = v;
-  }
-}
-
-void row_products(const double* g, Index n, Index p, const double* d, double* out) {
-  switch (p) {
-    case 1: return row_products_fixed<1>(g, n, d, out);
-    case 2: return row_products_fixed<2>(g, n, d, out);
-    case 3: return row_products_fixed<3>(g, n, d, out);
-    case 4: return row_products_fixed<4>(g, n, d, out);
-    case 5: return row_products_fixed<5>(g, n, d, out);
-    case 6: return row_products_fixed<6>(g, n, d, out);
-    case 7: return row_products_fixed<7>(g, n, d, out);
-    case 8: return row_products_fixed<8>(g, n, d, out);
-    default:
-      for (Index i = 0; i < n; ++i, g += p) {
-        double v = 0.0;
-        for (Index c = 0; c < p; ++c) v += g[c] * d[c];
-        out[i] = v;
-      }
-  }
-}
-
-// The vertices of the simplex {s : g_q s <= h_q, q in T} bounded by p + 1 rows T (vertex m: every
-// row of T but the m-th held with equality), as the columns of V (p x (p + 1)); false when the rows do
-// not bound a simplex (a vertex would not satisfy the row it leaves out) or a vertex is inaccurate.
-// One elimination serves all vertices: with M the (p + 1) x (p + 1) matrix of rows [g_q 1] and
-// y = M^{-1} h = (y_s, y_a), vertex m is y_s + t W_m, W = M^{-1}, with t = -y_a / W(p, m): the
-// step along column m of W changes equation m only and brings the last entry to zero.
-// `buffer` holds the (p + 1) x (2p + 3) table [M | h | I], reduced to [I | y | W].
-bool simplex_vertices(const Matrix& g, const Vector& h, const std::vector<Index>& T, std::vector<double>& buffer,
-                      Matrix& V) {
-  const Index p = g.cols(), q1 = p + 1, w = 2 * p + 3;
-  buffer.assign(static_cast<std::size_t>(q1 * w), 0.0);  // row-major
-  auto work = [&](Index r, Index c) -> double& { return buffer[static_cast<std::size_t>(r * w + c)]; };
-  for (Index q = 0; q < q1; ++q) {
-    const Index row = T[static_cast<std::size_t>(q)];
-    for (Index c = 0; c < p; ++c) work(q, c) = g(row, c);
-    work(q, p) = 1.0;
-    work(q, q1) = h(row);
-    work(q, q1 + 1 + q) = 1.0;
-  }
-  for (Index c = 0; c < q1; ++c) {
-    Index piv = c;
-    for (Index r = c + 1; r < q1; ++r)
-      if (std::abs(work(r, c)) > std::abs(work(piv, c))) piv = r;
-    if (!(std::abs(work(piv, c)) > 1e-12)) return false;
-    if (piv != c) std::swap_ranges(&work(piv, 0), &work(piv, 0) + w, &work(c, 0));
-    double* pc = &work(c, 0);
-    const double inv = 1.0 / pc[c];
-    for (Index k = c; k < w; ++k) pc[k] *= inv;
-    for (Index r = 0; r < q1; ++r) {
-      double* pr = &work(r, 0);
-      const double f = pr[c];
-      if (r == c || f == 0.0) continue;
-      for (Index k = c; k < w; ++k) pr[k] -= f * pc[k];
-    }
-  }
-  const double ya = work(p, q1);
-  for (Index m = 0; m < q1; ++m) {
-    const double wpm = work(p, q1 + 1 + m);
-    // bounded: g_m v_m - h_m = t = -ya / W(p, m) < 0 (ya is about the radius, > 0)
-    if (!(ya > 0 && wpm > 0)) return false;
-    const double t = -ya / wpm;
-    for (Index c = 0; c < p; ++c) V(c, m) = work(c, q1) + t * work(c, q1 + 1 + m);
-  }
-  // Accuracy: every vertex against the rows it holds with equality, and strictly inside the other.
-  for (Index m = 0; m < q1; ++m) {
-    const double vm = V.col(m).cwiseAbs().maxCoeff();
-    if (!std::isfinite(vm)) return false;
-    for (Index q = 0; q < q1; ++q) {
-      const Index row = T[static_cast<std::size_t>(q)];
-      double v = -h(row);
-      for (Index c = 0; c < p; ++c) v += g(row, c) * V(c, m);
-      if (q == m ? !(v < 0) : !(std::abs(v) <= 1e-12 * (1.0 + vm))) return false;
-    }
-  }
-  return true;
-}
-
-// Keeps the rows of the candidate's description that are facets (non-redundant), deduplicated, in
-// `keep`; `adjacent` receives the facets and the rows that coincide with one (duplicates): the rows
-// across which the exploration looks for neighbours.
-//
-// Facets are found by ray shooting from the Chebyshev centre; every other row i is decided by
-// Clarkson's scheme with least-distance problems instead of LPs: i is redundant when the known
-// facets S and the reversed row {g_i s >= slack_i + delta} have no common point; otherwise the
-// least-distance point s* either satisfies every row but i (a witness: i is a facet) or the ray from
-// the centre to s* leaves the region through a new facet, which joins S, and i is tried again. The
-// problems have |S| + 1 rows rather than all of them.
-void Explorer::minimal_rows(Worker& w) const {
-  const Candidate& cand = w.cand;
-  std::vector<int>& keep = w.keep;
-  std::vector<int>& adjacent = w.adjacent;
-  const Index rows = cand.g.rows(), p = N_.p;
-  std::vector<char>& alive = w.row_alive;
-  alive.assign(static_cast<std::size_t>(rows), 1);
-  std::vector<int>& same_as = w.row_same_as;  // a removed duplicate: the row it coincides with
-  same_as.assign(static_cast<std::size_t>(rows), -1);
-  // Exact duplicates first.
-  auto same_normal = [&](Index i, Index j) {
-    double d2 = 0;
-    for (Index c = 0; c < p && d2 <= 1e-20; ++c) {
-      const double d = cand.g(i, c) - cand.g(j, c);
-      d2 += d * d;
-    }
-    return d2 <= 1e-20;
-  };
-  // Only rows whose first entries agree within 1e-10 can have the same normal: those pairs are found
-  // by sorting on the first entry, then taken in the order (i, j < i) of the full comparison.
-  std::vector<std::pair<Index, Index>>& pairs = w.same_pairs;
-  std::vector<Index>& order = w.row_order;
-  pairs.clear();
-  order.resize(static_cast<std::size_t>(rows));
-  for (Index i = 0; i < rows; ++i) order[static_cast<std::size_t>(i)] = i;
-  auto first = [&](Index i) { return p > 0 ? cand.g(i, 0) : 0.0; };
-  std::sort(order.begin(), order.end(), [&](Index a, Index b) { return first(a) < first(b); });
-  for (std::size_t u = 0; u < order.size(); ++u)
-    for (std::size_t v = u + 1; v < order.size() && first(order[v]) - first(order[u]) <= 1e-10; ++v) {
-      const Index i = std::max(order[u], order[v]), j = std::min(order[u], order[v]);
-      if (same_normal(i, j)) pairs.emplace_back(i, j);
-    }
-  std::sort(pairs.begin(), pairs.end());
-  for (const auto& [i, j] : pairs)
-    if (alive[static_cast<std::size_t>(i)] && alive[static_cast<std::size_t>(j)]) {
-      const Index drop = cand.h(i) >= cand.h(j) ? i : j, stay = drop == i ? j : i;
-      alive[static_cast<std::size_t>(drop)] = 0;
-      if (std::abs(cand.h(i) - cand.h(j)) <= 1e-9 * std::max(1.0, std::abs(cand.h(stay))))
-        same_as[static_cast<std::size_t>(drop)] = static_cast<int>(stay);
-    }
-  keep.clear();
-  adjacent.clear();
-  if (!s_.remove_redundant) {
-    for (Index i = 0; i < rows; ++i)
-      if (alive[static_cast<std::size_t>(i)]) keep.push_back(static_cast<int>(i));
-    return;
-  }
-  // 0: undecided, 1: facet, -1: redundant.
-  std::vector<signed char>& state = w.row_state;
-  state.assign(static_cast<std::size_t>(rows), 0);
-  for (Index i = 0; i < rows; ++i)
-    if (!alive[static_cast<std::size_t>(i)]) state[static_cast<std::size_t>(i)] = -1;
-  // A row that holds with a clear margin on a box holding every region is redundant: no problem to solve.
-  for (Index i = 0; i < rows; ++i) {
-    if (state[static_cast<std::size_t>(i)] != 0) continue;
-    double sup = 0;
-    for (Index j = 0; j < p; ++j) {
-      const double gij = cand.g(i, j);
-      sup += gij > 0 ? gij * N_.t_hi(j) : gij < 0 ? gij * N_.t_lo(j) : 0.0;
-    }
-    if (sup <= cand.h(i) - 1e-9) state[static_cast<std::size_t>(i)] = -1;
-  }
-  // Work relative to the centre: s = t - c, rows g_i s <= slack_i; the rows also one after the other
-  // (row-major), for the products below and the least-distance problems.
-  Vector& slack = w.row_slack;
-  slack.noalias() = cand.g * cand.center;
-  slack = cand.h - slack;
-  Vector& gd = w.row_gd;
-  gd.resize(rows);
-  std::vector<double>& gr = w.rows_g;
-  gr.resize(static_cast<std::size_t>(rows * p));
-  for (Index i = 0; i < rows; ++i)
-    for (Index c = 0; c < p; ++c) gr[static_cast<std::size_t>(i * p + c)] = cand.g(i, c);
-  auto row_of = [&](Index i) { return &gr[static_cast<std::size_t>(i * p)]; };
-  auto products = [&](const double* dir, double* out) { row_products(gr.data(), rows, p, dir, out); };
-  // The row that the ray {lambda d, lambda > 0} leaves through first, when it does so by a clear margin.
-  // (gd: the rows' products with the direction; the step to row i is slack_i / gd_i, and the two
-  // smallest steps are kept as fractions, so the loop has no division.)
-  auto exit_of = [&](const double* gd) -> Index {
-    double best_num = 1.0, best_den = 0.0, second_num = 1.0, second_den = 0.0;  // 1/0: no row yet
-    Index hit = -1;
-    for (Index i = 0; i < rows; ++i) {
-      if (state[static_cast<std::size_t>(i)] < 0 || gd[i] <= 1e-12) continue;
-      const double num = slack(i), den = gd[i];
-      if (num * best_den < best_num * den) {
-        second_num = best_num, second_den = best_den;
-        best_num = num, best_den = den, hit = i;
-      } else if (num * second_den < second_num * den) {
-        second_num = num, second_den = den;
-      }
-    }
-    if (hit < 0) return -1;
-    const double best = best_num / best_den;
-    const double second = second_den > 0.0 ? second_num / second_den : std::numeric_limits<double>::infinity();
-    return second - best > 1e-7 * std::max(1.0, best) ? hit : -1;
-  };
-  auto first_exit = [&](const Vector& dir) -> Index {
-    products(dir.data(), gd.data());
-    return exit_of(gd.data());
-  };
-  // Rays along the axes +-e_j: their products with the rows are the rows' columns, negated for -e_j
-  // (random directions found few more facets than they cost).
-  for (Index ray = 0; ray < 2 * p; ++ray) {
-    const Index j = ray / 2;
-    const double sign = ray % 2 ? -1.0 : 1.0;
-    for (Index i = 0; i < rows; ++i) gd(i) = sign * cand.g(i, j);
-    if (const Index hit = exit_of(gd.data()); hit >= 0) state[static_cast<std::size_t>(hit)] = 1;
-  }
-  // The outer simplex: when exactly p + 1 rows touch the Chebyshev ball (the usual case), they bound
-  // a simplex that holds the region (its rows are some of the region's). A row that holds with a
-  // margin at each of the simplex's p + 1 vertices holds on the whole simplex, so it is redundant:
-  // no least-distance problem is needed for it.
-  {
-    std::vector<Index>& touching = w.touching;
-    touching.clear();
-    for (Index i = 0; i < rows && static_cast<Index>(touching.size()) <= p; ++i)
-      if (alive[static_cast<std::size_t>(i)] && slack(i) - cand.radius <= 1e-10 * std::max(1.0, cand.radius))
-        touching.push_back(i);
-    if (static_cast<Index>(touching.size()) == p + 1 && cand.radius > 0) {
-      Matrix& V = w.simplex_v;
-      V.resize(p, p + 1);
-      if (simplex_vertices(cand.g, slack, touching, w.simplex_work, V)) {
-        const double vmax = V.cwiseAbs().maxCoeff();
-        // VP(i, m) = g_i v_m: the rows' values at the vertices.
-        Matrix& VP = w.simplex_products;
-        VP.resize(rows, p + 1);
-        for (Index m = 0; m <= p; ++m) {
-          products(V.col(m).data(), VP.col(m).data());
-          // (and the ray from the centre to the vertex: its exit row is a facet)
-          if (const Index hit = exit_of(VP.col(m).data()); hit >= 0) state[static_cast<std::size_t>(hit)] = 1;
-        }
-        // The row most violated at each vertex (-1: the vertex is in the region).
-        std::vector<Index>& cut = w.simplex_cut;
-        cut.assign(static_cast<std::size_t>(p + 1), -1);
-        for (Index m = 0; m <= p; ++m) {
-          double worst = 0.0;
-          for (Index i = 0; i < rows; ++i)
-            if (alive[static_cast<std::size_t>(i)] && VP(i, m) - slack(i) > worst)
-              worst = VP(i, m) - slack(i), cut[static_cast<std::size_t>(m)] = i;
-        }
-        const double margin = 1e-9 * (1.0 + vmax);
-        std::vector<double>& f = w.simplex_f;
-        f.resize(static_cast<std::size_t>(p + 1));
-        for (Index i = 0; i < rows; ++i) {
-          if (state[static_cast<std::size_t>(i)] != 0) continue;
-          Index top = 0;
-          for (Index m = 1; m <= p; ++m)
-            if (VP(i, m) > VP(i, top)) top = m;
-          if (VP(i, top) <= slack(i) - margin) {
-            state[static_cast<std::size_t>(i)] = -1;
-            continue;
-          }
-          // The simplex cut by the row j most violated at the vertex where row i is largest: its
-          // vertices are the simplex's vertices on the right side of row j and the points where
-          // row j crosses the edges between the two sides (every pair of a simplex's vertices is
-          // an edge). Row i holds on it when it holds at all of them.
-          const Index j = cut[static_cast<std::size_t>(top)];
-          if (j < 0 || j == i) continue;
-          for (Index m = 0; m <= p; ++m) f[static_cast<std::size_t>(m)] = VP(j, m) - slack(j);
-          double best = -std::numeric_limits<double>::infinity();
-          bool inside = false;
-          for (Index l = 0; l <= p; ++l) {
-            const double fl = f[static_cast<std::size_t>(l)];
-            if (fl > 0) continue;
-            inside = true;
-            best = std::max(best, VP(i, l));
-            for (Index k = 0; k <= p; ++k) {
-              const double fk = f[static_cast<std::size_t>(k)];
-              if (fk <= 0) continue;
-              const double a = -fl / (fk - fl);
-              best = std::max(best, VP(i, l) + a * (VP(i, k) - VP(i, l)));
-            }
-          }
-          if (inside && best <= slack(i) - margin) state[static_cast<std::size_t>(i)] = -1;
-        }
-      }
-    }
-  }
-
-  // A facet is a row that some point of the region without it exceeds by kMargin; such a witness is
-  // found (and checked) with every other row satisfied within kTol, so a row that the others bound
-  // exactly (it touches the region in a lower-dimensional face only) is redundant. A row touches the
-  // region when it is not proved to stay kTouch clear of it: its constraint is flipped by the
-  // exploration (process()), facet or not.
-  constexpr double kMargin = 2e-9, kTol = 1e-12, kTouch = 1e-8;
-  std::vector<char>& touch = w.row_touch;
-  touch.assign(static_cast<std::size_t>(rows), 0);
-  std::vector<double>& Gs = w.clarkson_rows;  // row-major
-  std::vector<double>& hs = w.clarkson_rhs;
-  Gs.resize(static_cast<std::size_t>((rows + 1) * p));
-  hs.resize(static_cast<std::size_t>(rows + 1));
-  // Least-distance test of row i against the rows with state >= `level` (1: the facets found so far,
-  // 0: every row not known redundant): 1 when a point of theirs has g_i s >= slack_i + offset
-  // (w.clarkson_ldp.t(), checked), -1 when none has, 0 when the solver could not tell.
-  // The facets' rows stay in the buffer between tests (`facet_rows` of them; -1: to be copied again).
-  Index facet_rows = -1;
-  auto exceeds = [&](Index i, int level, double offset) -> int {
-    Index q = 0;
-    if (level == 1 && facet_rows >= 0) {
-      q = facet_rows;  // (row i is undecided, so not among them)
-    } else {
-      for (Index j = 0; j < rows; ++j) {
-        if (j == i || state[static_cast<std::size_t>(j)] < level) continue;
-        std::copy_n(row_of(j), p, &Gs[static_cast<std::size_t>(q * p)]);
-        hs[static_cast<std::size_t>(q)] = slack(j);
-        ++q;
-      }
-      facet_rows = level == 1 ? q : -1;
-    }
-    for (Index c = 0; c < p; ++c) Gs[static_cast<std::size_t>(q * p + c)] = -row_of(i)[c];
-    hs[static_cast<std::size_t>(q)] = -slack(i) - offset;
-    ++q;
-    ++w.diag.ldps_solved;
-    // (the other rows hold at the centre, s = 0: their slacks are positive)
-    if (!w.clarkson_ldp.feasible_rows(Gs.data(), q, static_cast<int>(p), hs.data(), kTol, static_cast<int>(q - 1)))
-      return -1;
-    if (w.clarkson_ldp.undecided()) return 0;
-    const double* t = w.clarkson_ldp.t().data();
-    double worst = -std::numeric_limits<double>::infinity();
-    for (Index r = 0; r < q; ++r) {
-      double v = -hs[static_cast<std::size_t>(r)];
-      for (Index c = 0; c < p; ++c) v += Gs[static_cast<std::size_t>(r * p + c)] * t[c];
-      worst = std::max(worst, v);
-    }
-    return worst <= 10 * kTol ? 1 : 0;  // (the solver stops within kTol)
-  };
-  // The reference when the least-distance test cannot tell: the LP  max g_i s  over the other rows.
-  Matrix& A = w.clarkson_g;
-  Vector& b = w.clarkson_h;
-  A.resize(rows, p);
-  b.resize(rows);
-  auto lp_max = [&](Index i) {
-    Index q = 0;
-    for (Index j = 0; j < rows; ++j) {
-      if (state[static_cast<std::size_t>(j)] < 0 && j != i) continue;
-      A.row(q) = cand.g.row(j);
-      b(q) = slack(j) + (j == i ? 1.0 : 0.0);
-      ++q;
-    }
-    const qp::LpResult lp = qp::solve_lp(-cand.g.row(i).transpose(), A.topRows(q), b.head(q), Vector::Zero(p));
-    ++w.diag.lps_solved;
-    return lp.status == qp::LpStatus::optimal ? -lp.objective : std::numeric_limits<double>::infinity();
-  };
-  // (a new facet makes the facets' rows in the buffer stale)
-  auto set_state = [&](Index i, signed char v) {
-    state[static_cast<std::size_t>(i)] = v;
-    if (v > 0) facet_rows = -1;
-  };
-  // Whether the point s satisfies every row not known redundant but i within `tol`.
-  auto inside_but = [&](const double* s, Index i, double tol) {
-    products(s, gd.data());
-    for (Index j = 0; j < rows; ++j)
-      if (j != i && state[static_cast<std::size_t>(j)] >= 0 && gd(j) > slack(j) + tol) return false;
-    return true;
-  };
-  std::vector<double>& probe = w.row_probe;
-  probe.resize(static_cast<std::size_t>(p));
-  // Row i touches the region (or cannot be shown not to): facet or redundant? The point wit of the
-  // region within kTouch of row i, moved 2 kTouch across it, is a witness when the other rows still
-  // hold there; otherwise the facet test against every row decides.
-  auto decide_touching = [&](Index i, const double* wit) {
-    touch[static_cast<std::size_t>(i)] = 1;
-    if (wit != nullptr) {
-      for (Index c = 0; c < p; ++c) probe[static_cast<std::size_t>(c)] = wit[c] + 2 * kTouch * row_of(i)[c];
-      if (inside_but(probe.data(), i, 10 * kTol)) {
-        set_state(i, 1);
-        return;
-      }
-    }
-    const int full = exceeds(i, 0, kMargin);
-    set_state(i, full > 0 || (full == 0 && lp_max(i) > slack(i) + kMargin) ? 1 : -1);
-  };
-  // Row i against every row not known redundant: clear of the region (redundant), or touching.
-  auto decide_against_all = [&](Index i) {
-    const int near = exceeds(i, 0, -kTouch);
-    if (near < 0) {
-      state[static_cast<std::size_t>(i)] = -1;
-      return;
-    }
-    if (near > 0 && inside_but(w.clarkson_ldp.t().data(), i, 10 * kTol)) {
-      decide_touching(i, w.clarkson_ldp.t().data());
-    } else if (near == 0 && lp_max(i) < slack(i) - kTouch) {
-      state[static_cast<std::size_t>(i)] = -1;
-    } else {
-      decide_touching(i, nullptr);
-    }
-  };
-  for (Index i = 0; i < rows; ++i) {
-    if (state[static_cast<std::size_t>(i)] != 0) continue;
-    for (int round = 0;; ++round) {
-      // The facets found so far and the row reversed, kTouch inside: no common point proves that the
-      // row stays clear of the region (redundant, and no flip).
-      const int verdict = exceeds(i, 1, -kTouch);
-      if (verdict < 0) {
-        state[static_cast<std::size_t>(i)] = -1;
-        break;
-      }
-      if (verdict == 0 || round > rows) {
-        decide_against_all(i);
-        break;
-      }
-      const Vector& wit = w.clarkson_ldp.t();
-      if (inside_but(wit.data(), i, 10 * kTol)) {
-        decide_touching(i, wit.data());  // wit lies in the region, within kTouch of row i
-        break;
-      }
-      // wit lies outside the region: the ray from the centre to it leaves through a facet.
-      const Index hit = first_exit(wit);
-      if (hit < 0 || hit == i || state[static_cast<std::size_t>(hit)] != 0) {
-        decide_against_all(i);  // a tie or a numerical corner
-        break;
-      }
-      set_state(hit, 1);
-    }
-  }
-  for (Index i = 0; i < rows; ++i)
-    if (state[static_cast<std::size_t>(i)] > 0) keep.push_back(static_cast<int>(i));
-  for (Index i = 0; i < rows; ++i) {
-    int root = static_cast<int>(i);
-    for (int hops = 0; hops < rows && same_as[static_cast<std::size_t>(root)] >= 0; ++hops)
-      root = same_as[static_cast<std::size_t>(root)];
-    const auto ru = static_cast<std::size_t>(root);
-    if (state[ru] > 0 || touch[ru] || touch[static_cast<std::size_t>(i)]) adjacent.push_back(static_cast<int>(i));
-  }
-}
-
 // make_region, unless an entry of the region or its law is not finite: then the region is not stored
 // and the failure is counted (the solve ends with status numerical_error).
 void Explorer::store_region(Worker& w, Outcome& out) const {
@@ -809,7 +373,7 @@ void Explorer::store_region(Worker& w, Outcome& out) const {
 void Explorer::make_region(Worker& w, Outcome& out) const {
   const Candidate& cand = w.cand;
   const std::vector<int>& as = w.as;
-  const std::vector<int>& keep = w.keep;
+  const std::vector<int>& keep = w.facets.keep();
   const Index p = N_.p, n = N_.n, k = static_cast<Index>(as.size());
   CriticalRegion& reg = out.region;
   out.has_region = true;
