@@ -11,6 +11,36 @@ namespace {
 
 constexpr double kZero = 1e-12;
 
+// Candidates: non-zero rows, without exact duplicates (same row of M and of d(t)); the rows
+// antiparallel to each.
+void find_candidates(Normalised& N) {
+  const Index m = N.m;
+  N.opposite.assign(static_cast<std::size_t>(m), {});
+  N.representative.resize(static_cast<std::size_t>(m));
+  for (Index i = 0; i < m; ++i) N.representative[static_cast<std::size_t>(i)] = static_cast<int>(i);
+  for (Index i = 0; i < m; ++i) {
+    if (N.nu(i) == 0) continue;
+    bool duplicate = false;
+    for (int j : N.candidates) {
+      const bool same_m = (N.M.row(i) - N.M.row(j)).norm() <= 1e-10;
+      if (same_m && std::abs(N.dc(i) - N.dc(j)) <= 1e-10 * std::max(1.0, std::abs(N.dc(j))) &&
+          (N.D.row(i) - N.D.row(j)).norm() <= 1e-10 * std::max(1.0, N.D.row(j).norm())) {
+        duplicate = true;  // the same constraint twice: keep the first
+        N.representative[static_cast<std::size_t>(i)] = j;
+        break;
+      }
+    }
+    if (duplicate) continue;
+    for (int j : N.candidates) {
+      if ((N.M.row(i) + N.M.row(j)).norm() <= 1e-10) {
+        N.opposite[static_cast<std::size_t>(i)].push_back(j);
+        N.opposite[static_cast<std::size_t>(j)].push_back(static_cast<int>(i));
+      }
+    }
+    N.candidates.push_back(static_cast<int>(i));
+  }
+}
+
 }  // namespace
 
 Normalised normalise(const mpc::ParametricQp& qp) {
@@ -121,31 +151,7 @@ Normalised normalise(const mpc::ParametricQp& qp) {
   }
   N.G = N.M * N.M.transpose();
 
-  // Candidates: non-zero rows, without exact duplicates (same row of M and of d(t)).
-  N.opposite.assign(static_cast<std::size_t>(m), {});
-  N.representative.resize(static_cast<std::size_t>(m));
-  for (Index i = 0; i < m; ++i) N.representative[static_cast<std::size_t>(i)] = static_cast<int>(i);
-  for (Index i = 0; i < m; ++i) {
-    if (N.nu(i) == 0) continue;
-    bool duplicate = false;
-    for (int j : N.candidates) {
-      const bool same_m = (N.M.row(i) - N.M.row(j)).norm() <= 1e-10;
-      if (same_m && std::abs(N.dc(i) - N.dc(j)) <= 1e-10 * std::max(1.0, std::abs(N.dc(j))) &&
-          (N.D.row(i) - N.D.row(j)).norm() <= 1e-10 * std::max(1.0, N.D.row(j).norm())) {
-        duplicate = true;  // the same constraint twice: keep the first
-        N.representative[static_cast<std::size_t>(i)] = j;
-        break;
-      }
-    }
-    if (duplicate) continue;
-    for (int j : N.candidates) {
-      if ((N.M.row(i) + N.M.row(j)).norm() <= 1e-10) {
-        N.opposite[static_cast<std::size_t>(i)].push_back(j);
-        N.opposite[static_cast<std::size_t>(j)].push_back(static_cast<int>(i));
-      }
-    }
-    N.candidates.push_back(static_cast<int>(i));
-  }
+  find_candidates(N);
   return N;
 }
 
