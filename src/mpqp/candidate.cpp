@@ -98,8 +98,8 @@ void Explorer::solve_working_set(Worker& w) const {
   // v = Q' g + L^-1 w (w: the working rows' right-hand sides over their norms), and its multipliers
   // (of the unit rows) lambda(t) = -L^-T v(t); every inactive row's slack is then computed from y(t)
   // itself, mu_i(t) = w_i(t) - m_i y(t). (Through the least-distance shift, mu = d_I + G_IW lambda,
-  // the terms grow with the unconstrained optimum and the Gram matrix squares the conditioning: on
-  // badly scaled problems the rows were off by 1e-6.)
+  // the terms grow with the unconstrained optimum and the Gram matrix squares the conditioning, which
+  // badly scaled problems do not afford.)
   const auto Lk = Gaa.topLeftCorner(k, k).triangularView<Eigen::Lower>();
   Matrix& V = w.v_buf;
   V.resize(k, p + 1);
@@ -290,8 +290,8 @@ void Explorer::make_region(Worker& w, Outcome& out) const {
 // by the null-space method with orthogonal bases (Nocedal and Wright, section 16.2) in y = L' z,
 // H = L L': with M = A_A L^-T and M' = Q1 U (thin QR), y = -(I - Q1 Q1') g + Q1 U^-T w for
 // g = L^-1 (F theta + f) and w = b_A + B_A theta. Its error grows with cond(M), where
-// z = -H^-1 (F theta + f + A_A' lambda) from the multipliers grows with cond(M M') = cond(M)^2
-// (an active set of n nearly dependent rows: 1e-7 instead of 1e-12).
+// z = -H^-1 (F theta + f + A_A' lambda) from the multipliers grows with cond(M M') = cond(M)^2, which
+// matters for an active set of n nearly dependent rows.
 void Explorer::primal_law(const Matrix& Aa, const std::vector<int>& as, Matrix& K, Vector& k) const {
   const Index n = N_.n, p = N_.p, na = Aa.rows();
   const auto L = llt_.matrixL();

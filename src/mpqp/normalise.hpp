@@ -14,7 +14,7 @@ struct Normalised {
   Index n = 0, m = 0, p = 0;
   Vector c, r;        // parameter translation and scaling
   Matrix M;           // m x n, unit rows (zero rows left as they are)
-  Vector nu;          // row norms of A R^{-1}
+  Vector nu;          // row norms of A L^-T (H = L L')
   Vector dc;          // m, constant part of d(t)
   Matrix D;           // m x p, d(t) = dc + D t
   Matrix Gy;          // n x (p + 1): g(t) = L^-1 (f + F theta) = Gy [t; 1], the linear term in y = L' z
