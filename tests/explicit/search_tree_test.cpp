@@ -6,12 +6,18 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdint>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
+
+#include <fmt/format.h>
 
 #include "empc/core/error.hpp"
 #include "empc/explicit/explicit_controller.hpp"
+#include "empc/explicit/symmetry.hpp"
 #include "empc/explicit/timing.hpp"
 #include "empc/qp/lp_solver.hpp"
 #include "explicit/controller_cases.hpp"
@@ -236,6 +242,92 @@ TEST(SearchTree, CheckSplitsLowerTheWorstCaseAndKeepTheAnswers) {
   TreeSettings bad;
   bad.max_path_tests = -1;
   EXPECT_THROW((void)build_search_tree(split, bad), Error);
+}
+
+// The trees of a few fixed laws, pinned: their report, their shape and a fingerprint of every index
+// they store (nodes, children, leaves' regions, laws, checks and lattices). A change to the builder
+// that should not change the tree (a refactoring) must leave these as they are; one that should
+// changes them on purpose.
+std::string tree_summary(const SearchTree& t, const TreeReport& r) {
+  std::uint64_t h = 1469598103934665603ull;  // FNV-1a over the stored indices
+  auto mix = [&](long long v) {
+    for (int k = 0; k < 8; ++k) {
+      h ^= static_cast<std::uint64_t>(v >> (8 * k)) & 0xffu;
+      h *= 1099511628211ull;
+    }
+  };
+  auto mix_all = [&](const auto& v) {
+    mix(static_cast<long long>(v.size()));
+    for (const auto x : v) mix(static_cast<long long>(x));
+  };
+  mix_all(t.node_hyperplane);
+  mix_all(t.node_true);
+  mix_all(t.node_false);
+  mix_all(t.leaf_law);
+  for (const auto& l : t.leaf_regions) mix_all(l);
+  for (const auto& l : t.leaf_checks) mix_all(l);
+  for (const auto& l : t.leaf_lattice) mix_all(l);
+  for (const auto& l : t.leaf_lattice_terms) mix_all(l);
+  mix(t.single_leaf);
+  return fmt::format(
+      "nodes {} leaves {} (law {} region {} outside {} lattice {}) lattice_removed {} hoisted {} removed {} "
+      "pruned {} splits {} depth {} lps {} laws {} saturated {} planes {} change_planes {} hyperplanes {} "
+      "checks {} fingerprint {:016x}",
+      r.nodes, r.leaves, r.law_leaves, r.region_leaves, r.outside_leaves, r.lattice_leaves, r.lattice_nodes_removed,
+      r.hoisted_tests, r.checks_removed, r.checks_pruned, r.check_splits, r.depth, r.lps, r.laws, r.saturated_regions,
+      r.planes, r.law_change_planes, t.hyperplanes.rows(), check_entries(t), h);
+}
+
+std::string pinned_tree(const ExplicitController& law, const TreeSettings& s) {
+  TreeReport r;
+  const SearchTree t = build_search_tree(law, s, &r);
+  EXPECT_EQ(r.nodes, t.n_nodes());
+  const std::vector<int> depth = t.node_depths();
+  EXPECT_EQ(r.depth, depth.empty() ? 0 : *std::max_element(depth.begin(), depth.end()));
+  return tree_summary(t, r);
+}
+
+TEST(SearchTree, TreesOfFixedLawsArePinned) {
+  const Case& c = fj3();
+  const ExplicitController limited = fj3_limited();
+  TreeSettings flat;  // no hoisting, pruning, check splits or lattice leaves
+  flat.hoist_checks = flat.prune_checks = false;
+  flat.max_path_tests = 0;
+  flat.max_lattice_laws = 1;
+  TreeSettings split;
+  split.max_path_tests = 36;
+  split.max_lattice_laws = 1;
+  TreeSettings regions;
+  regions.leaf_check = LeafCheck::regions;
+  const Case r = random_case(3, 2, 12, 3);
+  EXPECT_EQ(pinned_tree(c.law, {}),
+            "nodes 2266 leaves 1528 (law 452 region 0 outside 1 lattice 1075) lattice_removed 6259"
+            " hoisted 740 removed 5233 pruned 1519 splits 0 depth 38 lps 635551 laws 115 saturated 0 planes 1114 "
+            "change_planes 676 hyperplanes 645 checks 4930 fingerprint 47d818587fcb110f");
+  EXPECT_EQ(pinned_tree(limited, {}),
+            "nodes 901 leaves 472 (law 60 region 0 outside 1 lattice 411) lattice_removed 1731"
+            " hoisted 431 removed 2748 pruned 453 splits 0 depth 30 lps 384913 laws 115 saturated 168 planes 1114 "
+            "change_planes 676 hyperplanes 422 checks 2816 fingerprint 5356900c23d70cc8");
+  EXPECT_EQ(pinned_tree(limited, flat),
+            "nodes 2201 leaves 2202 (law 2202 region 0 outside 0 lattice 0) lattice_removed 0"
+            " hoisted 0 removed 0 pruned 0 splits 0 depth 24 lps 348445 laws 115 saturated 168 planes 1114 "
+            "change_planes 676 hyperplanes 501 checks 16914 fingerprint a47e7eebd34d5f65");
+  EXPECT_EQ(pinned_tree(limited, split),
+            "nodes 3344 leaves 2209 (law 2208 region 0 outside 1 lattice 0) lattice_removed 0"
+            " hoisted 1137 removed 9868 pruned 496 splits 6 depth 30 lps 367039 laws 115 saturated 168 planes 1114 "
+            "change_planes 676 hyperplanes 556 checks 6663 fingerprint 61a31f548bf41395");
+  EXPECT_EQ(pinned_tree(symmetric_half(limited), {}),
+            "nodes 469 leaves 261 (law 37 region 0 outside 1 lattice 223) lattice_removed 867"
+            " hoisted 210 removed 1382 pruned 445 splits 0 depth 27 lps 187637 laws 80 saturated 116 planes 727 "
+            "change_planes 428 hyperplanes 281 checks 1606 fingerprint 5312ebcee7c0db98");
+  EXPECT_EQ(pinned_tree(r.law, regions),
+            "nodes 191 leaves 192 (law 0 region 192 outside 0 lattice 0) lattice_removed 0"
+            " hoisted 0 removed 0 pruned 0 splits 0 depth 10 lps 2601 laws 40 saturated 0 planes 112 change_planes 112 "
+            "hyperplanes 84 checks 0 fingerprint 48f61b8245120b93");
+  EXPECT_EQ(pinned_tree(r.law, {}),
+            "nodes 200 leaves 193 (law 192 region 0 outside 1 lattice 0) lattice_removed 0"
+            " hoisted 9 removed 45 pruned 3 splits 0 depth 10 lps 3212 laws 40 saturated 0 planes 112 change_planes 84 "
+            "hyperplanes 116 checks 190 fingerprint 8626ca5cbd49de21");
 }
 
 // The one check of a tree: what fits a controller passes, each kind of misfit is named.
