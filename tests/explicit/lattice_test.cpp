@@ -16,10 +16,14 @@
 #include "empc/mpc/mpc_problem.hpp"
 #include "empc/mpqp/mpqp_solver.hpp"
 #include "empc/qp/lp_solver.hpp"
+#include "explicit/line_laws.hpp"
 #include "support/facet_distance.hpp"
 
 namespace empc::explicit_ {
 namespace {
+
+using cases::lattice_value;
+using cases::line_law;
 
 // FJ-3's law with its first move's constraints as clamps, as `empc codegen` builds it.
 ExplicitController fj3_clamped() {
@@ -33,23 +37,6 @@ ExplicitController fj3_clamped() {
     return c;
   }();
   return law;
-}
-
-// The value of a lattice leaf at theta, from the tree's own arrays: max over terms of min over laws.
-double lattice_value(const ExplicitController& law, const SearchTree& t, std::size_t leaf, const Vector& theta) {
-  std::vector<double> v;
-  for (int r : t.leaf_lattice[leaf]) {
-    const PwaRegion reg = law.region(r);
-    v.push_back(reg.K.row(0).dot(theta) + reg.k(0));
-  }
-  double best = -INFINITY;
-  for (unsigned m : t.leaf_lattice_terms[leaf]) {
-    double low = INFINITY;
-    for (std::size_t i = 0; i < v.size(); ++i)
-      if ((m >> i) & 1u) low = std::min(low, v[i]);
-    best = std::max(best, low);
-  }
-  return best;
 }
 
 double clamped(const ExplicitController& law, const Vector& theta, double u) {
@@ -183,29 +170,11 @@ TEST(Lattice, EveryLatticeLeafReproducesTheLawInItsCell) {
   EXPECT_GT(points, 20 * leaves);
 }
 
-// A controller from 1-D regions [lo, hi] with laws u = K theta + k (complete: law leaves).
-ExplicitController line(const std::vector<std::array<double, 4>>& pieces) {
-  std::vector<PwaRegion> regions;
-  for (const auto& [lo, hi, K, k] : pieces) {
-    PwaRegion r;
-    r.E = Matrix(2, 1);
-    r.E << 1.0, -1.0;
-    r.e = Vector(2);
-    r.e << hi, -lo;
-    r.K = Matrix::Constant(1, 1, K);
-    r.k = Vector::Constant(1, k);
-    regions.push_back(r);
-  }
-  ExplicitController law(regions, 1, 1);
-  law.set_complete(true);
-  return law;
-}
-
 // u = max(min(theta, 1), -1) on [-2, 2] as three regions: with a path budget that allows it the whole
 // tree is one lattice leaf with the terms min(theta, 1) and min(-1, 1), known answers inside and
 // "outside" beyond the ends. Within the two-test tree's own worst path it stays a tree.
 TEST(Lattice, HandMadeSaturationIsOneLatticeLeaf) {
-  ExplicitController law = line({{-2, -1, 0, -1}, {-1, 1, 1, 0}, {1, 2, 0, 1}});
+  ExplicitController law = line_law({{-2, -1, 0, -1}, {-1, 1, 1, 0}, {1, 2, 0, 1}});
   TreeReport plain;
   (void)build_search_tree(law, {}, &plain);
   EXPECT_EQ(plain.nodes, 2);
@@ -239,7 +208,7 @@ TEST(Lattice, HandMadeSaturationIsOneLatticeLeaf) {
 // A law that is no max-min of its laws (a jump: u = 0 then 1) keeps its node, whatever the path
 // budget; so does every law when lattice leaves are off.
 TEST(Lattice, ADiscontinuousLawKeepsItsNodes) {
-  ExplicitController law = line({{-1, 0, 0, 0}, {0, 1, 0, 1}});
+  ExplicitController law = line_law({{-1, 0, 0, 0}, {0, 1, 0, 1}});
   TreeSettings budget;
   budget.lattice_path_tests = 20;
   TreeReport rep;
@@ -251,7 +220,7 @@ TEST(Lattice, ADiscontinuousLawKeepsItsNodes) {
     ASSERT_EQ(law.evaluate_tree(&x, &u), EvalStatus::found);
     EXPECT_EQ(u, want);
   }
-  ExplicitController sat = line({{-2, -1, 0, -1}, {-1, 1, 1, 0}, {1, 2, 0, 1}});
+  ExplicitController sat = line_law({{-2, -1, 0, -1}, {-1, 1, 1, 0}, {1, 2, 0, 1}});
   TreeSettings off = budget;
   off.max_lattice_laws = 1;
   TreeReport r2;
@@ -270,7 +239,7 @@ TEST(Lattice, ADiscontinuousLawKeepsItsNodes) {
 
 // set_search_tree refuses malformed lattice leaves.
 TEST(Lattice, MalformedLatticeLeavesAreRefused) {
-  ExplicitController law = line({{-2, -1, 0, -1}, {-1, 1, 1, 0}, {1, 2, 0, 1}});
+  ExplicitController law = line_law({{-2, -1, 0, -1}, {-1, 1, 1, 0}, {1, 2, 0, 1}});
   TreeSettings budget;
   budget.lattice_path_tests = 20;
   const SearchTree good = build_search_tree(law, budget);

@@ -1,0 +1,204 @@
+#pragma once
+// The builder of the binary search tree (Tondel, Johansen and Bemporad 2003) with law leaves, see
+// search_tree.hpp and build_search_tree. Internal to the library.
+//
+// A node is a cell C (the half-spaces on its path) and the parts R n C of the regions R that meet C
+// with an interior. Every part carries points inside it (witnesses): at the root the Chebyshev
+// centre and the LP maximisers along +-each axis, further down the parent's witnesses that lie on
+// the child's side plus the maximisers of the LPs that proved a part straddles. The side of a part
+// with respect to a hyperplane h is
+//   * known exactly when R has a row on h, or R's bounding box lies on one side of h;
+//   * "both" for sure when two witnesses lie strictly on opposite sides;
+//   * otherwise estimated from the witnesses while scoring, and settled by one or two LPs over R n C
+//     for the shortlisted hyperplanes (an LP that finds the part crossing h adds a witness).
+// The children receive exactly the parts that meet them with an interior (up to the tolerance).
+//
+// The builder's steps, each in a file named after it:
+//   tree_builder.cpp      the algorithm: run, the recursive build (a leaf, or the best split and both
+//                         children), the choice of the split (candidates, estimates, exact scores)
+//   tree_prepare.cpp      preparation: the regions' planes, laws, boxes and witnesses, the saturated
+//                         regions, the boundary rows and the rows across which the law changes
+//   tree_sides.cpp        the side of a part with respect to a plane: known, estimated, exact
+//   tree_leaf_checks.cpp  leaves: the law of a law leaf, its boundary checks (pruned, or split
+//                         between two children when its path grows too long), region leaves
+//   tree_lattice.cpp      lattice leaves: a pass over the finished tree (tree_lattice.hpp)
+//   tree_hoist.cpp        hoisting shared boundary checks: a pass over the finished tree (tree_hoist.hpp)
+#include <chrono>
+#include <limits>
+#include <map>
+#include <utility>
+#include <vector>
+
+#include "empc/explicit/explicit_controller.hpp"
+#include "empc/explicit/search_tree.hpp"
+
+namespace empc::explicit_::detail {
+
+/// The side of a part with respect to a plane a'x <= b: bit 1 "true" (a'x <= b), bit 2 "false".
+enum Side : int { side_true = 1, side_false = 2, side_both = 3 };
+
+struct Plane {
+  Vector a;  // unit norm, first non-zero entry positive
+  double b = 0;
+};
+
+struct RegionData {
+  std::vector<int> plane;         // per row: plane id
+  std::vector<signed char> sign;  // per row: +1 the row is a'x <= b, -1 it is a'x >= b
+  std::vector<char> boundary;     // per row: on the boundary of the union of the regions
+  std::vector<char> law_change;   // per row: 0 same law across, 1 a change next to a saturated region,
+                                  // 2 a change between unsaturated laws (or an unknown neighbour)
+  int law = 0;
+  int limit = -1;              // the output limit its law equals (a saturated region), or -1
+  Vector lo, hi;               // bounding box
+  std::vector<double> points;  // witnesses inside the region (p each)
+};
+
+/// A region's part in a node's cell.
+struct Part {
+  int region = 0;
+  bool hard = false;           // a saturated part that the node's law does not reproduce
+  std::vector<double> points;  // witnesses inside R n C (p each, within the tolerance)
+  Matrix A;                    // R's rows and the cell's rows (built on first use)
+  Vector b;
+};
+
+/// A part's side of a plane, settled exactly.
+struct Classified {
+  int side = 0;
+  std::vector<double> extra_true, extra_false;  // new witnesses (p each) found by LP
+};
+
+/// A limit of a one-output law's output: u <= a'theta + b (upper) or u >= a'theta + b. The clamps
+/// (a = 0) and the affine output limits (OutputLimit).
+struct Limit {
+  Vector a;
+  double b = 0;
+  bool upper = true;
+};
+
+/// A boundary check of a law leaf: the row sg a'x <= sg b of a plane.
+struct CheckRow {
+  int plane = 0;
+  double sg = 1;
+  Vector at;  // a point of the leaf's parts on (or within the tolerance of) the facet
+};
+
+/// Distinct laws on either side of a split, the larger side's parts as tie-break. The cost is the
+/// number of laws the children hold together (each straddling law counted twice) plus `balance`
+/// times the larger child's: with balance 0 the least duplication, the larger the more balanced.
+struct Score {
+  bool splits = false;  // both children get parts, and (unless allowed) not a stall
+  long worst_laws = 0, worst_parts = 0;
+  double cost = 0;
+  bool stall = false;  // one side keeps every part and every law
+  bool operator<(const Score& o) const {
+    if (stall != o.stall) return !stall;  // progress first
+    if (cost != o.cost) return cost < o.cost;
+    if (worst_laws != o.worst_laws) return worst_laws < o.worst_laws;
+    return worst_parts < o.worst_parts;
+  }
+};
+
+/// The best split of a node: its plane (-1: none splits the node), score and the parts' sides.
+struct Split {
+  int plane = -1;
+  Score score;
+  std::vector<Classified> sides;
+};
+
+class Builder {
+public:
+  Builder(const ExplicitController& law, const TreeSettings& s);
+  /// The tree of the law (build_search_tree), its report in `report` when given.
+  SearchTree run(TreeReport* report);
+
+private:
+  static constexpr int kMaxStalls = 8;
+
+  // ---- The algorithm (tree_builder.cpp).
+  std::vector<Part> root_parts() const;
+  /// The node (index >= 0) or leaf (code -(leaf + 1)) for `parts` at `depth`. `stalls`: splits in a
+  /// row on the path that kept every part and law on one side; `max_checks`: a law leaf may split its
+  /// checks only if it has fewer than this (below a split of checks).
+  int build(std::vector<Part>& parts, int depth, int stalls = 0, long max_checks = std::numeric_limits<long>::max());
+  /// A law leaf of law region `rep`, or, when its path and checks exceed TreeSettings::max_path_tests,
+  /// a split of its checks between two children.
+  int law_leaf_or_check_split(std::vector<Part>& parts, int rep, int depth, long max_checks);
+  /// Laws of the parts that count (soft parts do not).
+  long count_laws(const std::vector<Part>& parts);
+  Split best_split(std::vector<Part>& parts);
+  /// Planes of rows across which the law changes (round 1: of every interior row), by the number of
+  /// such rows in the node.
+  std::vector<int> candidate_planes(const std::vector<Part>& parts, int round);
+  /// The best estimated candidates (at most TreeSettings::shortlist), best first.
+  std::vector<std::pair<Score, int>> shortlist(const std::vector<Part>& parts, const std::vector<int>& cands);
+  std::vector<Classified> exact_sides(std::vector<Part>& parts, int pl);
+  template <class SideOf>
+  Score score(const std::vector<Part>& parts, SideOf&& side_of);
+  /// Splits the node by plane `pl` (the parts' sides in `sides`) and builds both children.
+  int split(std::vector<Part>& parts, int pl, const std::vector<Classified>& sides, int depth, int child_stalls,
+            long max_checks);
+  /// Part `part`'s part on side `side` of `plane`, with its witnesses there.
+  Part child_part(Part& part, const Plane& plane, const Classified& c, int side);
+  /// The tree's index of plane `pl`, numbered on first use.
+  int plane_id(int pl);
+  void store_hyperplanes();
+  void fill_report(TreeReport& report, long hoisted, long removed) const;
+  void report_progress();
+
+  // ---- Preparation: planes, laws, boxes, witnesses, boundary rows (tree_prepare.cpp).
+  void prepare();
+  void add_rows(int r, std::map<std::vector<long long>, int>& plane_index);
+  void assign_law(int r, std::map<std::vector<long long>, std::vector<int>>& law_index, std::vector<int>& law_rep);
+  void add_witnesses(int r);
+  void find_saturated();
+  void find_boundary_rows();
+  void mark_law_changes();
+  bool on_mirror(const Vector& a, double b) const;
+  bool covered(const Vector& x, int except) const;
+
+  // ---- The side of a part (tree_sides.cpp).
+  void ensure_matrix(Part& part) const;
+  int known_side(const Part& part, int pl) const;
+  void witness_range(const Part& part, const Plane& plane, double& lo, double& hi) const;
+  int estimated_side(const Part& part, int pl) const;
+  Classified exact_side(Part& part, int pl);
+
+  // ---- Leaves (tree_leaf_checks.cpp).
+  /// A saturated part that the node's law may reproduce (left to the clamp).
+  bool soft(const Part& part) const { return !part.hard && regions_[static_cast<std::size_t>(part.region)].limit >= 0; }
+  bool dominates(int lr, Part& part);
+  int leaf_law_for(std::vector<Part>& parts);
+  int push_leaf(std::vector<int> regions, int law_region, std::vector<int> checks);
+  int region_leaf(const std::vector<Part>& parts);
+  std::vector<CheckRow> leaf_checks(std::vector<Part>& parts);
+  int law_leaf(int rep, const std::vector<CheckRow>& rows);
+  void prune_checks(const std::vector<Part>& parts, std::vector<CheckRow>& checks);
+  int check_split_plane(const std::vector<CheckRow>& checks);
+
+  const ExplicitController& law_;
+  TreeSettings s_;
+  Index p_;
+  bool boundary_mode_ = false;
+  std::vector<RegionData> regions_;
+  std::vector<Plane> planes_;
+  std::vector<Limit> limits_;
+  long n_laws_ = 0;
+  std::vector<int> used_, used_order_, weight_;
+  std::vector<char> on_path_;
+  std::vector<std::pair<int, int>> path_;  // (plane, +1: a'x <= b holds, -1: a'x >= b)
+  std::vector<long> law_stamp_true_, law_stamp_false_;
+  long n_planes_ = 0, n_change_planes_ = 0, saturated_ = 0;
+  long stamp_ = 0, n_laws_node_ = 0;
+  bool allow_stall_ = false;
+  std::chrono::steady_clock::time_point start_;
+  double next_report_ = 1.0;
+  long pending_ = 0;
+  long pruned_ = 0, check_splits_ = 0;
+  long lps_ = 0;
+  long lattice_leaves_ = 0, lattice_removed_ = 0;
+  SearchTree tree_;
+};
+
+}  // namespace empc::explicit_::detail

@@ -1,0 +1,237 @@
+// Leaves of the search tree (tree_builder.hpp): region leaves, and law leaves with their law and
+// their boundary checks.
+//
+// A leaf with one law needs, for a complete partition, only the rows of the feasible set's boundary
+// that cross its cell: if theta is in the cell and satisfies them, theta is in the feasible set (a
+// segment from a feasible point of the cell to an infeasible one would leave the feasible set
+// through a boundary facet inside the cell, whose row theta violates), hence in a region of that law.
+// A boundary row is a region row whose neighbour is unknown and beyond whose facet (just past an
+// interior point of it) no region lies; a leaf keeps the rows whose facet its parts reach, less those
+// that its cell and its other rows imply (also with the leaf tolerance on them, see prune_checks).
+// A leaf whose path and checks make too many tests splits its checks between two children
+// (check_split_plane).
+#include <algorithm>
+#include <cmath>
+
+#include "empc/qp/lp_solver.hpp"
+#include "explicit/tree_builder.hpp"
+
+namespace empc::explicit_::detail {
+
+// ---- The law of a law leaf.
+
+// Whether the law of region `lr` gives part's clamped output on all of the part: beyond its limit.
+bool Builder::dominates(int lr, Part& part) {
+  const auto& rd = regions_[static_cast<std::size_t>(part.region)];
+  const Limit& lim = limits_[static_cast<std::size_t>(rd.limit)];
+  const auto w = static_cast<std::size_t>(p_ + 1);
+  const double* L = law_.law_table().data() + static_cast<std::size_t>(lr) * w;
+  // d = sign (L - limit) must be >= -tol on the part; sign = +1 for an upper limit.
+  const double sg = lim.upper ? 1.0 : -1.0;
+  Vector d(p_);
+  for (Index j = 0; j < p_; ++j) d(j) = sg * (L[j] - lim.a(j));
+  const double d0 = sg * (L[p_] - lim.b);
+  const double tol = 1e-9 * (1.0 + std::abs(lim.b));
+  const double* x = part.points.data();
+  for (std::size_t k = 0; k < part.points.size(); k += static_cast<std::size_t>(p_), x += p_) {
+    double v = d0;
+    for (Index j = 0; j < p_; ++j) v += d(j) * x[j];
+    if (v < -tol) return false;
+  }
+  ensure_matrix(part);
+  const Vector start = Eigen::Map<const Vector>(part.points.data(), p_);
+  const qp::LpResult lp = qp::solve_lp(d, part.A, part.b, start);
+  ++lps_;
+  return lp.status == qp::LpStatus::optimal && lp.objective + d0 >= -tol;
+}
+
+// The law region of a law leaf for `parts` when one exists (every part has its law, or is a soft
+// part that it dominates), else -1 after marking the soft parts it fails on as hard.
+int Builder::leaf_law_for(std::vector<Part>& parts) {
+  std::vector<int> cands;  // regions whose law to try
+  for (const auto& part : parts)
+    if (!soft(part)) {
+      cands.push_back(part.region);
+      break;
+    }
+  if (cands.empty()) {
+    ++stamp_;
+    for (const auto& part : parts) {
+      const auto law = static_cast<std::size_t>(regions_[static_cast<std::size_t>(part.region)].law);
+      if (law_stamp_true_[law] != stamp_) law_stamp_true_[law] = stamp_, cands.push_back(part.region);
+    }
+  }
+  for (int c : cands) {
+    const int law = regions_[static_cast<std::size_t>(c)].law;
+    bool ok = true;
+    for (auto& part : parts) {
+      if (regions_[static_cast<std::size_t>(part.region)].law == law) continue;
+      if (!soft(part) || !dominates(c, part)) {
+        ok = false;
+        if (cands.size() == 1 && soft(part)) part.hard = true;
+      }
+    }
+    if (ok) return c;
+  }
+  if (cands.size() > 1)
+    for (auto& part : parts) part.hard = true;
+  return -1;
+}
+
+// ---- The leaves.
+
+int Builder::push_leaf(std::vector<int> regions, int law_region, std::vector<int> checks) {
+  tree_.leaf_regions.push_back(std::move(regions));
+  tree_.leaf_law.push_back(law_region);
+  tree_.leaf_checks.push_back(std::move(checks));
+  return -static_cast<int>(tree_.leaf_regions.size());
+}
+
+int Builder::region_leaf(const std::vector<Part>& parts) {
+  std::vector<int> regions;
+  for (const auto& part : parts) regions.push_back(part.region);
+  std::sort(regions.begin(), regions.end());
+  return push_leaf(std::move(regions), -1, {});
+}
+
+int Builder::law_leaf(int rep, const std::vector<CheckRow>& rows) {
+  std::vector<int> checks;
+  for (const CheckRow& c : rows) checks.push_back(2 * plane_id(c.plane) + (c.sg > 0 ? 0 : 1));
+  std::sort(checks.begin(), checks.end());
+  return push_leaf({}, rep, std::move(checks));
+}
+
+// ---- A law leaf's checks.
+
+// Boundary rows whose facet the leaf's parts reach, less those the cell and the others imply.
+std::vector<CheckRow> Builder::leaf_checks(std::vector<Part>& parts) {
+  std::vector<CheckRow> checks;
+  for (auto& part : parts) {
+    const auto& rd = regions_[static_cast<std::size_t>(part.region)];
+    for (std::size_t i = 0; i < rd.plane.size(); ++i) {
+      if (!rd.boundary[i]) continue;
+      const int pl = rd.plane[i];
+      const double sg = rd.sign[i];
+      if (std::any_of(checks.begin(), checks.end(), [&](const CheckRow& c) { return c.plane == pl && c.sg == sg; }))
+        continue;
+      const Plane& plane = planes_[static_cast<std::size_t>(pl)];
+      // Row: sg a'x <= sg b. Reached when max over the part of sg a'x is within tol of sg b.
+      const double tol = 1e-9 * (1.0 + std::abs(plane.b));
+      double best = -INFINITY;
+      const double* arg = part.points.data();
+      const double* x = part.points.data();
+      for (std::size_t k = 0; k < part.points.size(); k += static_cast<std::size_t>(p_), x += p_) {
+        double v = -plane.b;
+        for (Index j = 0; j < p_; ++j) v += plane.a(j) * x[j];
+        if (sg * v > best) best = sg * v, arg = x;
+      }
+      if (best >= -tol) {
+        checks.push_back({pl, sg, Eigen::Map<const Vector>(arg, p_)});
+        continue;
+      }
+      ensure_matrix(part);
+      const Vector start = Eigen::Map<const Vector>(part.points.data(), p_);
+      const qp::LpResult lp = qp::solve_lp(Vector(-sg * plane.a), part.A, part.b, start);
+      ++lps_;
+      if (lp.status != qp::LpStatus::optimal)
+        checks.push_back({pl, sg, start});  // cannot tell: checking it is always safe
+      else if (-lp.objective >= sg * plane.b - tol)
+        checks.push_back({pl, sg, lp.x});
+    }
+  }
+  if (s_.prune_checks) prune_checks(parts, checks);
+  return checks;
+}
+
+// Drops the checks that the cell and the other checks imply (one LP each: the maximum of the row
+// over the cell and the remaining checks, all checks with the leaf tolerance added, is at most its
+// offset plus that tolerance). A facet that the parts reach only along a lower-dimensional face (a
+// ridge on the cell's boundary) is such a check. The leaf accepts the same parameters as before.
+void Builder::prune_checks(const std::vector<Part>& parts, std::vector<CheckRow>& checks) {
+  const auto n = static_cast<Index>(checks.size());
+  if (n < 2 || parts.empty()) return;
+  const auto cells = static_cast<Index>(path_.size());
+  Matrix A(cells + n, p_);
+  Vector b(cells + n);
+  for (Index k = 0; k < cells; ++k) {
+    const auto [pl, sg] = path_[static_cast<std::size_t>(k)];
+    const Plane& plane = planes_[static_cast<std::size_t>(pl)];
+    A.row(k) = sg * plane.a.transpose();
+    b(k) = sg * plane.b;
+  }
+  // The checks with the leaf tolerance on them, as the leaf tests them (the planes have unit
+  // normals): a dropped check then holds within the tolerance wherever the kept ones do, so the
+  // leaf answers as before also for parameters within the tolerance of a facet.
+  const double tol = law_.tolerance();
+  for (Index k = 0; k < n; ++k) {
+    const CheckRow& c = checks[static_cast<std::size_t>(k)];
+    const Plane& plane = planes_[static_cast<std::size_t>(c.plane)];
+    A.row(cells + k) = c.sg * plane.a.transpose();
+    b(cells + k) = c.sg * plane.b + tol;
+  }
+  const Vector start = Eigen::Map<const Vector>(parts.front().points.data(), p_);
+  std::vector<char> keep(static_cast<std::size_t>(n), 1);
+  for (Index k = 0; k < n; ++k) {
+    // Row k relaxed (its offset far away) while it is tested.
+    const Vector c = -A.row(cells + k).transpose();
+    const double bk = b(cells + k);
+    b(cells + k) = bk + 1e6 * (1.0 + std::abs(bk));
+    const qp::LpResult lp = qp::solve_lp(c, A, b, start);
+    ++lps_;
+    if (lp.status == qp::LpStatus::optimal && -lp.objective <= bk + 1e-11 * (1.0 + std::abs(bk))) {
+      keep[static_cast<std::size_t>(k)] = 0;  // implied: stays relaxed
+    } else {
+      b(cells + k) = bk;
+    }
+  }
+  std::size_t w = 0;
+  for (std::size_t k = 0; k < checks.size(); ++k)
+    if (keep[k]) checks[w++] = std::move(checks[k]);
+  pruned_ += static_cast<long>(checks.size() - w);
+  checks.resize(w);
+}
+
+// A plane that divides a law leaf's checks: the bisector (n_k - n_l)'x = c_k - c_l of two checks
+// n'x <= c (unit normals). On the feasible set facet k lies on its >= side and facet l on its <=
+// side, and on the >= side check l follows from check k (n_l'x = n_k'x - (n_k - n_l)'x <= c_l, also
+// with the tolerance on both), so pruning drops it there; likewise k on the other side. The pair is
+// the one whose larger side keeps the fewest checks, judged by the point of each check's facet.
+// Returns a new plane, or -1 when no pair is judged to leave each side two checks fewer.
+int Builder::check_split_plane(const std::vector<CheckRow>& checks) {
+  const std::size_t n = checks.size();
+  long best = static_cast<long>(n) - 1;
+  Vector best_v;
+  double best_d = 0;
+  for (std::size_t k = 0; k < n; ++k)
+    for (std::size_t l = k + 1; l < n; ++l) {
+      const Plane& pk = planes_[static_cast<std::size_t>(checks[k].plane)];
+      const Plane& pl = planes_[static_cast<std::size_t>(checks[l].plane)];
+      Vector v = checks[k].sg * pk.a - checks[l].sg * pl.a;
+      double d = checks[k].sg * pk.b - checks[l].sg * pl.b;
+      const double nrm = v.norm();
+      if (!(nrm > 1e-6)) continue;
+      v /= nrm;
+      d /= nrm;
+      long ge = 0, le = 0;
+      for (std::size_t m = 0; m < n; ++m) {
+        if (m == k || m == l) continue;
+        const double val = v.dot(checks[m].at) - d;
+        ge += val > -1e-9 ? 1 : 0;
+        le += val < 1e-9 ? 1 : 0;
+      }
+      const long worst = std::max(ge, le) + 1;  // each side keeps one of k and l
+      if (worst < best) best = worst, best_v = v, best_d = d;
+    }
+  if (best >= static_cast<long>(n) - 1) return -1;
+  Index first = 0;
+  while (first < p_ && std::abs(best_v(first)) < 1e-12) ++first;
+  if (first < p_ && best_v(first) < 0) best_v = -best_v, best_d = -best_d;
+  planes_.push_back({best_v, best_d});
+  used_.push_back(-1);
+  on_path_.push_back(0);
+  weight_.push_back(0);
+  ++check_splits_;
+  return static_cast<int>(planes_.size()) - 1;
+}
+
+}  // namespace empc::explicit_::detail

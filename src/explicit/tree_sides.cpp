@@ -1,0 +1,112 @@
+// The side of a region's part in a node's cell with respect to a plane (tree_builder.hpp): known
+// without LP (a row of the region on the plane, or its box on one side), "both" for sure from two
+// witnesses on opposite sides, else estimated from the witnesses while scoring and settled exactly by
+// one or two LPs over the part for the shortlisted planes.
+#include <algorithm>
+#include <cmath>
+
+#include "empc/qp/lp_solver.hpp"
+#include "explicit/tree_builder.hpp"
+
+namespace empc::explicit_::detail {
+
+// The part's rows: its region's and the cell's (the planes on the path), built on first use.
+void Builder::ensure_matrix(Part& part) const {
+  if (part.A.rows() > 0) return;
+  const PwaRegion reg = law_.region(part.region);
+  const Index rows = reg.E.rows();
+  const auto cells = static_cast<Index>(path_.size());
+  part.A.resize(rows + cells, p_);
+  part.b.resize(rows + cells);
+  part.A.topRows(rows) = reg.E;
+  part.b.head(rows) = reg.e;
+  for (Index k = 0; k < cells; ++k) {
+    const auto [pl, sg] = path_[static_cast<std::size_t>(k)];
+    const Plane& plane = planes_[static_cast<std::size_t>(pl)];
+    part.A.row(rows + k) = sg * plane.a.transpose();
+    part.b(rows + k) = sg * plane.b;
+  }
+}
+
+// Side known without LP or witnesses: a row of the region on the plane, or the box. 0: unknown.
+int Builder::known_side(const Part& part, int pl) const {
+  const auto& rd = regions_[static_cast<std::size_t>(part.region)];
+  for (std::size_t i = 0; i < rd.plane.size(); ++i)
+    if (rd.plane[i] == pl) return rd.sign[i] > 0 ? side_true : side_false;
+  const Plane& plane = planes_[static_cast<std::size_t>(pl)];
+  double lo = -plane.b, hi = -plane.b;
+  for (Index j = 0; j < p_; ++j) {
+    const double a = plane.a(j);
+    if (a == 0) continue;
+    lo += a * (a > 0 ? rd.lo(j) : rd.hi(j));
+    hi += a * (a > 0 ? rd.hi(j) : rd.lo(j));
+  }
+  if (hi <= s_.tolerance) return side_true;  // also false for NaN / unbounded boxes
+  if (lo >= -s_.tolerance) return side_false;
+  return 0;
+}
+
+// Signed distances of the witnesses: min and max of a'x - b.
+void Builder::witness_range(const Part& part, const Plane& plane, double& lo, double& hi) const {
+  lo = INFINITY;
+  hi = -INFINITY;
+  const double* x = part.points.data();
+  for (std::size_t k = 0; k < part.points.size(); k += static_cast<std::size_t>(p_), x += p_) {
+    double v = -plane.b;
+    for (Index j = 0; j < p_; ++j) v += plane.a(j) * x[j];
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+}
+
+int Builder::estimated_side(const Part& part, int pl) const {
+  if (const int k = known_side(part, pl)) return k;
+  double lo = 0, hi = 0;
+  witness_range(part, planes_[static_cast<std::size_t>(pl)], lo, hi);
+  if (lo < -s_.tolerance && hi > s_.tolerance) return side_both;
+  return hi <= s_.tolerance ? side_true : side_false;
+}
+
+Classified Builder::exact_side(Part& part, int pl) {
+  Classified out;
+  if (const int k = known_side(part, pl)) {
+    out.side = k;
+    return out;
+  }
+  const Plane& plane = planes_[static_cast<std::size_t>(pl)];
+  double lo = 0, hi = 0;
+  witness_range(part, plane, lo, hi);
+  if (lo < -s_.tolerance && hi > s_.tolerance) {
+    out.side = side_both;
+    return out;
+  }
+  ensure_matrix(part);
+  const Vector start = Eigen::Map<const Vector>(part.points.data(), p_);
+  bool reaches_false = hi > s_.tolerance, reaches_true = lo < -s_.tolerance;
+  if (!reaches_false) {  // does the part cross into a'x > b?
+    const qp::LpResult lp = qp::solve_lp(-plane.a, part.A, part.b, start);
+    ++lps_;
+    if (lp.status != qp::LpStatus::optimal) {
+      reaches_false = true;  // cannot tell: both sides is always safe
+    } else if (-lp.objective > plane.b + s_.tolerance) {
+      reaches_false = true;
+      out.extra_false.assign(lp.x.data(), lp.x.data() + p_);
+    }
+  }
+  if (!reaches_true) {
+    const qp::LpResult lp = qp::solve_lp(plane.a, part.A, part.b, start);
+    ++lps_;
+    if (lp.status != qp::LpStatus::optimal) {
+      reaches_true = true;
+    } else if (lp.objective < plane.b - s_.tolerance) {
+      reaches_true = true;
+      out.extra_true.assign(lp.x.data(), lp.x.data() + p_);
+    }
+  }
+  // A part within the tolerance of the plane on both sides (a sliver along it) goes to both.
+  out.side = (reaches_true ? side_true : 0) | (reaches_false ? side_false : 0);
+  if (out.side == 0) out.side = side_both;
+  return out;
+}
+
+}  // namespace empc::explicit_::detail
