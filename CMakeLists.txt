@@ -73,6 +73,18 @@ foreach(stage IN LISTS EMPC_STAGES)
   target_sources(empc PRIVATE $<TARGET_OBJECTS:empc_${stage}>)
 endforeach()
 
+# The codegen stage writes its fixed C evaluation (src/codegen/c/evaluator.c, real C compiled by the
+# tests) into every generated source: embed it at build time as kEvaluatorC.
+set(evaluator_c ${PROJECT_SOURCE_DIR}/src/codegen/c/evaluator.c)
+set(evaluator_c_hpp ${PROJECT_BINARY_DIR}/generated/codegen/evaluator_c.hpp)
+add_custom_command(OUTPUT ${evaluator_c_hpp}
+  COMMAND ${CMAKE_COMMAND} -DINPUT=${evaluator_c} -DOUTPUT=${evaluator_c_hpp} -DNAME=kEvaluatorC
+          -P ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
+  DEPENDS ${evaluator_c} ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
+  COMMENT "Embedding src/codegen/c/evaluator.c")
+target_sources(empc_codegen PRIVATE ${evaluator_c_hpp})
+target_include_directories(empc_codegen PRIVATE ${PROJECT_BINARY_DIR}/generated)
+
 # empc_link_stage(target stage): links `target` with the objects of `stage` and of every stage to
 # its left.
 function(empc_link_stage target stage)
