@@ -74,17 +74,22 @@ foreach(stage IN LISTS EMPC_STAGES)
   target_sources(empc PRIVATE $<TARGET_OBJECTS:empc_${stage}>)
 endforeach()
 
-# The design stage writes its figure script (python/empc/design_figures.py) next to its results: it is
-# embedded at build time as a raw string literal.
-set(design_figures_py ${PROJECT_SOURCE_DIR}/python/empc/design_figures.py)
-set(design_figures_hpp ${PROJECT_BINARY_DIR}/generated/design_figures_py.hpp)
-add_custom_command(OUTPUT ${design_figures_hpp}
-  COMMAND ${CMAKE_COMMAND} -DINPUT=${design_figures_py} -DOUTPUT=${design_figures_hpp} -DNAME=kDesignFiguresPy
-          -P ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
-  DEPENDS ${design_figures_py} ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
-  COMMENT "Embedding python/empc/design_figures.py")
-target_sources(empc_design PRIVATE ${design_figures_hpp})
-target_include_directories(empc_design PRIVATE ${PROJECT_BINARY_DIR}/generated)
+# empc_embed_text(target input name header): the bytes of `input` as `inline constexpr std::string_view
+# name` in <build>/generated/<header>, made at build time by cmake/embed_text.cmake, for `target`.
+function(empc_embed_text target input name header)
+  set(out ${PROJECT_BINARY_DIR}/generated/${header})
+  add_custom_command(OUTPUT ${out}
+    COMMAND ${CMAKE_COMMAND} -DINPUT=${input} -DOUTPUT=${out} -DNAME=${name} -P ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
+    DEPENDS ${input} ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
+    COMMENT "Embedding ${input}")
+  target_sources(${target} PRIVATE ${out})
+  target_include_directories(${target} PRIVATE ${PROJECT_BINARY_DIR}/generated)
+endfunction()
+# The codegen stage writes its fixed C evaluation (src/codegen/c/evaluator.c, real C compiled by the
+# tests) into every generated source.
+empc_embed_text(empc_codegen ${PROJECT_SOURCE_DIR}/src/codegen/c/evaluator.c kEvaluatorC codegen/evaluator_c.hpp)
+# The design stage writes its figure script (python/empc/design_figures.py) next to its results.
+empc_embed_text(empc_design ${PROJECT_SOURCE_DIR}/python/empc/design_figures.py kDesignFiguresPy design_figures_py.hpp)
 
 # empc_link_stage(target stage): links `target` with the objects of `stage` and of every stage to
 # its left.
