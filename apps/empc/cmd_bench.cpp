@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "command.hpp"
+#include "law_options.hpp"
 #include "empc/core/error.hpp"
 #include "io/result_json.hpp"
 #include "empc/explicit/explicit_controller.hpp"
@@ -30,38 +31,21 @@ struct BenchOptions {
   std::string path;
   long samples = 20000;
   unsigned seed = 1;
-  int max_path_tests = explicit_::TreeSettings{}.max_path_tests;
-  int lattice_laws = explicit_::TreeSettings{}.max_lattice_laws;
-  std::string symmetry = "off";
+  LawOptions law;  // as empc codegen: the same defaults
   bool json = false;
 };
 
 int run_bench(const BenchOptions& o) {
   if (o.samples < 1) throw Error(fmt::format("--samples: expected a positive count, got {}", o.samples));
-  if (o.max_path_tests < 0)
-    throw Error(fmt::format("--max-path-tests: expected 0 (off) or a positive count, got {}", o.max_path_tests));
-  if (o.lattice_laws < 1 || o.lattice_laws > explicit_::SearchTree::kMaxLatticeLaws)
-    throw Error(fmt::format("--lattice-laws: expected 1 (off) to {}, got {}", explicit_::SearchTree::kMaxLatticeLaws,
-                            o.lattice_laws));
+  check_law_options(o.law);
   const explicit_::SolutionFile file = explicit_::load_solution(o.path);
-  explicit_::ExplicitController law(file.solution, file.n_output);
-  explicit_::install_mpc_limits(file, law);  // exact clamps: smaller trees
-  // The whole law: the reference of the mismatch count when the benchmark runs on a symmetric half.
-  const explicit_::ExplicitController whole = law;
-  const bool symmetric = !apply_symmetry_option(o.symmetry, o.path, law).empty();
-  const auto t0 = std::chrono::steady_clock::now();
-  bool tree_progress = false;
-  explicit_::TreeSettings tree_settings;
-  tree_settings.max_path_tests = o.max_path_tests;
-  tree_settings.max_lattice_laws = o.lattice_laws;
-  tree_settings.progress = [&](long n, long l, long pending, double t) {
-    tree_progress = true;
-    tree_progress_line(n, l, pending, t);
-  };
-  explicit_::TreeReport tree_report;
-  law.set_search_tree(explicit_::build_search_tree(law, tree_settings, &tree_report));
-  if (tree_progress && ::isatty(2)) std::fputc('\n', stderr);
-  const double tree_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const PreparedLaw prepared = prepare_law(file, o.path, o.law, true);
+  const explicit_::ExplicitController& law = prepared.law;
+  // The law before halving: the reference of the mismatch count when the benchmark runs on a half.
+  const explicit_::ExplicitController& whole = prepared.whole;
+  const bool symmetric = !prepared.halved.empty();
+  const explicit_::TreeReport& tree_report = prepared.tree;
+  const double tree_seconds = prepared.tree_seconds;
   const Index p = law.n_parameter();
 
   Vector lo, hi;
@@ -135,6 +119,8 @@ int run_bench(const BenchOptions& o) {
          {"regions", law.n_regions()},
          {"point_symmetric", symmetric},
          {"regions_whole", whole.n_regions()},
+         {"regions_solution", prepared.solution_regions},
+         {"merged", o.law.merge},
          {"parameters", p},
          {"outputs", law.n_output()},
          {"tree",
@@ -143,7 +129,9 @@ int run_bench(const BenchOptions& o) {
            {"leaves", t.n_leaves()},
            {"hyperplanes", t.hyperplanes.rows()},
            {"lattice_leaves", tree_report.lattice_leaves},
-           {"build_seconds", tree_seconds}}},
+           {"build_seconds", tree_seconds},
+           {"timed_out", tree_report.timed_out},
+           {"region_leaves", tree_report.region_leaves}}},
          {"cost",
           {{"sequential", io::to_json(law.sequential_cost())},
            {"tree", io::to_json(law.tree_cost())},
@@ -170,9 +158,11 @@ int run_bench(const BenchOptions& o) {
   std::cout << fmt::format("{}: {} regions{}, {} parameters, {} outputs\n", o.path, law.n_regions(),
                            symmetric ? fmt::format(" (point-symmetric half of {})", whole.n_regions()) : std::string(),
                            p, law.n_output());
-  std::cout << fmt::format("tree: depth {}, {} nodes, {} leaves ({} lattice), {} hyperplanes, built in {:.2f} s\n",
-                           law.tree_cost().depth, t.n_nodes(), t.n_leaves(), tree_report.lattice_leaves,
-                           t.hyperplanes.rows(), tree_seconds);
+  std::cout << fmt::format(
+      "tree: depth {}, {} nodes, {} leaves ({} lattice), {} hyperplanes, built in {:.2f} s{}\n", law.tree_cost().depth,
+      t.n_nodes(), t.n_leaves(), tree_report.lattice_leaves, t.hyperplanes.rows(), tree_seconds,
+      tree_report.timed_out ? fmt::format(" (--time-limit reached: {} region leaves)", tree_report.region_leaves)
+                            : std::string());
   for (const auto& [name, c] : {std::pair{"sequential", law.sequential_cost()}, std::pair{"tree", law.tree_cost()},
                                 std::pair{"walk", law.walk_cost()}})
     std::cout << fmt::format("worst case {:<10}: {} half-space tests, {} multiply-adds\n", name, c.max_halfspace_tests,
@@ -203,17 +193,7 @@ const Command bench_command(70, [](CLI::App& app, CLI::App*& sub) -> Runner {
   sub->add_option("solution", o->path, "Solution file")->required();
   sub->add_option("--samples", o->samples, "Random parameters to time (default 20000)");
   sub->add_option("--seed", o->seed, "Seed of the random parameters (default 1)");
-  sub->add_option("--lattice-laws", o->lattice_laws,
-                  "Tree leaves that stand for a subtree as a max-min of at most this many laws (one output; 1: "
-                  "off, at most 16)")
-      ->capture_default_str();
-  sub->add_option("--max-path-tests", o->max_path_tests,
-                  "Split the checks of tree leaves whose path makes more half-space tests than this (0: off)")
-      ->capture_default_str();
-  sub->add_option("--symmetry", o->symmetry,
-                  "Benchmark one half of a point-symmetric law, as empc codegen emits it: auto (when the law is odd), "
-                  "on (required), off")
-      ->capture_default_str();
+  add_law_options(sub, o->law);
   sub->add_flag("--json", o->json, "Print one JSON object");
   return [o] { return run_bench(*o); };
 });

@@ -12,23 +12,20 @@
 #include <unistd.h>
 
 #include "command.hpp"
+#include "law_options.hpp"
 #include "empc/codegen/codegen.hpp"
 #include "empc/codegen/observer_codegen.hpp"
 #include "empc/core/error.hpp"
 #include "empc/explicit/explicit_controller.hpp"
-#include "empc/explicit/merge.hpp"
 #include "empc/explicit/solution_file.hpp"
 
 namespace empc::cli {
 namespace {
 
 struct CodegenCliOptions {
-  std::string solution, output, prefix = "empc_controller", real = "float", index = "auto", tree = "bst",
-                                symmetry = "auto";
+  std::string solution, output, prefix = "empc_controller", real = "float", index = "auto", tree = "bst";
   double tolerance = -1.0;
-  int max_path_tests = explicit_::TreeSettings{}.max_path_tests;
-  int lattice_laws = explicit_::TreeSettings{}.max_lattice_laws;
-  bool merge = false;
+  LawOptions law;
 };
 
 int run_codegen(const CodegenCliOptions& o) {
@@ -40,11 +37,7 @@ int run_codegen(const CodegenCliOptions& o) {
   opt.source = o.solution;
   require(o.tree == "bst" || o.tree == "sequential",
           fmt::format("--tree: expected bst or sequential, got '{}'", o.tree));
-  require(o.lattice_laws >= 1 && o.lattice_laws <= explicit_::SearchTree::kMaxLatticeLaws,
-          fmt::format("--lattice-laws: expected 1 (off) to {}, got {}", explicit_::SearchTree::kMaxLatticeLaws,
-                      o.lattice_laws));
-  require(o.max_path_tests >= 0,
-          fmt::format("--max-path-tests: expected 0 (off) or a positive count, got {}", o.max_path_tests));
+  check_law_options(o.law);
   const explicit_::SolutionFile file = explicit_::load_solution(o.solution);
   // An offset-free MPC's law takes the observer's estimate: its code goes next to the law's (generated
   // first, so that misuse stops before any file is written).
@@ -52,36 +45,14 @@ int run_codegen(const CodegenCliOptions& o) {
   if (!file.observer.empty()) observer = codegen::generate_observer_c(file.observer, file.layout, opt);
   opt.parameter_names = file.solution.parameter_names;
   opt.output_names = file.output_names;
-  explicit_::ExplicitController law(file.solution, file.n_output);
-  explicit_::install_mpc_limits(file, law);  // exact clamps: smaller trees
-  const Index regions_before = law.n_regions();
-  if (o.merge) {
-    explicit_::MergeSettings ms;
-    if (file.u_min.size() == law.n_output() && file.u_max.size() == law.n_output() && file.u_min.allFinite() &&
-        file.u_max.allFinite()) {
-      ms.clip = true;
-      ms.out_min = file.u_min;
-      ms.out_max = file.u_max;
-    }
-    law = explicit_::merge_regions(law, ms);
-  }
-  const Index merged_regions = law.n_regions();
-  // Point symmetry (an odd law): store one half, mirror theta online.
-  const std::string halved = apply_symmetry_option(o.symmetry, o.solution, law);
-  bool tree_progress = false;
-  explicit_::TreeSettings tree_settings;
-  tree_settings.max_path_tests = o.max_path_tests;
-  tree_settings.max_lattice_laws = o.lattice_laws;
-  tree_settings.progress = [&](long n, long l, long pending, double t) {
-    tree_progress = true;
-    tree_progress_line(n, l, pending, t);
-  };
-  if (o.tree == "bst") explicit_::install_search_tree(law, tree_settings);
-  if (tree_progress && ::isatty(2)) std::fputc('\n', stderr);
+  PreparedLaw prepared = prepare_law(file, o.solution, o.law, o.tree == "bst");
+  const explicit_::ExplicitController& law = prepared.law;
+  const Index regions_before = prepared.solution_regions, merged_regions = prepared.merged_regions;
+  const std::string& halved = prepared.halved;
   // One account of the region counts, the same in the banner, the header and this line: the solution's
   // regions, the law made from them (merged, halved) and what its tables hold.
   std::vector<std::string> steps;
-  if (o.merge) steps.push_back(fmt::format("merged to {}", merged_regions));
+  if (o.law.merge) steps.push_back(fmt::format("merged to {}", merged_regions));
   if (!halved.empty()) steps.push_back(halved);
   opt.provenance = steps.empty()
                        ? std::string()
@@ -123,18 +94,7 @@ const Command codegen_command(60, [](CLI::App& app, CLI::App*& sub) -> Runner {
       ->capture_default_str();
   sub->add_option("--tree", o->tree, "Point location: bst (binary search tree) or sequential")->capture_default_str();
   sub->add_option("--tolerance", o->tolerance, "Half-space tolerance (default: 1e-9 double, 1e-5 float)");
-  sub->add_option("--lattice-laws", o->lattice_laws,
-                  "Tree leaves that stand for a subtree as a max-min of at most this many laws (one output; 1: "
-                  "off, at most 16)")
-      ->capture_default_str();
-  sub->add_option("--max-path-tests", o->max_path_tests,
-                  "Split the checks of tree leaves whose path makes more half-space tests than this (0: off)")
-      ->capture_default_str();
-  sub->add_flag("--merge", o->merge, "Merge regions with equal (clamped) laws first");
-  sub->add_option("--symmetry", o->symmetry,
-                  "Point symmetry u(-theta) = -u(theta): auto (store one half when the law has it), on (required), "
-                  "off")
-      ->capture_default_str();
+  add_law_options(sub, o->law);
   return [o] { return run_codegen(*o); };
 });
 

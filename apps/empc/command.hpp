@@ -36,8 +36,9 @@ double parse_positive(const std::string& option, const std::string& text, const 
 
 /// Writes a progress line for long mpQP solves on stderr (rewritten in place on a terminal).
 void progress_line(long regions, long pending, double seconds);
-/// The same for long search-tree builds.
-void tree_progress_line(long nodes, long leaves, long pending, double seconds);
+/// The same for long search-tree builds; `done` is the share of the tree finished (TreeSettings::progress),
+/// from which the line estimates the time left.
+void tree_progress_line(long nodes, long leaves, long pending, double seconds, double done);
 
 /// --symmetry auto|on|off (empc codegen, empc bench): replaces `law` by its point-symmetric half
 /// (explicit_::symmetric_half) when the mode is auto or on and the law allows it, and returns what it

@@ -1,5 +1,6 @@
 // empc: the command-line front end. Every command only calls the library; misuse (bad spec,
 // options or files) prints "empc: error: FILE: KEY: REASON" and exits with status 2.
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -27,10 +28,13 @@ void progress_line(long regions, long pending, double seconds) {
   std::fflush(stderr);
 }
 
-void tree_progress_line(long nodes, long leaves, long pending, double seconds) {
+void tree_progress_line(long nodes, long leaves, long pending, double seconds, double done) {
   const bool tty = ::isatty(2) != 0;
-  std::fprintf(stderr, "%stree: %ld nodes, %ld leaves, %ld subtrees left, %.1f s%s", tty ? "\r" : "", nodes, leaves,
-               pending, seconds, tty ? "" : "\n");
+  // The leaves' share 2^-depth: an even tree's share of the work; the estimate is rough for an uneven one.
+  const std::string eta =
+      done > 0 && done < 1 ? fmt::format(", about {:.0f} s left", seconds * (1 - done) / done) : std::string();
+  std::fprintf(stderr, "%stree: %ld nodes, %ld leaves, %ld subtrees left, %.1f %% done%s, %.1f s%s", tty ? "\r" : "",
+               nodes, leaves, pending, 100 * done, eta.c_str(), seconds, tty ? "" : "\n");
   std::fflush(stderr);
 }
 

@@ -4,6 +4,7 @@
 #include "explicit/tree_builder.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "empc/qp/lp_solver.hpp"
 #include "explicit/tree_hoist.hpp"
@@ -31,7 +32,7 @@ SearchTree Builder::run(TreeReport* report) {
   store_hyperplanes();
   // The passes over the finished tree: lattice leaves (law leaves only), then the checks shared below a
   // node hoisted above it (also those of the lattice leaves, which unite the checks of their leaves).
-  if (boundary_mode_) {
+  if (boundary_mode_ && !timed_out_) {
     std::vector<int> law_of_region(regions_.size());
     for (std::size_t r = 0; r < regions_.size(); ++r) law_of_region[r] = regions_[r].law;
     const LatticeCounts lattice =
@@ -58,6 +59,21 @@ std::vector<Part> Builder::root_parts() const {
 
 int Builder::build(std::vector<Part>& parts, int depth, int stalls, long max_checks) {
   report_progress();
+  const int node = out_of_time() ? region_leaf(parts) : build_node(parts, depth, stalls, max_checks);
+  if (node < 0) done_ += std::ldexp(1.0, -depth);
+  return node;
+}
+
+bool Builder::out_of_time() {
+  if (!timed_out_ && s_.time_limit > 0 && elapsed() > s_.time_limit) timed_out_ = true;
+  return timed_out_;
+}
+
+double Builder::elapsed() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+}
+
+int Builder::build_node(std::vector<Part>& parts, int depth, int stalls, long max_checks) {
   if (parts.empty()) return region_leaf(parts);
   long laws = count_laws(parts);
   if (laws <= 1) {
@@ -69,6 +85,7 @@ int Builder::build(std::vector<Part>& parts, int depth, int stalls, long max_che
   n_laws_node_ = laws;
   if (depth >= s_.max_depth) return region_leaf(parts);
   const Split best = best_split(parts);
+  if (timed_out_) return region_leaf(parts);  // the split's choice was cut short
   // A node small enough whose best split makes no progress ends as a region leaf, except with law
   // leaves: there the split is made anyway (kMaxStalls times in a row at most), since the side that
   // keeps everything has a smaller cell and the plane cannot come again on the path, and the
@@ -87,7 +104,11 @@ int Builder::law_leaf_or_check_split(std::vector<Part>& parts, int rep, int dept
   if (s_.max_path_tests > 0 && depth + n > s_.max_path_tests && depth < s_.max_path_tests && n >= 3 && n < max_checks &&
       depth < s_.max_depth) {
     const int pl = check_split_plane(checks);
-    if (pl >= 0) return split(parts, pl, exact_sides(parts, pl), depth, 0, n);
+    if (pl >= 0) {
+      const std::vector<Classified> sides = exact_sides(parts, pl);
+      if (timed_out_) return region_leaf(parts);
+      return split(parts, pl, sides, depth, 0, n);
+    }
   }
   return law_leaf(rep, checks);
 }
@@ -139,6 +160,7 @@ Split Builder::best_split(std::vector<Part>& parts) {
     const std::vector<int> cands = candidate_planes(parts, round);
     for (const auto& [est, pl] : shortlist(parts, cands)) {
       std::vector<Classified> cls = exact_sides(parts, pl);
+      if (timed_out_) return best;
       const Score sc = score(parts, [&](std::size_t k) { return cls[k].side; });
       if (!sc.splits) continue;
       if (best.plane < 0 || sc < best.score) {
@@ -190,7 +212,10 @@ std::vector<std::pair<Score, int>> Builder::shortlist(const std::vector<Part>& p
 
 std::vector<Classified> Builder::exact_sides(std::vector<Part>& parts, int pl) {
   std::vector<Classified> cls(parts.size());
-  for (std::size_t k = 0; k < parts.size(); ++k) cls[k] = exact_side(parts[k], pl);
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    if (k % 256 == 255 && out_of_time()) break;  // incomplete: the caller checks timed_out_
+    cls[k] = exact_side(parts[k], pl);
+  }
   return cls;
 }
 
@@ -302,6 +327,7 @@ void Builder::fill_report(TreeReport& report, long hoisted, long removed) const 
   report.planes = n_planes_;
   report.law_change_planes = n_change_planes_;
   report.lps = lps_;
+  report.timed_out = timed_out_;
   // Tests on the longest path, hoisted ones included: the deepest node (every path ends in a leaf).
   const std::vector<int> depth = tree_.node_depths();
   report.depth = depth.empty() ? 0 : *std::max_element(depth.begin(), depth.end());
@@ -310,10 +336,10 @@ void Builder::fill_report(TreeReport& report, long hoisted, long removed) const 
 
 void Builder::report_progress() {
   if (!s_.progress || (tree_.node_hyperplane.size() + tree_.leaf_regions.size()) % 64 != 0) return;
-  const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  const double t = elapsed();
   if (t < next_report_) return;
   next_report_ = t + 1.0;
-  s_.progress(static_cast<long>(tree_.n_nodes()), static_cast<long>(tree_.n_leaves()), pending_, t);
+  s_.progress(static_cast<long>(tree_.n_nodes()), static_cast<long>(tree_.n_leaves()), pending_, t, done_);
 }
 
 }  // namespace empc::explicit_::detail

@@ -122,6 +122,11 @@ private:
   /// row on the path that kept every part and law on one side; `max_checks`: a law leaf may split its
   /// checks only if it has fewer than this (below a split of checks).
   int build(std::vector<Part>& parts, int depth, int stalls = 0, long max_checks = std::numeric_limits<long>::max());
+  /// build() less the bookkeeping of the finished share and of the time limit.
+  int build_node(std::vector<Part>& parts, int depth, int stalls, long max_checks);
+  double elapsed() const;
+  /// Whether TreeSettings::time_limit has passed (then it stays so for the rest of the build).
+  bool out_of_time();
   /// A law leaf of law region `rep`, or, when its path and checks exceed TreeSettings::max_path_tests,
   /// a split of its checks between two children.
   int law_leaf_or_check_split(std::vector<Part>& parts, int rep, int depth, long max_checks);
@@ -133,6 +138,7 @@ private:
   std::vector<int> candidate_planes(const std::vector<Part>& parts, int round);
   /// The best estimated candidates (at most TreeSettings::shortlist), best first.
   std::vector<std::pair<Score, int>> shortlist(const std::vector<Part>& parts, const std::vector<int>& cands);
+  /// The parts' sides of plane `pl` by LP; cut short (timed_out_ set) when the time limit passes.
   std::vector<Classified> exact_sides(std::vector<Part>& parts, int pl);
   template <class SideOf>
   Score score(const std::vector<Part>& parts, SideOf&& side_of);
@@ -195,6 +201,8 @@ private:
   std::chrono::steady_clock::time_point start_;
   double next_report_ = 1.0;
   long pending_ = 0;
+  double done_ = 0.0;       // the leaves' share of the tree: the sum of 2^-depth
+  bool timed_out_ = false;  // TreeSettings::time_limit passed
   long pruned_ = 0, check_splits_ = 0;
   long lps_ = 0;
   long lattice_leaves_ = 0, lattice_removed_ = 0;

@@ -166,7 +166,7 @@ TEST(Outcome, CodegenUsesThePointSymmetryWhereTheLawHasIt) {
 TEST(Outcome, BenchReportsAgreementCostsAndTimings) {
   const auto sol = scratch_dir() / "bench.solution";
   ASSERT_EQ(run_cli({"solve", bad_file("base.toml"), "-o", sol.string()}).status, 0);
-  const CliResult r = run_cli({"bench", sol.string(), "--json", "--samples", "3000"});
+  const CliResult r = run_cli({"bench", sol.string(), "--json", "--samples", "3000", "--symmetry", "off"});
   ASSERT_EQ(r.status, 0) << r.err;
   const nlohmann::json j = parse_json(r);
   ASSERT_TRUE(j.is_object());
@@ -196,6 +196,41 @@ TEST(Outcome, BenchReportsAgreementCostsAndTimings) {
   EXPECT_LT(k["regions"].get<long>(), j["regions"].get<long>());
   EXPECT_EQ(k["samples"]["mismatches"], 0);
   EXPECT_EQ(k["samples"]["iid_outside"], j["samples"]["iid_outside"]);
+  // By default bench times what codegen emits by default: here the half.
+  const CliResult d = run_cli({"bench", sol.string(), "--json", "--samples", "300"});
+  ASSERT_EQ(d.status, 0) << d.err;
+  EXPECT_TRUE(parse_json(d)["point_symmetric"].get<bool>());
+  const auto dir = scratch_dir() / "bench_codegen";
+  std::filesystem::remove_all(dir);
+  const CliResult g = run_cli({"codegen", sol.string(), "-o", dir.string()});
+  ASSERT_EQ(g.status, 0) << g.err;
+  EXPECT_NE(g.out.find("point-symmetric half"), std::string::npos) << g.out;
+}
+
+// --time-limit: a tree cut short keeps exact answers (its unfinished nodes are region leaves), says so,
+// and codegen emits it.
+TEST(Outcome, TreeTimeLimitKeepsTheAnswersExact) {
+  const auto sol = scratch_dir() / "time_limit.solution";
+  ASSERT_EQ(run_cli({"solve", kFlexibleJoint, "--set", "mpc.horizon=3", "-o", sol.string()}).status, 0);
+  const CliResult r =
+      run_cli({"bench", sol.string(), "--json", "--samples", "2000", "--symmetry", "off", "--time-limit", "1e-6"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json j = parse_json(r);
+  EXPECT_TRUE(j["tree"]["timed_out"].get<bool>());
+  EXPECT_GT(j["tree"]["region_leaves"].get<long>(), 0);
+  EXPECT_EQ(j["samples"]["mismatches"], 0);  // tree, walk and sequential search agree
+  EXPECT_NE(r.err.find("--time-limit"), std::string::npos) << r.err;
+  const CliResult full = run_cli({"bench", sol.string(), "--json", "--samples", "2000", "--symmetry", "off"});
+  ASSERT_EQ(full.status, 0) << full.err;
+  EXPECT_FALSE(parse_json(full)["tree"]["timed_out"].get<bool>());
+  EXPECT_GT(j["cost"]["tree"]["max_halfspace_tests"].get<long>(),
+            parse_json(full)["cost"]["tree"]["max_halfspace_tests"].get<long>());
+  const auto dir = scratch_dir() / "time_limit_codegen";
+  std::filesystem::remove_all(dir);
+  const CliResult g = run_cli({"codegen", sol.string(), "-o", dir.string(), "--time-limit", "1e-6"});
+  ASSERT_EQ(g.status, 0) << g.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "empc_controller.c"));
+  EXPECT_EQ(run_cli({"codegen", sol.string(), "-o", dir.string(), "--time-limit", "-1"}).status, 2);
 }
 
 TEST(Outcome, UnboundedRegionOfInterestIsAllowed) {

@@ -357,6 +357,32 @@ TEST(SearchTree, FaultNamesWhatDoesNotFit) {
   EXPECT_NO_THROW(law.set_search_tree(good));
 }
 
+// A build cut short by its time limit: the nodes not yet built become region leaves, so the tree
+// still answers as the complete one and the sequential search do, with a larger worst case; a
+// generous limit changes nothing.
+TEST(SearchTree, ATimeLimitLeavesRegionLeavesWithTheSameAnswers) {
+  const Case& c = fj3();
+  for (bool clamps : {true, false}) {
+    ExplicitController cut = clamps ? fj3_limited() : c.law, full = cut, roomy = cut;
+    TreeSettings limited, generous;
+    limited.time_limit = 1e-9;
+    generous.time_limit = 1e6;
+    TreeReport rc, rf, rr;
+    cut.set_search_tree(build_search_tree(cut, limited, &rc));
+    full.set_search_tree(build_search_tree(full, {}, &rf));
+    roomy.set_search_tree(build_search_tree(roomy, generous, &rr));
+    EXPECT_TRUE(rc.timed_out);
+    EXPECT_FALSE(rf.timed_out);
+    EXPECT_FALSE(rr.timed_out);
+    EXPECT_GT(rc.region_leaves, 0);
+    EXPECT_EQ(rc.lattice_leaves, 0);  // the lattice pass is skipped
+    EXPECT_EQ(rr.nodes, rf.nodes);
+    EXPECT_EQ(rr.leaves, rf.leaves);
+    EXPECT_GT(cut.tree_cost().max_halfspace_tests, full.tree_cost().max_halfspace_tests);
+    expect_same_answers(c, cut, full, clamps ? 7 : 8);
+  }
+}
+
 TEST(SearchTree, SettingsAreValidatedInOnePlace) {
   EXPECT_NO_THROW(TreeSettings{}.validate());
   for (auto bad : std::vector<void (*)(TreeSettings&)>{
@@ -365,7 +391,9 @@ TEST(SearchTree, SettingsAreValidatedInOnePlace) {
            [](TreeSettings& s) { s.balance = std::numeric_limits<double>::infinity(); },
            [](TreeSettings& s) { s.max_path_tests = -1; }, [](TreeSettings& s) { s.lattice_path_tests = -1; },
            [](TreeSettings& s) { s.max_lattice_laws = 0; },
-           [](TreeSettings& s) { s.max_lattice_laws = SearchTree::kMaxLatticeLaws + 1; }}) {
+           [](TreeSettings& s) { s.max_lattice_laws = SearchTree::kMaxLatticeLaws + 1; },
+           [](TreeSettings& s) { s.time_limit = -1; },
+           [](TreeSettings& s) { s.time_limit = std::numeric_limits<double>::quiet_NaN(); }}) {
     TreeSettings s;
     bad(s);
     EXPECT_THROW(s.validate(), Error);

@@ -109,8 +109,14 @@ struct TreeSettings {
   /// all (at most 16 such splits without progress in a row).
   int max_leaf_regions = 8;
   /// Called about once a second during long builds with the nodes and leaves so far, the nodes
-  /// waiting to be split, and the seconds since the start.
-  std::function<void(long nodes, long leaves, long pending, double seconds)> progress;
+  /// waiting to be split, the seconds since the start and the share of the tree finished: the sum of
+  /// 2^-depth over the leaves made, which is 1 for the whole tree (every node has two children).
+  std::function<void(long nodes, long leaves, long pending, double seconds, double done)> progress;
+  /// Seconds the build may take (0: no limit). Once they have passed, every node not yet built becomes
+  /// a region leaf (its regions tried in turn: the answers stay exact, the worst case grows) and the
+  /// lattice pass is skipped, so the build ends within about the time of listing the remaining regions.
+  /// The preparation (a few LPs per region) is not interrupted. TreeReport::timed_out tells.
+  double time_limit = 0.0;
   double tolerance = 1e-9;  ///< a region counts as on one side when it crosses the hyperplane by less
   LeafCheck leaf_check = LeafCheck::automatic;
   /// A boundary check that every law leaf below a node makes becomes one test above that node (its
@@ -154,6 +160,7 @@ struct TreeReport {
   long lattice_nodes_removed = 0;  ///< internal nodes they replace
   int depth = 0;
   double seconds = 0.0;
+  bool timed_out = false;  ///< TreeSettings::time_limit was reached: the nodes left became region leaves
 };
 
 /// Builds the binary search tree of `law` (Tondel, Johansen and Bemporad 2003; leaves hold one law

@@ -1,0 +1,47 @@
+#pragma once
+// What `empc codegen` and `empc bench` do to a solution before they emit or time it, with the same
+// options and defaults in both, so that `bench` times what `codegen` emits: the MPC's clamps, merging
+// (--merge), the point-symmetric half (--symmetry) and the search tree (--lattice-laws,
+// --max-path-tests, --time-limit), with a progress line and its estimate of the time left.
+#include <CLI/CLI.hpp>
+
+#include <string>
+
+#include "empc/explicit/explicit_controller.hpp"
+#include "empc/explicit/search_tree.hpp"
+#include "empc/explicit/solution_file.hpp"
+
+namespace empc::cli {
+
+struct LawOptions {
+  int max_path_tests = explicit_::TreeSettings{}.max_path_tests;
+  int lattice_laws = explicit_::TreeSettings{}.max_lattice_laws;
+  std::string symmetry = "auto";
+  bool merge = false;
+  double time_limit = 0.0;  ///< of the tree's build [s], 0: none
+};
+
+/// Registers the options of LawOptions on `sub`.
+void add_law_options(CLI::App* sub, LawOptions& o);
+/// Throws empc::Error naming the first option out of range.
+void check_law_options(const LawOptions& o);
+
+/// The law of a solution as codegen emits it and bench times it.
+struct PreparedLaw {
+  explicit_::ExplicitController law;  ///< merged and halved as asked, with its tree when one was built
+  /// The law before halving (merged when asked): what the half answers for.
+  explicit_::ExplicitController whole;
+  Index solution_regions = 0, merged_regions = 0;
+  std::string halved;  ///< what the symmetry option did ("" : the whole law)
+  explicit_::TreeReport tree;
+  bool tree_built = false;
+  double tree_seconds = 0.0;
+};
+
+/// Checks the options (check_law_options), then prepares the law of `file` (read from
+/// `path`); builds its search tree when `build_tree`. A tree cut short by --time-limit is reported on
+/// stderr (its nodes left are region leaves: exact, slower in the worst case).
+PreparedLaw prepare_law(const explicit_::SolutionFile& file, const std::string& path, const LawOptions& o,
+                        bool build_tree);
+
+}  // namespace empc::cli
