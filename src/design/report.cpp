@@ -60,30 +60,8 @@ std::string eigen_text(const json& ev) {
 
 std::string figure(const std::string& file, const std::string& alt) { return fmt::format("\n![{}]({})\n", alt, file); }
 
-}  // namespace
-
-std::string report_markdown(const Context& ctx) {
-  const json& s = ctx.summary;
-  std::string r;
-  r += fmt::format("# Design report: {}\n\n",
-                   s.value("name", std::string()).empty() ? ctx.settings.spec : s["name"].get<std::string>());
-  r += fmt::format("Spec `{}`", ctx.settings.spec);
-  if (!ctx.settings.sets.empty()) r += fmt::format(" with `--set {}`", fmt::join(ctx.settings.sets, "`, `--set "));
-  r += fmt::format(
-      ", sampling time {} s, spec horizon N = {}. Written by `empc design` in {:.1f} s; every number "
-      "below is in `summary.json`. The procedure and the comparison with the paper are described in "
-      "`docs/design.md` of the empc sources.\n\n",
-      num(s["dt"], 6), num(s["horizon_spec"]), s["seconds"].get<double>());
-  const json& fig = s["figures"];
-  if (!fig.value("drawn", false))
-    r += fmt::format(
-        "**The figures were not drawn: {}.** Draw them with `python3 figures.py .` in this folder "
-        "(numpy and matplotlib needed); the links below point to them.\n\n",
-        fig.value("note", std::string("unknown reason")));
-  r += header({"step", "seconds"});
-  for (const auto& st : s["steps"]) r += row({st["step"].get<std::string>(), num(st["seconds"], 3)});
-
-  // 1
+// Section 1. Model.
+void section_model(const json& s, std::string& r) {
   const json& m = s["model"];
   r += "\n## 1. Model\n\n";
   if (!m["continuous"].is_null()) {
@@ -104,8 +82,10 @@ std::string report_markdown(const Context& ctx) {
                    eigen_text(m["discrete"]["eigenvalues"]), num(m["discrete"]["spectral_radius"], 6),
                    num(m["discrete"]["controllability_rank"]), m["states"].size());
   r += figure("model_poles.png", "poles");
+}
 
-  // 2
+// Section 2. DLQR tuning.
+void section_dlqr(const json& s, std::string& r) {
   const json& d = s["dlqr"];
   r += fmt::format(
       "\n## 2. DLQR tuning (paper Fig. 3 and 4)\n\nR = 1, {} for {} s at dt = {} s, linear plant, no "
@@ -127,8 +107,10 @@ std::string report_markdown(const Context& ctx) {
   r += "\nThe paper reports about 10 % overshoot and 1 s settling for Q = C'C at its 2 ms sampling time (Fig. 3) "
        "and chooses Q = diag(10, 1, 1, 1) (Eq. 13).\n";
   r += figure("dlqr_tuning.png", "DLQR tuning");
+}
 
-  // 3
+// Section 3. Horizon choice.
+void section_horizon(const json& s, std::string& r) {
   const json& h = s["horizon"];
   r += fmt::format(
       "\n## 3. Horizon choice (paper Fig. 5)\n\nUnconstrained MPC with the spec's Q and R against the "
@@ -144,8 +126,10 @@ std::string report_markdown(const Context& ctx) {
   r += fmt::format("\nDLQR: rise {} s, settling {} s. Gain distance: |K_N - K_LQR| / |K_LQR| over the states.\n",
                    num(h["dlqr"]["metrics"]["rise_time"]), num(h["dlqr"]["metrics"]["settling_time"]));
   r += figure("horizon.png", "horizon");
+}
 
-  // 4
+// Section 4. Sampling time.
+void section_sampling_time(const json& s, std::string& r) {
   const json& t = s["sampling_time"];
   r += "\n## 4. Sampling time (paper Fig. 6)\n\n";
   if (t.contains("skipped")) {
@@ -164,8 +148,10 @@ std::string report_markdown(const Context& ctx) {
                 num(c["metrics"]["settling_time"])});
   }
   r += figure("sampling_time.png", "sampling time");
+}
 
-  // 5
+// Section 5. Constraints.
+void section_constraints(const json& s, std::string& r) {
   const json& c5 = s["constraints"];
   r += fmt::format(
       "\n## 5. Constraints (paper Fig. 7)\n\nConstrained MPC (online QP, the spec's limits and horizon, "
@@ -199,8 +185,10 @@ std::string report_markdown(const Context& ctx) {
                 violations(x["violations"]), num(x["metrics"]["controller_failures"])});
   }
   r += figure("constraints.png", "constraints");
+}
 
-  // 6
+// Section 6. Explicit MPC.
+void section_explicit(const json& s, std::string& r) {
   const json& e = s["explicit"];
   r += "\n## 6. Explicit MPC\n\n";
   r += header({"N", "status", "regions", "paper", "solve [s]", "merged", "merge [s]", "tables (double)", "rows"});
@@ -290,8 +278,10 @@ std::string report_markdown(const Context& ctx) {
            "of a smaller feasible set (`docs/mpc.md`).\n";
   }
   r += figure("explicit.png", "explicit MPC");
+}
 
-  // 7
+// Section 7. Closed loop.
+void section_closed_loop(const json& s, std::string& r) {
   const json& cl = s["closed_loop"];
   r += fmt::format(
       "\n## 7. Closed loop (paper Fig. 9-11)\n\nThe explicit laws of step 6 on the {} plant with the {} "
@@ -355,8 +345,10 @@ std::string report_markdown(const Context& ctx) {
     loop_table(c);
     r += figure("closed_loop_constrained_step.png", "constrained step");
   }
+}
 
-  // 8
+// Section 8. Partition slices.
+void section_slice(const json& s, std::string& r) {
   const json& sl = s["slice"];
   r += "\n## 8. Partition slices\n\nEach region {E theta <= e} restricted to a plane (the other parameters fixed) "
        "and clipped to the region of interest: exact polygons (CSV: region, active constraints, vertex, x, y). The "
@@ -373,8 +365,10 @@ std::string report_markdown(const Context& ctx) {
               fmt::format("`{}`", c["file"].get<std::string>())});
   }
   r += figure("partition_slice.png", "partition slices");
+}
 
-  // 9
+// Section 9. Offset-free tracking.
+void section_offset_free(const json& s, std::string& r) {
   if (s.contains("offset_free")) {
     const json& of = s["offset_free"];
     const json& pl = of["plant"];
@@ -410,6 +404,39 @@ std::string report_markdown(const Context& ctx) {
                                                                   : std::string("-")});
     r += figure("offset_free.png", "offset-free tracking");
   }
+}
+
+}  // namespace
+
+std::string report_markdown(const Context& ctx) {
+  const json& s = ctx.summary;
+  std::string r;
+  r += fmt::format("# Design report: {}\n\n",
+                   s.value("name", std::string()).empty() ? ctx.settings.spec : s["name"].get<std::string>());
+  r += fmt::format("Spec `{}`", ctx.settings.spec);
+  if (!ctx.settings.sets.empty()) r += fmt::format(" with `--set {}`", fmt::join(ctx.settings.sets, "`, `--set "));
+  r += fmt::format(
+      ", sampling time {} s, spec horizon N = {}. Written by `empc design` in {:.1f} s; every number "
+      "below is in `summary.json`. The procedure and the comparison with the paper are described in "
+      "`docs/design.md` of the empc sources.\n\n",
+      num(s["dt"], 6), num(s["horizon_spec"]), s["seconds"].get<double>());
+  const json& fig = s["figures"];
+  if (!fig.value("drawn", false))
+    r += fmt::format(
+        "**The figures were not drawn: {}.** Draw them with `python3 figures.py .` in this folder "
+        "(numpy and matplotlib needed); the links below point to them.\n\n",
+        fig.value("note", std::string("unknown reason")));
+  r += header({"step", "seconds"});
+  for (const auto& st : s["steps"]) r += row({st["step"].get<std::string>(), num(st["seconds"], 3)});
+  section_model(s, r);
+  section_dlqr(s, r);
+  section_horizon(s, r);
+  section_sampling_time(s, r);
+  section_constraints(s, r);
+  section_explicit(s, r);
+  section_closed_loop(s, r);
+  section_slice(s, r);
+  section_offset_free(s, r);
 
   r += "\n## Files\n\n";
   for (const auto& f : ctx.files) r += fmt::format("`{}` ", f);
