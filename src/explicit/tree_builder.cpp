@@ -4,6 +4,7 @@
 #include "explicit/tree_builder.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 
 #include "empc/qp/lp_solver.hpp"
@@ -18,6 +19,8 @@ Builder::Builder(const ExplicitController& law, const TreeSettings& s) : law_(la
 
 SearchTree Builder::run(TreeReport* report) {
   start_ = std::chrono::steady_clock::now();
+  workers_ = mpqp::thread_count(s_.threads);
+  pool_ = std::make_unique<mpqp::WorkPool>(workers_);
   prepare();
   tree_.p = p_;
   // Per plane: its index in the tree, on the current path, its weight as a candidate; per law: stamps.
@@ -105,9 +108,9 @@ int Builder::law_leaf_or_check_split(std::vector<Part>& parts, int rep, int dept
       depth < s_.max_depth) {
     const int pl = check_split_plane(checks);
     if (pl >= 0) {
-      const std::vector<Classified> sides = exact_sides(parts, pl);
+      std::vector<std::vector<Classified>> sides = exact_sides(parts, {pl});
       if (timed_out_) return region_leaf(parts);
-      return split(parts, pl, sides, depth, 0, n);
+      return split(parts, pl, sides.front(), depth, 0, n);
     }
   }
   return law_leaf(rep, checks);
@@ -158,14 +161,18 @@ Split Builder::best_split(std::vector<Part>& parts) {
   allow_stall_ = boundary_mode_ || static_cast<long>(parts.size()) <= s_.max_leaf_regions;
   for (int round = 0; round < 2 && (best.plane < 0 || best.score.stall); ++round) {
     const std::vector<int> cands = candidate_planes(parts, round);
-    for (const auto& [est, pl] : shortlist(parts, cands)) {
-      std::vector<Classified> cls = exact_sides(parts, pl);
-      if (timed_out_) return best;
+    const std::vector<std::pair<Score, int>> list = shortlist(parts, cands);
+    std::vector<int> planes;
+    for (const auto& [est, pl] : list) planes.push_back(pl);
+    std::vector<std::vector<Classified>> sides = exact_sides(parts, planes);
+    if (timed_out_) return best;
+    for (std::size_t i = 0; i < planes.size(); ++i) {
+      std::vector<Classified>& cls = sides[i];
       const Score sc = score(parts, [&](std::size_t k) { return cls[k].side; });
       if (!sc.splits) continue;
       if (best.plane < 0 || sc < best.score) {
         best.score = sc;
-        best.plane = pl;
+        best.plane = planes[i];
         best.sides = std::move(cls);
       }
     }
@@ -210,12 +217,22 @@ std::vector<std::pair<Score, int>> Builder::shortlist(const std::vector<Part>& p
   return scored;
 }
 
-std::vector<Classified> Builder::exact_sides(std::vector<Part>& parts, int pl) {
-  std::vector<Classified> cls(parts.size());
-  for (std::size_t k = 0; k < parts.size(); ++k) {
-    if (k % 256 == 255 && out_of_time()) break;  // incomplete: the caller checks timed_out_
-    cls[k] = exact_side(parts[k], pl);
-  }
+std::vector<std::vector<Classified>> Builder::exact_sides(std::vector<Part>& parts, const std::vector<int>& planes) {
+  std::vector<std::vector<Classified>> cls(planes.size(), std::vector<Classified>(parts.size()));
+  std::vector<long> lps(static_cast<std::size_t>(workers_), 0);
+  std::atomic<bool> stop{false};
+  // One item per part, all the planes in turn (a part's LP matrix is built once, by one thread).
+  pool_->run(parts.size(), [&](int worker, std::size_t k) {
+    if (stop.load(std::memory_order_relaxed)) return;
+    // Worker 0 is this thread: it alone looks at the clock; cut short, the caller checks timed_out_.
+    if (worker == 0 && k % 16 == 15 && out_of_time()) {
+      stop.store(true, std::memory_order_relaxed);
+      return;
+    }
+    for (std::size_t i = 0; i < planes.size(); ++i)
+      cls[i][k] = exact_side(parts[k], planes[i], lps[static_cast<std::size_t>(worker)]);
+  });
+  for (long n : lps) lps_ += n;
   return cls;
 }
 

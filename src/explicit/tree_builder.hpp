@@ -26,11 +26,13 @@
 #include <chrono>
 #include <limits>
 #include <map>
+#include <memory>
 #include <utility>
 #include <vector>
 
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/search_tree.hpp"
+#include "mpqp/work_pool.hpp"
 
 namespace empc::explicit_::detail {
 
@@ -138,8 +140,9 @@ private:
   std::vector<int> candidate_planes(const std::vector<Part>& parts, int round);
   /// The best estimated candidates (at most TreeSettings::shortlist), best first.
   std::vector<std::pair<Score, int>> shortlist(const std::vector<Part>& parts, const std::vector<int>& cands);
-  /// The parts' sides of plane `pl` by LP; cut short (timed_out_ set) when the time limit passes.
-  std::vector<Classified> exact_sides(std::vector<Part>& parts, int pl);
+  /// The parts' sides of each of `planes` by LP ([plane][part]), the parts shared among the pool's
+  /// threads; cut short (timed_out_ set) when the time limit passes.
+  std::vector<std::vector<Classified>> exact_sides(std::vector<Part>& parts, const std::vector<int>& planes);
   template <class SideOf>
   Score score(const std::vector<Part>& parts, SideOf&& side_of);
   /// Splits the node by plane `pl` (the parts' sides in `sides`) and builds both children.
@@ -169,7 +172,8 @@ private:
   int known_side(const Part& part, int pl) const;
   void witness_range(const Part& part, const Plane& plane, double& lo, double& hi) const;
   int estimated_side(const Part& part, int pl) const;
-  Classified exact_side(Part& part, int pl);
+  /// Thread-safe for distinct parts (the LP solver keeps its workspace per thread); counts its LPs in `lps`.
+  Classified exact_side(Part& part, int pl, long& lps) const;
 
   // ---- Leaves (tree_leaf_checks.cpp).
   /// A saturated part that the node's law may reproduce (left to the clamp).
@@ -207,6 +211,8 @@ private:
   long lps_ = 0;
   long lattice_leaves_ = 0, lattice_removed_ = 0;
   SearchTree tree_;
+  std::unique_ptr<mpqp::WorkPool> pool_;
+  int workers_ = 1;
 };
 
 }  // namespace empc::explicit_::detail

@@ -67,7 +67,7 @@ int Builder::estimated_side(const Part& part, int pl) const {
   return hi <= s_.tolerance ? side_true : side_false;
 }
 
-Classified Builder::exact_side(Part& part, int pl) {
+Classified Builder::exact_side(Part& part, int pl, long& lps) const {
   Classified out;
   if (const int k = known_side(part, pl)) {
     out.side = k;
@@ -85,7 +85,7 @@ Classified Builder::exact_side(Part& part, int pl) {
   bool reaches_false = hi > s_.tolerance, reaches_true = lo < -s_.tolerance;
   if (!reaches_false) {  // does the part cross into a'x > b?
     const qp::LpResult lp = qp::solve_lp(-plane.a, part.A, part.b, start);
-    ++lps_;
+    ++lps;
     if (lp.status != qp::LpStatus::optimal) {
       reaches_false = true;  // cannot tell: both sides is always safe
     } else if (-lp.objective > plane.b + s_.tolerance) {
@@ -95,7 +95,7 @@ Classified Builder::exact_side(Part& part, int pl) {
   }
   if (!reaches_true) {
     const qp::LpResult lp = qp::solve_lp(plane.a, part.A, part.b, start);
-    ++lps_;
+    ++lps;
     if (lp.status != qp::LpStatus::optimal) {
       reaches_true = true;
     } else if (lp.objective < plane.b - s_.tolerance) {

@@ -330,6 +330,18 @@ TEST(SearchTree, TreesOfFixedLawsArePinned) {
             "hyperplanes 116 checks 190 fingerprint 8626ca5cbd49de21");
 }
 
+// The threads that settle the splits' sides share the parts of a node: the tree is the same for any
+// number of them (the pinned trees above are built with one per hardware thread).
+TEST(SearchTree, TheTreeDoesNotDependOnTheThreads) {
+  const ExplicitController limited = fj3_limited();
+  TreeSettings one, three;
+  one.threads = 1;
+  three.threads = 3;
+  const std::string a = pinned_tree(limited, one);
+  EXPECT_EQ(a, pinned_tree(limited, three));
+  EXPECT_EQ(a, pinned_tree(limited, {}));
+}
+
 // The one check of a tree: what fits a controller passes, each kind of misfit is named.
 TEST(SearchTree, FaultNamesWhatDoesNotFit) {
   const Case& c = fj3();
@@ -392,7 +404,7 @@ TEST(SearchTree, SettingsAreValidatedInOnePlace) {
            [](TreeSettings& s) { s.max_path_tests = -1; }, [](TreeSettings& s) { s.lattice_path_tests = -1; },
            [](TreeSettings& s) { s.max_lattice_laws = 0; },
            [](TreeSettings& s) { s.max_lattice_laws = SearchTree::kMaxLatticeLaws + 1; },
-           [](TreeSettings& s) { s.time_limit = -1; },
+           [](TreeSettings& s) { s.time_limit = -1; }, [](TreeSettings& s) { s.threads = -1; },
            [](TreeSettings& s) { s.time_limit = std::numeric_limits<double>::quiet_NaN(); }}) {
     TreeSettings s;
     bad(s);

@@ -117,6 +117,9 @@ struct TreeSettings {
   /// lattice pass is skipped, so the build ends within about the time of listing the remaining regions.
   /// The preparation (a few LPs per region) is not interrupted. TreeReport::timed_out tells.
   double time_limit = 0.0;
+  /// Threads that settle a split's sides by LP (0: one per hardware thread); the tree does not depend
+  /// on their number.
+  int threads = 0;
   double tolerance = 1e-9;  ///< a region counts as on one side when it crosses the hyperplane by less
   LeafCheck leaf_check = LeafCheck::automatic;
   /// A boundary check that every law leaf below a node makes becomes one test above that node (its
