@@ -39,7 +39,7 @@ int run_bench(const BenchOptions& o) {
   if (o.samples < 1) throw Error(fmt::format("--samples: expected a positive count, got {}", o.samples));
   check_law_options(o.law);
   const explicit_::SolutionFile file = explicit_::load_solution(o.path);
-  const PreparedLaw prepared = prepare_law(file, o.path, o.law, true);
+  const PreparedLaw prepared = prepare_law(file, o.path, o.law, true, true);
   const explicit_::ExplicitController& law = prepared.law;
   // The law before halving: the reference of the mismatch count when the benchmark runs on a half.
   const explicit_::ExplicitController& whole = prepared.whole;

@@ -43,7 +43,7 @@ void check_law_options(const LawOptions& o) {
 }
 
 PreparedLaw prepare_law(const explicit_::SolutionFile& file, const std::string& path, const LawOptions& o,
-                        bool build_tree) {
+                        bool build_tree, bool keep_whole) {
   check_law_options(o);
   PreparedLaw r;
   r.law = explicit_::ExplicitController(file.solution, file.n_output);
@@ -60,7 +60,7 @@ PreparedLaw prepare_law(const explicit_::SolutionFile& file, const std::string& 
     r.law = explicit_::merge_regions(r.law, ms);
   }
   r.merged_regions = r.law.n_regions();
-  r.whole = r.law;
+  if (keep_whole) r.whole = r.law;
   r.halved = apply_symmetry_option(o.symmetry, path, r.law);  // an odd law: one half, theta mirrored online
   if (!build_tree) return r;
   bool shown = false;

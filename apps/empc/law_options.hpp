@@ -29,7 +29,7 @@ void check_law_options(const LawOptions& o);
 /// The law of a solution as codegen emits it and bench times it.
 struct PreparedLaw {
   explicit_::ExplicitController law;  ///< merged and halved as asked, with its tree when one was built
-  /// The law before halving (merged when asked): what the half answers for.
+  /// The law before halving (merged when asked), what the half answers for; kept with `keep_whole` only.
   explicit_::ExplicitController whole;
   Index solution_regions = 0, merged_regions = 0;
   std::string halved;  ///< what the symmetry option did ("" : the whole law)
@@ -42,6 +42,6 @@ struct PreparedLaw {
 /// `path`); builds its search tree when `build_tree`. A tree cut short by --time-limit is reported on
 /// stderr (its nodes left are region leaves: exact, slower in the worst case).
 PreparedLaw prepare_law(const explicit_::SolutionFile& file, const std::string& path, const LawOptions& o,
-                        bool build_tree);
+                        bool build_tree, bool keep_whole = false);
 
 }  // namespace empc::cli
