@@ -40,6 +40,15 @@ fs::path fresh_dir(const std::string& name) {
   return d;
 }
 
+// The folders the tests write are removed when they end.
+class RemoveFolders : public ::testing::Environment {
+public:
+  void TearDown() override {
+    for (const char* name : {"di", "invalid", "missing", "nopython"}) fs::remove_all(fresh_dir(name));
+  }
+};
+[[maybe_unused]] const auto* const kRemoveFolders = ::testing::AddGlobalTestEnvironment(new RemoveFolders);
+
 struct DoubleIntegratorRun {
   DesignSettings settings;
   DesignResult result;
