@@ -160,7 +160,8 @@ private:
   void prepare();
   void add_rows(int r, std::map<std::vector<long long>, int>& plane_index);
   void assign_law(int r, std::map<std::vector<long long>, std::vector<int>>& law_index, std::vector<int>& law_rep);
-  void add_witnesses(int r);
+  /// Region r's box and witnesses; thread-safe for distinct regions, counting its LPs in `lps`.
+  void add_witnesses(int r, long& lps);
   void find_saturated();
   void find_boundary_rows();
   void mark_law_changes();

@@ -19,8 +19,13 @@ void Builder::prepare() {
   for (int r = 0; r < law_.n_regions(); ++r) {
     add_rows(r, plane_index);
     assign_law(r, law_index, law_rep);
-    add_witnesses(r);
   }
+  // The witnesses of each region on its own (LPs over its rows): shared among the threads.
+  std::vector<long> lps(static_cast<std::size_t>(workers_), 0);
+  pool_->run(regions_.size(), [&](int worker, std::size_t r) {
+    add_witnesses(static_cast<int>(r), lps[static_cast<std::size_t>(worker)]);
+  });
+  for (long n : lps) lps_ += n;
   n_laws_ = static_cast<long>(law_rep.size());
   find_saturated();
   n_planes_ = static_cast<long>(planes_.size());
@@ -86,7 +91,7 @@ void Builder::assign_law(int r, std::map<std::vector<long long>, std::vector<int
 
 // Box and witnesses: the Chebyshev centre and the maximisers along +-each axis (none for a region
 // without an interior).
-void Builder::add_witnesses(int r) {
+void Builder::add_witnesses(int r, long& lps) {
   auto& rd = regions_[static_cast<std::size_t>(r)];
   const PwaRegion reg = law_.region(r);
   rd.lo = Vector::Constant(p_, -INFINITY);
@@ -99,7 +104,7 @@ void Builder::add_witnesses(int r) {
       Vector c = Vector::Zero(p_);
       c(j) = -sgn;
       const qp::LpResult lp = qp::solve_lp(c, reg.E, reg.e, ball.center);
-      ++lps_;
+      ++lps;
       if (lp.status != qp::LpStatus::optimal) continue;
       (sgn > 0 ? rd.hi : rd.lo)(j) = lp.x(j);
       rd.points.insert(rd.points.end(), lp.x.data(), lp.x.data() + p_);
