@@ -45,7 +45,7 @@ int run_codegen(const CodegenCliOptions& o) {
   if (!file.observer.empty()) observer = codegen::generate_observer_c(file.observer, file.layout, opt);
   opt.parameter_names = file.solution.parameter_names;
   opt.output_names = file.output_names;
-  PreparedLaw prepared = prepare_law(file, o.solution, o.law, o.tree == "bst");
+  const PreparedLaw prepared = prepare_law(file, o.solution, o.law, o.tree == "bst");
   const explicit_::ExplicitController& law = prepared.law;
   const Index regions_before = prepared.solution_regions, merged_regions = prepared.merged_regions;
   const std::string& halved = prepared.halved;

@@ -44,7 +44,6 @@ void check_law_options(const LawOptions& o) {
 
 PreparedLaw prepare_law(const explicit_::SolutionFile& file, const std::string& path, const LawOptions& o,
                         bool build_tree, bool keep_whole) {
-  check_law_options(o);
   PreparedLaw r;
   r.law = explicit_::ExplicitController(file.solution, file.n_output);
   explicit_::install_mpc_limits(file, r.law);  // exact clamps: smaller trees

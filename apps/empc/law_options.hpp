@@ -38,9 +38,9 @@ struct PreparedLaw {
   double tree_seconds = 0.0;
 };
 
-/// Checks the options (check_law_options), then prepares the law of `file` (read from
-/// `path`); builds its search tree when `build_tree`. A tree cut short by --time-limit is reported on
-/// stderr (its nodes left are region leaves: exact, slower in the worst case).
+/// Prepares the law of `file` (read from `path`; the options checked before by check_law_options) and
+/// builds its search tree when `build_tree`. A tree cut short by --time-limit is reported on stderr (its
+/// nodes left are region leaves: exact, slower in the worst case).
 PreparedLaw prepare_law(const explicit_::SolutionFile& file, const std::string& path, const LawOptions& o,
                         bool build_tree, bool keep_whole = false);
 

@@ -348,7 +348,7 @@ void Builder::fill_report(TreeReport& report, long hoisted, long removed) const 
   // Tests on the longest path, hoisted ones included: the deepest node (every path ends in a leaf).
   const std::vector<int> depth = tree_.node_depths();
   report.depth = depth.empty() ? 0 : *std::max_element(depth.begin(), depth.end());
-  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  report.seconds = elapsed();
 }
 
 void Builder::report_progress() {

@@ -10,6 +10,7 @@
 #include "empc/core/error.hpp"
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/mpqp/mpqp_solver.hpp"
+#include "explicit/line_laws.hpp"
 #include "support/random_mpqp.hpp"
 
 namespace empc::codegen {
@@ -20,17 +21,7 @@ using Rows = std::vector<std::vector<double>>;
 
 // One parameter x: u = -1 on [-2, -1], u = x on [-1, 1], u = 1 on [1, 2].
 explicit_::ExplicitController three_intervals() {
-  auto interval = [](double lo, double hi, double K, double k) {
-    explicit_::PwaRegion r;
-    r.E = Matrix(2, 1);
-    r.E << 1.0, -1.0;
-    r.e = Vector(2);
-    r.e << hi, -lo;
-    r.K = Matrix::Constant(1, 1, K);
-    r.k = Vector::Constant(1, k);
-    return r;
-  };
-  return explicit_::ExplicitController({interval(-2, -1, 0, -1), interval(-1, 1, 1, 0), interval(1, 2, 0, 1)}, 1, 1);
+  return explicit_::cases::line_law({{-2, -1, 0, -1}, {-1, 1, 1, 0}, {1, 2, 0, 1}});
 }
 
 // A tree over one parameter whose nodes test x <= offsets[node_hyperplane[i]].
