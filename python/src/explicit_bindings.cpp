@@ -2,6 +2,7 @@
 // for online evaluation and the solution file.
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -435,11 +436,32 @@ void bind_explicit(py::module_& m) {
           "The ExplicitController of this solution (output z[:n_output]); with clamps=True the MPC "
           "first move's input and move-rate bounds are installed as exact clamps (smaller trees).");
 
-  m.def("save_solution", &save_solution, py::arg("path"), py::arg("file"), "Writes a solution file atomically.");
-  m.def("load_solution", &load_solution, py::arg("path"), "Reads and verifies a solution file.");
-  m.def("serialize_solution", &serialize_solution, py::arg("file"));
-  m.def("parse_solution", &parse_solution, py::arg("text"), py::arg("path") = "<string>");
-  m.attr("SOLUTION_FORMAT_VERSION") = kSolutionFormatVersion;
+  m.def(
+      "save_solution",
+      [](const std::string& path, const SolutionFile& file, const std::optional<std::string>& format) {
+        save_solution(path, file, format ? parse_solution_format(*format) : solution_format_for(path));
+      },
+      py::arg("path"), py::arg("file"), py::arg("format") = py::none(),
+      "Writes a solution file atomically: format 'json' (text) or 'binary'; by default JSON for a name "
+      "ending in .json, binary otherwise.");
+  m.def("load_solution", &load_solution, py::arg("path"), "Reads and verifies a solution file (either format).");
+  m.def(
+      "serialize_solution",
+      [](const SolutionFile& file, const std::string& format) -> py::object {
+        const SolutionFormat f = parse_solution_format(format);
+        const std::string bytes = serialize_solution(file, f);
+        if (f == SolutionFormat::json) return py::str(bytes);
+        return py::bytes(bytes);
+      },
+      py::arg("file"), py::arg("format") = "json", "The file's contents: str for 'json', bytes for 'binary'.");
+  m.def(
+      "parse_solution", [](const py::bytes& b, const std::string& path) { return parse_solution(std::string(b), path); },
+      py::arg("data"), py::arg("path") = "<bytes>");
+  m.def(
+      "parse_solution", [](const std::string& text, const std::string& path) { return parse_solution(text, path); },
+      py::arg("text"), py::arg("path") = "<string>");
+  m.attr("SOLUTION_JSON_VERSION") = kSolutionJsonVersion;
+  m.attr("SOLUTION_BINARY_VERSION") = kSolutionBinaryVersion;
 }
 
 }  // namespace empc::python

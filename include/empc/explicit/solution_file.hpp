@@ -1,10 +1,14 @@
 #pragma once
-// The solution file: an explicit solution with what it was made from, versioned and checksummed.
-//
-// Layout: a first line with a small JSON header {"format": "empc-solution", "version": 1,
-// "bytes": N, "checksum": "fnv1a64:<16 hex digits>"} and then exactly N bytes of JSON payload,
-// whose FNV-1a 64-bit hash is the checksum. A truncated, corrupted or wrong-version file is
-// rejected with an empc::InputError naming the file and the reason. Files are written atomically.
+// The solution file: an explicit solution with what it was made from, versioned and checksummed, in
+// one of two formats (docs/formats.md):
+//   * JSON text (version 1): a first line with a small JSON header {"format": "empc-solution",
+//     "version": 1, "bytes": N, "checksum": "fnv1a64:<16 hex digits>"} and then exactly N bytes of
+//     JSON payload, whose FNV-1a 64-bit hash is the checksum;
+//   * binary (version 2): little-endian, a fixed header, the metadata as JSON, then flat arrays of the
+//     regions' rows, laws, neighbours and active sets, checksummed block by block, so that a reader can
+//     map the file and check only the parts it reads (solution_view.hpp).
+// Both carry the same content and read back bit for bit. A truncated, corrupted or wrong-version file
+// is rejected with an empc::InputError naming the file and the reason. Files are written atomically.
 #include <string>
 #include <string_view>
 #include <vector>
@@ -16,7 +20,17 @@
 
 namespace empc::explicit_ {
 
-inline constexpr int kSolutionFormatVersion = 1;
+inline constexpr int kSolutionJsonVersion = 1;
+inline constexpr int kSolutionBinaryVersion = 2;
+
+enum class SolutionFormat { json, binary };
+std::string_view to_string(SolutionFormat format);  ///< "json" / "binary"
+/// Parses "json" / "binary"; throws empc::Error naming the choices.
+SolutionFormat parse_solution_format(std::string_view name);
+/// The format a path asks for: JSON for a name ending in ".json", binary otherwise.
+SolutionFormat solution_format_for(const std::string& path);
+/// Whether bytes start as a binary solution file does (its magic number).
+bool is_binary_solution(std::string_view bytes);
 
 struct SolutionFile {
   mpqp::ExplicitSolution solution;
@@ -36,9 +50,15 @@ struct SolutionFile {
   mpc::AugmentedObserver observer;
 };
 
-std::string serialize_solution(const SolutionFile& file);
-SolutionFile parse_solution(std::string_view text, const std::string& path);
+/// The file's bytes in `format`. The binary format refuses (empc::Error) a solution whose regions
+/// carry multipliers' laws (K_dual) only in part.
+std::string serialize_solution(const SolutionFile& file, SolutionFormat format = SolutionFormat::json);
+/// Reads either format (told apart by the first bytes).
+SolutionFile parse_solution(std::string_view bytes, const std::string& path);
+/// Writes atomically, in solution_format_for(path).
 void save_solution(const std::string& path, const SolutionFile& file);
+void save_solution(const std::string& path, const SolutionFile& file, SolutionFormat format);
+/// Reads either format; a binary file is mapped, not copied.
 SolutionFile load_solution(const std::string& path);
 
 /// For an "mpc" solution: the first move's own constraints as clamps of `law` (the controller of

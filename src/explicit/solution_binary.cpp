@@ -1,0 +1,228 @@
+// The binary solution format (version 2; docs/formats.md): serialize and parse whole files.
+#include <fmt/format.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include <nlohmann/json.hpp>
+
+#include "empc/core/error.hpp"
+#include "empc/core/hash.hpp"
+#include "solution_formats.hpp"
+#include "solution_metadata.hpp"
+
+namespace empc::explicit_ {
+namespace {
+
+using binary::Layout;
+using binary::Section;
+
+// A section of the file being written, filled front to back.
+template <class T>
+class Writer {
+public:
+  Writer(std::string& out, const Layout& L, Section s) : p_(out.data() + L.offset[s]) {}
+  void put(T v) {
+    std::memcpy(p_, &v, sizeof v);
+    p_ += sizeof v;
+  }
+  // A matrix row by row (the file is row-major, Eigen's default column-major).
+  void put_rows(const Matrix& a) {
+    for (Index i = 0; i < a.rows(); ++i)
+      for (Index j = 0; j < a.cols(); ++j) put(a(i, j));
+  }
+  void put_all(const Vector& v) {
+    std::memcpy(p_, v.data(), sizeof(double) * static_cast<std::size_t>(v.size()));
+    p_ += sizeof(double) * static_cast<std::size_t>(v.size());
+  }
+
+private:
+  char* p_;
+};
+
+// Whether the regions carry the multipliers' laws: all regions with active constraints do, or none.
+bool duals_flag(const mpqp::ExplicitSolution& s) {
+  std::size_t with = 0, could = 0;
+  for (const auto& r : s.regions) {
+    with += r.K_dual.size() > 0 || r.k_dual.size() > 0 ? 1 : 0;
+    could += r.active_set.empty() ? 0 : 1;
+  }
+  if (with != 0 && with != could)
+    throw Error(
+        fmt::format("binary solution: {} of {} regions with active constraints carry the multipliers' "
+                    "law (K_dual); the binary format stores it for all of them or none (write JSON instead)",
+                    with, could));
+  return with != 0;
+}
+
+}  // namespace
+
+std::string serialize_solution_binary(const SolutionFile& f) {
+  const auto& s = f.solution;
+  const bool duals = duals_flag(s);
+  std::uint64_t rows = 0, actives = 0;
+  for (const auto& r : s.regions) {
+    if (r.E.cols() != s.p || r.e.size() != r.E.rows() || r.K.rows() != s.n || r.K.cols() != s.p || r.k.size() != s.n ||
+        r.center.size() != s.p || static_cast<Index>(r.neighbours.size()) != r.E.rows() ||
+        (duals && !r.active_set.empty() &&
+         (r.K_dual.rows() != static_cast<Index>(r.active_set.size()) || r.K_dual.cols() != s.p ||
+          r.k_dual.size() != r.K_dual.rows())))
+      throw Error("binary solution: a region's sizes do not match n and p");
+    rows += static_cast<std::uint64_t>(r.E.rows());
+    actives += r.active_set.size();
+  }
+  const std::string meta = solution_metadata(f).dump();
+  const Layout L = binary::make_layout(meta.size(), s.regions.size(), rows, actives, static_cast<std::uint32_t>(s.n),
+                                       static_cast<std::uint32_t>(s.m), static_cast<std::uint32_t>(s.p),
+                                       duals ? binary::kFlagDuals : 0);
+  std::string out(L.file_bytes, '\0');
+  std::memcpy(out.data() + L.offset[binary::meta], meta.data(), meta.size());
+  Writer<std::uint64_t> row_start(out, L, binary::row_start), active_start(out, L, binary::active_start);
+  Writer<double> E(out, L, binary::E), e(out, L, binary::e), K(out, L, binary::K), k(out, L, binary::k),
+      center(out, L, binary::center), radius(out, L, binary::radius), K_dual(out, L, binary::K_dual),
+      k_dual(out, L, binary::k_dual);
+  Writer<std::int32_t> neighbours(out, L, binary::neighbours), active(out, L, binary::active);
+  std::uint64_t at_row = 0, at_active = 0;
+  for (const auto& r : s.regions) {
+    row_start.put(at_row);
+    active_start.put(at_active);
+    at_row += static_cast<std::uint64_t>(r.E.rows());
+    at_active += r.active_set.size();
+    E.put_rows(r.E);
+    e.put_all(r.e);
+    for (int q : r.neighbours) neighbours.put(q);
+    for (int a : r.active_set) active.put(a);
+    K.put_rows(r.K);
+    k.put_all(r.k);
+    center.put_all(r.center);
+    radius.put(r.radius);
+    if (duals && !r.active_set.empty()) {
+      K_dual.put_rows(r.K_dual);
+      k_dual.put_all(r.k_dual);
+    }
+  }
+  row_start.put(at_row);
+  active_start.put(at_active);
+  auto* data = reinterpret_cast<unsigned char*>(out.data());
+  for (std::uint64_t b = 0; b < L.blocks(); ++b) {
+    const std::uint64_t begin = binary::kHeaderBytes + b * L.block_bytes;
+    const std::uint64_t sum = hash64(data + begin, std::min(L.block_bytes, L.table_offset - begin));
+    std::memcpy(data + L.table_offset + 8 * b, &sum, 8);
+  }
+  binary::write_header(L, hash64(data + L.table_offset, L.file_bytes - L.table_offset), data);
+  return out;
+}
+
+namespace {
+
+// The sections of a checked file, read region by region.
+class Reader {
+public:
+  Reader(const unsigned char* data, const Layout& L, const std::string& path) : d_(data), L_(L), path_(path) {}
+  template <class T>
+  T at(Section s, std::uint64_t i) const {
+    T v;
+    std::memcpy(&v, d_ + L_.offset[s] + sizeof(T) * i, sizeof v);
+    return v;
+  }
+  // `count` doubles of section s from entry `first` into a matrix of `cols` columns, row-major.
+  Matrix rows(Section s, std::uint64_t first, Index count, Index cols, std::size_t region, const char* key) const {
+    Matrix a(count, cols);
+    for (Index i = 0; i < count; ++i)
+      for (Index j = 0; j < cols; ++j)
+        a(i, j) = finite(at<double>(s, first + static_cast<std::uint64_t>(i * cols + j)), region, key);
+    return a;
+  }
+  Vector vector(Section s, std::uint64_t first, Index count, std::size_t region, const char* key) const {
+    Vector v(count);
+    for (Index i = 0; i < count; ++i) v(i) = finite(at<double>(s, first + static_cast<std::uint64_t>(i)), region, key);
+    return v;
+  }
+  [[noreturn]] void fail(std::size_t region, const char* key, const std::string& reason) const {
+    throw InputError(path_, fmt::format("regions[{}].{}", region, key), reason);
+  }
+
+private:
+  double finite(double x, std::size_t region, const char* key) const {
+    if (!std::isfinite(x)) fail(region, key, "not a finite number");
+    return x;
+  }
+  const unsigned char* d_;
+  const Layout& L_;
+  const std::string& path_;
+};
+
+// The start of each region's entries in a section: 0 first, non-decreasing, `total` last.
+void check_starts(const Reader& in, Section s, std::uint64_t regions, std::uint64_t total, const std::string& path) {
+  std::uint64_t prev = 0;
+  for (std::uint64_t i = 0; i <= regions; ++i) {
+    const auto v = in.at<std::uint64_t>(s, i);
+    if ((i == 0 && v != 0) || v < prev || v > total || (i == regions && v != total))
+      throw InputError(path, binary::kSectionName[s], fmt::format("entry {} ({}) is out of order", i, v));
+    prev = v;
+  }
+}
+
+}  // namespace
+
+SolutionFile parse_solution_binary(std::string_view bytes, const std::string& path) {
+  const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
+  const Layout L = binary::read_layout(data, bytes.size(), path);
+  binary::check_blocks(data, L, 0, L.blocks(), path);
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(bytes.substr(L.offset[binary::meta], L.bytes[binary::meta]));
+  } catch (const nlohmann::json::exception&) {
+    throw InputError(path, "", "the metadata is not valid JSON");
+  }
+  SolutionFile f = read_solution_metadata(j, path, {});
+  auto& s = f.solution;
+  if (static_cast<std::uint64_t>(s.n) != L.n || static_cast<std::uint64_t>(s.m) != L.m ||
+      static_cast<std::uint64_t>(s.p) != L.p)
+    throw InputError(path, "", "the header's n, m or p differs from the metadata's");
+  if (L.regions != static_cast<std::uint64_t>(s.diagnostics.regions))
+    throw InputError(path, "regions",
+                     fmt::format("{} regions, but diagnostics.regions says {}", L.regions, s.diagnostics.regions));
+  const Reader in(data, L, path);
+  check_starts(in, binary::row_start, L.regions, L.rows, path);
+  check_starts(in, binary::active_start, L.regions, L.actives, path);
+  const Index n = s.n, p = s.p;
+  const bool duals = (L.flags & binary::kFlagDuals) != 0;
+  s.regions.resize(L.regions);
+  for (std::size_t i = 0; i < L.regions; ++i) {
+    auto& reg = s.regions[i];
+    const auto r0 = in.at<std::uint64_t>(binary::row_start, i), r1 = in.at<std::uint64_t>(binary::row_start, i + 1);
+    const auto a0 = in.at<std::uint64_t>(binary::active_start, i),
+               a1 = in.at<std::uint64_t>(binary::active_start, i + 1);
+    const auto rows = static_cast<Index>(r1 - r0), actives = static_cast<Index>(a1 - a0);
+    reg.active_set.resize(static_cast<std::size_t>(actives));
+    for (Index a = 0; a < actives; ++a) {
+      const auto v = in.at<std::int32_t>(binary::active, a0 + static_cast<std::uint64_t>(a));
+      if (v < 0 || static_cast<std::uint32_t>(v) >= L.m)
+        in.fail(i, "active_set", fmt::format("{} is not between 0 and {}", v, static_cast<long>(L.m) - 1));
+      reg.active_set[static_cast<std::size_t>(a)] = v;
+    }
+    reg.E = in.rows(binary::E, r0 * L.p, rows, p, i, "E");
+    reg.e = in.vector(binary::e, r0, rows, i, "e");
+    reg.K = in.rows(binary::K, i * L.n * L.p, n, p, i, "K");
+    reg.k = in.vector(binary::k, i * L.n, n, i, "k");
+    if (duals && actives > 0) {
+      reg.K_dual = in.rows(binary::K_dual, a0 * L.p, actives, p, i, "K_dual");
+      reg.k_dual = in.vector(binary::k_dual, a0, actives, i, "k_dual");
+    }
+    reg.center = in.vector(binary::center, i * L.p, p, i, "center");
+    reg.radius = in.vector(binary::radius, i, 1, i, "radius")(0);
+    reg.neighbours.resize(static_cast<std::size_t>(rows));
+    for (Index q = 0; q < rows; ++q) {
+      const auto v = in.at<std::int32_t>(binary::neighbours, r0 + static_cast<std::uint64_t>(q));
+      if (v < -1 || static_cast<std::int64_t>(v) >= static_cast<std::int64_t>(L.regions))
+        throw InputError(path, fmt::format("regions[{}].neighbours[{}]", i, q),
+                         fmt::format("must be between -1 and {}", static_cast<std::int64_t>(L.regions) - 1));
+      reg.neighbours[static_cast<std::size_t>(q)] = v;
+    }
+  }
+  return f;
+}
+
+}  // namespace empc::explicit_
