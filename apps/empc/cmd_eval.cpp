@@ -4,9 +4,12 @@
 #include <fmt/ranges.h>
 
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,13 +18,46 @@
 #include "empc/core/error.hpp"
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/solution_file.hpp"
+#include "empc/explicit/solution_view.hpp"
 
 namespace empc::cli {
 namespace {
 
+// The law of a solution file: a binary file is evaluated in place (mapped, only the parts an
+// evaluation needs are read), a JSON file is loaded whole.
+class Law {
+public:
+  explicit Law(const std::string& path) {
+    if (explicit_::is_binary_solution(first_bytes(path))) {
+      view_.emplace(path);
+    } else {
+      file_ = explicit_::load_solution(path);
+      law_.emplace(file_.solution, file_.n_output);
+    }
+  }
+  const explicit_::SolutionFile& file() const { return view_ ? view_->metadata() : file_; }
+  Index n_parameter() const { return file().solution.p; }
+  Index n_output() const { return file().n_output; }
+  explicit_::EvalStatus evaluate(const double* theta, double* out) const {
+    return view_ ? view_->evaluate(theta, out) : law_->evaluate(theta, out);
+  }
+
+private:
+  static std::string first_bytes(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::string head(8, '\0');
+    in.read(head.data(), 8);
+    head.resize(static_cast<std::size_t>(std::max<std::streamsize>(in.gcount(), 0)));
+    return head;
+  }
+  std::optional<explicit_::SolutionView> view_;
+  explicit_::SolutionFile file_;
+  std::optional<explicit_::ExplicitController> law_;
+};
+
 int run_eval(const std::string& path, bool list_parameters) {
-  const explicit_::SolutionFile file = explicit_::load_solution(path);
-  const explicit_::ExplicitController law(file.solution, file.n_output);
+  const Law law(path);
+  const explicit_::SolutionFile& file = law.file();
   const Index p = law.n_parameter();
   if (list_parameters) {
     for (Index j = 0; j < p; ++j)
@@ -70,7 +106,7 @@ const Command eval_command(40, [](CLI::App& app, CLI::App*& sub) -> Runner {
   auto path = std::make_shared<std::string>();
   auto list = std::make_shared<bool>(false);
   sub = app.add_subcommand("eval", "Evaluate a solution on parameter vectors read from stdin");
-  sub->add_option("solution", *path, "Solution file (.json, as written by solve or design)")->required();
+  sub->add_option("solution", *path, "Solution file (binary or JSON, as written by solve or design)")->required();
   sub->add_flag("--parameters", *list, "Print the solution's parameter names, one per line in input order, and exit");
   sub->footer(
       "Input (stdin): one parameter vector per line, its values separated by spaces, commas, semicolons or\n"

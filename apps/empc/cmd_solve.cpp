@@ -27,7 +27,7 @@ namespace {
 using json = nlohmann::ordered_json;
 
 struct SolveOptions {
-  std::string input, output;
+  std::string input, output, format;
   bool json = false;
   double time_limit = -1;
   long region_limit = -1;
@@ -36,6 +36,11 @@ struct SolveOptions {
 };
 
 int run_solve(const SolveOptions& o) {
+  // The format is checked before the solve, which may take long.
+  if (!o.format.empty() && o.format != "json" && o.format != "binary")
+    throw Error(fmt::format("--format: expected binary or json, got '{}'", o.format));
+  const auto format =
+      o.format.empty() ? explicit_::solution_format_for(o.output) : explicit_::parse_solution_format(o.format);
   explicit_::SolutionFile file;
   Index terminal_rows = 0;
   int terminal_steps = -1;
@@ -81,7 +86,7 @@ int run_solve(const SolveOptions& o) {
   const json terminal_set =
       terminal_rows > 0 ? json{{"rows", terminal_rows}, {"steps", terminal_steps}} : json(nullptr);
   const auto& s = file.solution;
-  if (!o.output.empty()) explicit_::save_solution(o.output, file);
+  if (!o.output.empty()) explicit_::save_solution(o.output, file, format);
   const auto& d = s.diagnostics;
   if (o.json) {
     json j{{"status", std::string(mpqp::to_string(s.status))},
@@ -147,6 +152,8 @@ const Command solve_command(30, [](CLI::App& app, CLI::App*& sub) -> Runner {
   sub = app.add_subcommand("solve", "Solve the explicit MPC (mpQP) of a spec or of an mpQP JSON file");
   sub->add_option("input", o->input, "Problem spec (TOML) or mpQP file (JSON)")->required();
   sub->add_option("-o,--output", o->output, "Solution file to write");
+  sub->add_option("--format", o->format,
+                  "Solution file format: binary or json (default: json for a name ending in .json, binary otherwise)");
   sub->add_flag("--json", o->json, "Print one JSON object on stdout");
   sub->add_option("--time-limit", o->time_limit, "Seconds (0: none)")->check(CLI::NonNegativeNumber);
   sub->add_option("--region-limit", o->region_limit, "Regions (0: none)")->check(CLI::NonNegativeNumber);

@@ -44,7 +44,8 @@ nlohmann::ordered_json solution_metadata(const SolutionFile& f) {
     j["observer"] = {{"nx", f.observer.nx},        {"nd", f.observer.nd},        {"A", to_json(f.observer.A)},
                      {"B", to_json(f.observer.B)}, {"C", to_json(f.observer.C)}, {"L", to_json(f.observer.L)}};
   if (!f.problem.empty()) {
-    nlohmann::ordered_json pr = nlohmann::ordered_json::object();
+    // Sorted by key, the order in which a reader's JSON object gives them back.
+    nlohmann::json pr = nlohmann::json::object();
     for (const auto& part : f.problem) pr[part.key] = part.hash;
     j["problem"] = pr;
   }
