@@ -40,8 +40,9 @@ target_link_libraries(empc_fuzz_lib PUBLIC Eigen3::Eigen tomlplusplus::tomlplusp
 target_compile_options(empc_fuzz_lib PUBLIC ${EMPC_FUZZ_SANITIZE} -fsanitize=fuzzer-no-link)
 target_link_options(empc_fuzz_lib PUBLIC ${EMPC_FUZZ_SANITIZE})
 
-foreach(target spec mpqp_json solution evaluate)
+foreach(target spec mpqp_json solution solution_binary evaluate)
   add_executable(fuzz_${target} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${target}.cpp)
   target_link_libraries(fuzz_${target} PRIVATE empc_fuzz_lib)
+  target_include_directories(fuzz_${target} PRIVATE ${EMPC_ROOT}/src)
   target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
 endforeach()

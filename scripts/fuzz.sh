@@ -2,14 +2,14 @@
 # Builds the libFuzzer targets of fuzz/ with clang (ASan + UBSan + libFuzzer, build-fuzz/) and runs
 # each for SECONDS seconds (default 30) from its seed corpus in fuzz/corpus/<target>/. Fails on the
 # first crash, sanitizer report or timeout; the reproducer is left in build-fuzz/artifacts/.
-# Usage: scripts/fuzz.sh [SECONDS] [TARGET...]   (targets: spec mpqp_json solution evaluate)
+# Usage: scripts/fuzz.sh [SECONDS] [TARGET...]   (targets: spec mpqp_json solution solution_binary evaluate)
 # EMPC_UNITY=0 compiles file by file (default 1, as in build.sh).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-30}
 shift || true
 targets=("$@")
-if [ ${#targets[@]} -eq 0 ]; then targets=(spec mpqp_json solution evaluate); fi
+if [ ${#targets[@]} -eq 0 ]; then targets=(spec mpqp_json solution solution_binary evaluate); fi
 build=${EMPC_FUZZ_BUILD_DIR:-$root/build-fuzz}
 jobs=${EMPC_JOBS:-2}
 cxx=${CXX_FUZZ:-$(command -v clang++ || command -v clang++-14)}

@@ -155,11 +155,16 @@ void check_blocks(const unsigned char* data, const Layout& L, std::uint64_t firs
     const std::uint64_t begin = kHeaderBytes + b * L.block_bytes;
     const std::uint64_t end = std::min(begin + L.block_bytes, L.table_offset);
     if (hash64(data + begin, end - begin) != get<std::uint64_t>(data, L.table_offset + 8 * b)) {
-      int s = kSections - 1;
-      while (s > 0 && L.offset[s] > begin) --s;
+      const auto section_of = [&](std::uint64_t at) {
+        int k = kSections - 1;
+        while (k > 0 && (L.offset[k] > at || L.bytes[k] == 0)) --k;
+        return k;
+      };
+      const int s0 = section_of(begin), s1 = section_of(end - 1);
       throw InputError(path, "checksum",
-                       fmt::format("block {} (bytes {}-{}, in the {} section) does not match: corrupted", b, begin, end,
-                                   kSectionName[s]));
+                       fmt::format("block {} (bytes {}-{}, {}) does not match: corrupted", b, begin, end,
+                                   s0 == s1 ? fmt::format("in the {} section", kSectionName[s0])
+                                            : fmt::format("sections {} to {}", kSectionName[s0], kSectionName[s1])));
     }
   }
 }

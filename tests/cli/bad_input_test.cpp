@@ -164,6 +164,9 @@ const std::vector<BadCase>& cases() {
       {"sol_not_a_solution", Cmd::eval, "sol_not_a_solution.solution", {}, "", {"not an empc solution file"}},
       {"sol_format_number", Cmd::eval, "sol_format_number.solution", {}, "format", {"not an empc solution file"}},
       {"sol_missing_keys", Cmd::eval, "sol_missing_keys.solution", {}, "status", {"unknown status"}},
+      {"sol_bin_version", Cmd::eval, "sol_bin_version.solution", {}, "version", {"binary format version 9"}},
+      {"sol_bin_truncated", Cmd::eval, "sol_bin_truncated.solution", {}, "", {"truncated: 8596 of 8696 bytes"}},
+      {"sol_bin_checksum", Cmd::eval, "sol_bin_checksum.solution", {}, "checksum", {"block 0", "corrupted"}},
       {"missing_file", Cmd::simulate, "does_not_exist.toml", {}, "", {"cannot read"}},
   };
   return all;
