@@ -3,12 +3,15 @@
 
 #include <cmath>
 #include <cstring>
+#include <exception>
+#include <functional>
 #include <limits>
 
 #include <nlohmann/json.hpp>
 
 #include "empc/core/error.hpp"
 #include "empc/core/hash.hpp"
+#include "mpqp/work_pool.hpp"
 #include "solution_formats.hpp"
 #include "solution_metadata.hpp"
 
@@ -116,60 +119,114 @@ std::string serialize_solution_binary(const SolutionFile& f) {
 
 namespace {
 
-// The sections of a checked file, read region by region.
+using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// The sections of a checked file, read region by region (sections are 8-byte aligned in a buffer
+// that is, as a map is, page aligned, or copied to one).
 class Reader {
 public:
   Reader(const unsigned char* data, const Layout& L, const std::string& path) : d_(data), L_(L), path_(path) {}
   template <class T>
-  T at(Section s, std::uint64_t i) const {
-    T v;
-    std::memcpy(&v, d_ + L_.offset[s] + sizeof(T) * i, sizeof v);
-    return v;
+  const T* at(Section s, std::uint64_t i) const {
+    return reinterpret_cast<const T*>(d_ + L_.offset[s]) + i;
   }
-  // `count` doubles of section s from entry `first` into a matrix of `cols` columns, row-major.
+  // `count` rows of `cols` doubles of section s from entry `first`, all finite.
   Matrix rows(Section s, std::uint64_t first, Index count, Index cols, std::size_t region, const char* key) const {
-    Matrix a(count, cols);
-    for (Index i = 0; i < count; ++i)
-      for (Index j = 0; j < cols; ++j)
-        a(i, j) = finite(at<double>(s, first + static_cast<std::uint64_t>(i * cols + j)), region, key);
-    return a;
+    const Eigen::Map<const RowMajor> m(at<double>(s, first), count, cols);
+    if (!m.allFinite()) fail(region, key, "not a finite number");
+    return m;
   }
   Vector vector(Section s, std::uint64_t first, Index count, std::size_t region, const char* key) const {
-    Vector v(count);
-    for (Index i = 0; i < count; ++i) v(i) = finite(at<double>(s, first + static_cast<std::uint64_t>(i)), region, key);
+    const Eigen::Map<const Vector> v(at<double>(s, first), count);
+    if (!v.allFinite()) fail(region, key, "not a finite number");
     return v;
   }
   [[noreturn]] void fail(std::size_t region, const char* key, const std::string& reason) const {
     throw InputError(path_, fmt::format("regions[{}].{}", region, key), reason);
   }
+  const Layout& layout() const { return L_; }
+  const std::string& path() const { return path_; }
 
 private:
-  double finite(double x, std::size_t region, const char* key) const {
-    if (!std::isfinite(x)) fail(region, key, "not a finite number");
-    return x;
-  }
   const unsigned char* d_;
   const Layout& L_;
   const std::string& path_;
 };
 
 // The start of each region's entries in a section: 0 first, non-decreasing, `total` last.
-void check_starts(const Reader& in, Section s, std::uint64_t regions, std::uint64_t total, const std::string& path) {
-  std::uint64_t prev = 0;
-  for (std::uint64_t i = 0; i <= regions; ++i) {
-    const auto v = in.at<std::uint64_t>(s, i);
-    if ((i == 0 && v != 0) || v < prev || v > total || (i == regions && v != total))
-      throw InputError(path, binary::kSectionName[s], fmt::format("entry {} ({}) is out of order", i, v));
-    prev = v;
+void check_starts(const Reader& in, Section s, std::uint64_t regions, std::uint64_t total) {
+  const std::uint64_t* v = in.at<std::uint64_t>(s, 0);
+  for (std::uint64_t i = 0; i <= regions; ++i)
+    if ((i == 0 && v[i] != 0) || (i > 0 && v[i] < v[i - 1]) || v[i] > total || (i == regions && v[i] != total))
+      throw InputError(in.path(), binary::kSectionName[s], fmt::format("entry {} ({}) is out of order", i, v[i]));
+}
+
+mpqp::CriticalRegion read_region(const Reader& in, std::size_t i, Index n, Index p, bool duals) {
+  const Layout& L = in.layout();
+  mpqp::CriticalRegion reg;
+  const std::uint64_t r0 = *in.at<std::uint64_t>(binary::row_start, i),
+                      r1 = *in.at<std::uint64_t>(binary::row_start, i + 1);
+  const std::uint64_t a0 = *in.at<std::uint64_t>(binary::active_start, i),
+                      a1 = *in.at<std::uint64_t>(binary::active_start, i + 1);
+  const auto rows = static_cast<Index>(r1 - r0), actives = static_cast<Index>(a1 - a0);
+  const std::int32_t* act = in.at<std::int32_t>(binary::active, a0);
+  reg.active_set.assign(act, act + actives);
+  for (int v : reg.active_set)
+    if (v < 0 || static_cast<std::uint32_t>(v) >= L.m)
+      in.fail(i, "active_set", fmt::format("{} is not between 0 and {}", v, static_cast<long>(L.m) - 1));
+  reg.E = in.rows(binary::E, r0 * L.p, rows, p, i, "E");
+  reg.e = in.vector(binary::e, r0, rows, i, "e");
+  reg.K = in.rows(binary::K, i * L.n * L.p, n, p, i, "K");
+  reg.k = in.vector(binary::k, i * L.n, n, i, "k");
+  if (duals && actives > 0) {
+    reg.K_dual = in.rows(binary::K_dual, a0 * L.p, actives, p, i, "K_dual");
+    reg.k_dual = in.vector(binary::k_dual, a0, actives, i, "k_dual");
   }
+  reg.center = in.vector(binary::center, i * L.p, p, i, "center");
+  reg.radius = in.vector(binary::radius, i, 1, i, "radius")(0);
+  const std::int32_t* nb = in.at<std::int32_t>(binary::neighbours, r0);
+  reg.neighbours.assign(nb, nb + rows);
+  for (Index q = 0; q < rows; ++q)
+    if (nb[q] < -1 || static_cast<std::int64_t>(nb[q]) >= static_cast<std::int64_t>(L.regions))
+      throw InputError(in.path(), fmt::format("regions[{}].neighbours[{}]", i, q),
+                       fmt::format("must be between -1 and {}", static_cast<std::int64_t>(L.regions) - 1));
+  return reg;
+}
+
+// fn(item) for items [0, count) on the pool; the error of the lowest item that failed is rethrown, so
+// the message does not depend on the threads.
+void run_checked(mpqp::WorkPool& pool, std::size_t count, const std::function<void(std::size_t)>& fn) {
+  std::vector<std::exception_ptr> errors(count);
+  pool.run(count, [&](int, std::size_t item) {
+    try {
+      fn(item);
+    } catch (...) {
+      errors[item] = std::current_exception();
+    }
+  });
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
 }
 
 }  // namespace
 
 SolutionFile parse_solution_binary(std::string_view bytes, const std::string& path) {
+  // A buffer that is not 8-byte aligned (a string, not a map) is copied to one that is.
+  std::vector<std::uint64_t> aligned;
   const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
+  if (reinterpret_cast<std::uintptr_t>(data) % 8 != 0) {
+    aligned.resize((bytes.size() + 7) / 8);
+    std::memcpy(aligned.data(), bytes.data(), bytes.size());
+    data = reinterpret_cast<const unsigned char*>(aligned.data());
+  }
   const Layout L = binary::read_layout(data, bytes.size(), path);
-  binary::check_blocks(data, L, 0, L.blocks(), path);
+  // Large files are checked and converted on every core (threads cost more than they save on small ones).
+  mpqp::WorkPool pool(bytes.size() > (std::size_t{8} << 20) ? mpqp::thread_count(0) : 1);
+  constexpr std::uint64_t kBlocksPerItem = 64;
+  run_checked(pool, (L.blocks() + kBlocksPerItem - 1) / kBlocksPerItem, [&](std::size_t item) {
+    const std::uint64_t first = item * kBlocksPerItem;
+    binary::check_blocks(data, L, first, std::min(first + kBlocksPerItem, L.blocks()), path);
+  });
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(bytes.substr(L.offset[binary::meta], L.bytes[binary::meta]));
@@ -185,43 +242,15 @@ SolutionFile parse_solution_binary(std::string_view bytes, const std::string& pa
     throw InputError(path, "regions",
                      fmt::format("{} regions, but diagnostics.regions says {}", L.regions, s.diagnostics.regions));
   const Reader in(data, L, path);
-  check_starts(in, binary::row_start, L.regions, L.rows, path);
-  check_starts(in, binary::active_start, L.regions, L.actives, path);
-  const Index n = s.n, p = s.p;
+  check_starts(in, binary::row_start, L.regions, L.rows);
+  check_starts(in, binary::active_start, L.regions, L.actives);
   const bool duals = (L.flags & binary::kFlagDuals) != 0;
   s.regions.resize(L.regions);
-  for (std::size_t i = 0; i < L.regions; ++i) {
-    auto& reg = s.regions[i];
-    const auto r0 = in.at<std::uint64_t>(binary::row_start, i), r1 = in.at<std::uint64_t>(binary::row_start, i + 1);
-    const auto a0 = in.at<std::uint64_t>(binary::active_start, i),
-               a1 = in.at<std::uint64_t>(binary::active_start, i + 1);
-    const auto rows = static_cast<Index>(r1 - r0), actives = static_cast<Index>(a1 - a0);
-    reg.active_set.resize(static_cast<std::size_t>(actives));
-    for (Index a = 0; a < actives; ++a) {
-      const auto v = in.at<std::int32_t>(binary::active, a0 + static_cast<std::uint64_t>(a));
-      if (v < 0 || static_cast<std::uint32_t>(v) >= L.m)
-        in.fail(i, "active_set", fmt::format("{} is not between 0 and {}", v, static_cast<long>(L.m) - 1));
-      reg.active_set[static_cast<std::size_t>(a)] = v;
-    }
-    reg.E = in.rows(binary::E, r0 * L.p, rows, p, i, "E");
-    reg.e = in.vector(binary::e, r0, rows, i, "e");
-    reg.K = in.rows(binary::K, i * L.n * L.p, n, p, i, "K");
-    reg.k = in.vector(binary::k, i * L.n, n, i, "k");
-    if (duals && actives > 0) {
-      reg.K_dual = in.rows(binary::K_dual, a0 * L.p, actives, p, i, "K_dual");
-      reg.k_dual = in.vector(binary::k_dual, a0, actives, i, "k_dual");
-    }
-    reg.center = in.vector(binary::center, i * L.p, p, i, "center");
-    reg.radius = in.vector(binary::radius, i, 1, i, "radius")(0);
-    reg.neighbours.resize(static_cast<std::size_t>(rows));
-    for (Index q = 0; q < rows; ++q) {
-      const auto v = in.at<std::int32_t>(binary::neighbours, r0 + static_cast<std::uint64_t>(q));
-      if (v < -1 || static_cast<std::int64_t>(v) >= static_cast<std::int64_t>(L.regions))
-        throw InputError(path, fmt::format("regions[{}].neighbours[{}]", i, q),
-                         fmt::format("must be between -1 and {}", static_cast<std::int64_t>(L.regions) - 1));
-      reg.neighbours[static_cast<std::size_t>(q)] = v;
-    }
-  }
+  constexpr std::size_t kRegionsPerItem = 2048;
+  run_checked(pool, (L.regions + kRegionsPerItem - 1) / kRegionsPerItem, [&](std::size_t item) {
+    const std::size_t end = std::min<std::size_t>((item + 1) * kRegionsPerItem, L.regions);
+    for (std::size_t i = item * kRegionsPerItem; i < end; ++i) s.regions[i] = read_region(in, i, s.n, s.p, duals);
+  });
   return f;
 }
 

@@ -3,7 +3,8 @@
 // not read, and an evaluation touches only what it needs:
 //   * the regions' Chebyshev centres, to start from the region whose centre is nearest the parameter,
 //   * the regions on a walk from there across the most violated facet to a region that holds the
-//     parameter (Baotic et al.'s neighbour walk, as ExplicitController::locate_walk),
+//     parameter (a subdivision walk, Wang, Jones and Maciejowski 2007, as
+//     ExplicitController::locate_walk),
 //   * that region's law.
 // When the walk is stuck (a facet without a known neighbour, a cycle, the step limit), every region is
 // scanned in order, which also decides that a parameter lies in no region. Each 64 KiB block of the
