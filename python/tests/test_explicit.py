@@ -119,6 +119,34 @@ def test_solution_file_roundtrip(tmp_path, fj_spec_path):
         empc.load_solution(str(bad))
 
 
+def test_solution_file_formats(tmp_path, fj_spec_path):
+    f = empc.solve_spec(empc.load_spec(fj_spec_path, ["mpc.horizon=2"]))
+    empc.save_solution(str(tmp_path / "a.json"), f)
+    empc.save_solution(str(tmp_path / "a.solution"), f)
+    empc.save_solution(str(tmp_path / "b.json"), f, format="binary")
+    text = (tmp_path / "a.json").read_text()
+    data = (tmp_path / "a.solution").read_bytes()
+    assert text.startswith('{"format":"empc-solution","version":1')
+    assert data[:8] == b"EMPC-SOL" and (tmp_path / "b.json").read_bytes() == data
+    assert empc.serialize_solution(f) == text
+    assert empc.serialize_solution(f, "binary") == data
+    assert empc.SOLUTION_JSON_VERSION == 1 and empc.SOLUTION_BINARY_VERSION == 2
+    # Either format reads back to the same law, from a file, text or bytes.
+    for g in (empc.load_solution(str(tmp_path / "a.solution")), empc.parse_solution(text), empc.parse_solution(data)):
+        assert len(g.solution.regions) == len(f.solution.regions)
+        for a, b in zip(f.solution.regions, g.solution.regions):
+            np.testing.assert_array_equal(a.E, b.E)
+            np.testing.assert_array_equal(a.K, b.K)
+            np.testing.assert_array_equal(a.center, b.center)
+    with pytest.raises(empc.Error, match="unknown solution format"):
+        empc.save_solution(str(tmp_path / "c.solution"), f, format="xml")
+    assert not (tmp_path / "c.solution").exists()
+    bad = bytearray(data)
+    bad[400] ^= 1
+    with pytest.raises(empc.Error, match="corrupted"):
+        empc.parse_solution(bytes(bad))
+
+
 def test_closed_loop_explicit_equals_online_mpc(fj_spec_path):
     spec = empc.load_spec(fj_spec_path, ["mpc.horizon=3"])
     f = empc.solve_spec(spec)
