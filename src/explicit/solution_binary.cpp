@@ -21,6 +21,10 @@ namespace {
 using binary::Layout;
 using binary::Section;
 
+// Files larger than this are checksummed, checked and converted on every core (threads cost more than
+// they save on small ones).
+constexpr std::size_t kParallelBytes = std::size_t{8} << 20;
+
 // A section of the file being written, filled front to back.
 template <class T>
 class Writer {
@@ -108,11 +112,13 @@ std::string serialize_solution_binary(const SolutionFile& f) {
   row_start.put(at_row);
   active_start.put(at_active);
   auto* data = reinterpret_cast<unsigned char*>(out.data());
-  for (std::uint64_t b = 0; b < L.blocks(); ++b) {
+  // The blocks' checksums, on every core for a large file.
+  mpqp::WorkPool pool(out.size() > kParallelBytes ? mpqp::thread_count(0) : 1);
+  pool.run(L.blocks(), [&](int, std::size_t b) {
     const std::uint64_t begin = binary::kHeaderBytes + b * L.block_bytes;
     const std::uint64_t sum = hash64(data + begin, std::min(L.block_bytes, L.table_offset - begin));
     std::memcpy(data + L.table_offset + 8 * b, &sum, 8);
-  }
+  });
   binary::write_header(L, hash64(data + L.table_offset, L.file_bytes - L.table_offset), data);
   return out;
 }
@@ -161,7 +167,7 @@ void check_starts(const Reader& in, Section s, std::uint64_t regions, std::uint6
       throw InputError(in.path(), binary::kSectionName[s], fmt::format("entry {} ({}) is out of order", i, v[i]));
 }
 
-mpqp::CriticalRegion read_region(const Reader& in, std::size_t i, Index n, Index p, bool duals) {
+mpqp::CriticalRegion read_binary_region(const Reader& in, std::size_t i, Index n, Index p, bool duals) {
   const Layout& L = in.layout();
   mpqp::CriticalRegion reg;
   const std::uint64_t r0 = *in.at<std::uint64_t>(binary::row_start, i),
@@ -220,8 +226,7 @@ SolutionFile parse_solution_binary(std::string_view bytes, const std::string& pa
     data = reinterpret_cast<const unsigned char*>(aligned.data());
   }
   const Layout L = binary::read_layout(data, bytes.size(), path);
-  // Large files are checked and converted on every core (threads cost more than they save on small ones).
-  mpqp::WorkPool pool(bytes.size() > (std::size_t{8} << 20) ? mpqp::thread_count(0) : 1);
+  mpqp::WorkPool pool(bytes.size() > kParallelBytes ? mpqp::thread_count(0) : 1);
   constexpr std::uint64_t kBlocksPerItem = 64;
   run_checked(pool, (L.blocks() + kBlocksPerItem - 1) / kBlocksPerItem, [&](std::size_t item) {
     const std::uint64_t first = item * kBlocksPerItem;
@@ -249,7 +254,7 @@ SolutionFile parse_solution_binary(std::string_view bytes, const std::string& pa
   constexpr std::size_t kRegionsPerItem = 2048;
   run_checked(pool, (L.regions + kRegionsPerItem - 1) / kRegionsPerItem, [&](std::size_t item) {
     const std::size_t end = std::min<std::size_t>((item + 1) * kRegionsPerItem, L.regions);
-    for (std::size_t i = item * kRegionsPerItem; i < end; ++i) s.regions[i] = read_region(in, i, s.n, s.p, duals);
+    for (std::size_t i = item * kRegionsPerItem; i < end; ++i) s.regions[i] = read_binary_region(in, i, s.n, s.p, duals);
   });
   return f;
 }

@@ -15,9 +15,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::string kCartSpec = std::string(EMPC_SOURCE_DIR) + "/examples/double_integrator.toml";
+const std::string kFormatCaseSpec = std::string(EMPC_SOURCE_DIR) + "/examples/double_integrator.toml";
 
-std::string slurp(const fs::path& path) {
+std::string file_bytes(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::ostringstream ss;
   ss << in.rdbuf();
@@ -29,16 +29,16 @@ TEST(SolutionFormat, ConvertRoundTripsAndEvalAgrees) {
   fs::create_directories(dir);
   const fs::path bin = dir / "cart.solution", json = dir / "cart.json", back = dir / "back.solution",
                  forced = dir / "forced.json";
-  ASSERT_EQ(run_cli({"solve", kCartSpec, "-o", bin.string()}).status, 0);
-  EXPECT_EQ(slurp(bin).substr(0, 8), "EMPC-SOL");
+  ASSERT_EQ(run_cli({"solve", kFormatCaseSpec, "-o", bin.string()}).status, 0);
+  EXPECT_EQ(file_bytes(bin).substr(0, 8), "EMPC-SOL");
   const CliResult c = run_cli({"convert", bin.string(), json.string()});
   ASSERT_EQ(c.status, 0) << c.err;
   EXPECT_NE(c.out.find("written as json"), std::string::npos) << c.out;
-  EXPECT_EQ(slurp(json).substr(0, 25), R"({"format":"empc-solution")");
+  EXPECT_EQ(file_bytes(json).substr(0, 25), R"({"format":"empc-solution")");
   ASSERT_EQ(run_cli({"convert", json.string(), back.string()}).status, 0);
-  EXPECT_EQ(slurp(back), slurp(bin));  // the same content, byte for byte
+  EXPECT_EQ(file_bytes(back), file_bytes(bin));  // the same content, byte for byte
   ASSERT_EQ(run_cli({"convert", bin.string(), forced.string(), "--format", "binary"}).status, 0);
-  EXPECT_EQ(slurp(forced), slurp(bin));
+  EXPECT_EQ(file_bytes(forced), file_bytes(bin));
   // eval: the same answers from either file, also outside the feasible set.
   const std::string input = "0 0 0 0\n0.5 -0.2 0.1 0.3\n-1 0.4 0 -0.5\n100 0 0 0\n3 1 -0.5 2\n";
   const CliResult a = run_cli({"eval", bin.string()}, input), b = run_cli({"eval", json.string()}, input);
@@ -54,7 +54,7 @@ TEST(SolutionFormat, MisuseIsStatus2AndWritesNothing) {
   fs::create_directories(dir);
   const fs::path out = dir / "never.solution";
   fs::remove(out);
-  CliResult r = run_cli({"solve", kCartSpec, "-o", out.string(), "--format", "text"});
+  CliResult r = run_cli({"solve", kFormatCaseSpec, "-o", out.string(), "--format", "text"});
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("--format: expected binary or json, got 'text'"), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
@@ -64,7 +64,7 @@ TEST(SolutionFormat, MisuseIsStatus2AndWritesNothing) {
   EXPECT_NE(r.err.find("missing.solution: cannot read"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out));
   const fs::path bin = dir / "cart.solution";
-  ASSERT_EQ(run_cli({"solve", kCartSpec, "-o", bin.string()}).status, 0);
+  ASSERT_EQ(run_cli({"solve", kFormatCaseSpec, "-o", bin.string()}).status, 0);
   r = run_cli({"convert", bin.string(), (dir / "no" / "folder.json").string()});
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("does not exist"), std::string::npos) << r.err;
