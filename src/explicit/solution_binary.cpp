@@ -254,7 +254,8 @@ SolutionFile parse_solution_binary(std::string_view bytes, const std::string& pa
   constexpr std::size_t kRegionsPerItem = 2048;
   run_checked(pool, (L.regions + kRegionsPerItem - 1) / kRegionsPerItem, [&](std::size_t item) {
     const std::size_t end = std::min<std::size_t>((item + 1) * kRegionsPerItem, L.regions);
-    for (std::size_t i = item * kRegionsPerItem; i < end; ++i) s.regions[i] = read_binary_region(in, i, s.n, s.p, duals);
+    for (std::size_t i = item * kRegionsPerItem; i < end; ++i)
+      s.regions[i] = read_binary_region(in, i, s.n, s.p, duals);
   });
   return f;
 }

@@ -55,7 +55,7 @@ std::vector<Part> Builder::root_parts() const {
   for (int r = 0; r < law_.n_regions(); ++r) {
     const auto& rd = regions_[static_cast<std::size_t>(r)];
     if (rd.points.empty()) continue;  // no interior (cannot hold a parameter robustly)
-    parts.push_back({r, false, rd.points, Matrix(), Vector()});
+    parts.push_back({r, false, rd.points, {}, Matrix(), Vector()});
   }
   return parts;
 }
@@ -274,6 +274,7 @@ int Builder::split(std::vector<Part>& parts, int pl, const std::vector<Classifie
 Part Builder::child_part(Part& part, const Plane& plane, const Classified& c, int side) {
   Part child;
   child.region = part.region;
+  child.settled = part.settled;
   const double* x = part.points.data();
   for (std::size_t i = 0; i < part.points.size(); i += static_cast<std::size_t>(p_), x += p_) {
     double v = -plane.b;

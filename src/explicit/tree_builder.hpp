@@ -61,7 +61,10 @@ struct Part {
   int region = 0;
   bool hard = false;           // a saturated part that the node's law does not reproduce
   std::vector<double> points;  // witnesses inside R n C (p each, within the tolerance)
-  Matrix A;                    // R's rows and the cell's rows (built on first use)
+  // Planes the part lies on one side of, settled by LP here or in an ancestor's cell (the part is a
+  // subset of its ancestors' parts, so their one-sided answers hold for it): plane id and side.
+  std::vector<std::pair<int, int>> settled;
+  Matrix A;  // R's rows and the cell's rows (built on first use)
   Vector b;
 };
 

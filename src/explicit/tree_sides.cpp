@@ -80,10 +80,24 @@ Classified Builder::exact_side(Part& part, int pl, long& lps) const {
     out.side = side_both;
     return out;
   }
+  // An ancestor's part that lay on one side says that this subset of it does not reach the other: that
+  // LP is skipped (the one towards the side it lies on may still find a deeper witness).
+  int settled = 0;
+  for (const auto& [q, side] : part.settled)
+    if (q == pl) settled = side;
+  bool reaches_false = hi > s_.tolerance, reaches_true = lo < -s_.tolerance;
+  if ((settled == side_true && reaches_false) || (settled == side_false && reaches_true)) settled = 0;
+  if (settled == side_true && reaches_true) {
+    out.side = side_true;
+    return out;
+  }
+  if (settled == side_false && reaches_false) {
+    out.side = side_false;
+    return out;
+  }
   ensure_matrix(part);
   const Vector start = Eigen::Map<const Vector>(part.points.data(), p_);
-  bool reaches_false = hi > s_.tolerance, reaches_true = lo < -s_.tolerance;
-  if (!reaches_false) {  // does the part cross into a'x > b?
+  if (!reaches_false && settled != side_true) {  // does the part cross into a'x > b?
     const qp::LpResult lp = qp::solve_lp(-plane.a, part.A, part.b, start);
     ++lps;
     if (lp.status != qp::LpStatus::optimal) {
@@ -93,7 +107,7 @@ Classified Builder::exact_side(Part& part, int pl, long& lps) const {
       out.extra_false.assign(lp.x.data(), lp.x.data() + p_);
     }
   }
-  if (!reaches_true) {
+  if (!reaches_true && settled != side_false) {
     const qp::LpResult lp = qp::solve_lp(plane.a, part.A, part.b, start);
     ++lps;
     if (lp.status != qp::LpStatus::optimal) {
@@ -106,6 +120,7 @@ Classified Builder::exact_side(Part& part, int pl, long& lps) const {
   // A part within the tolerance of the plane on both sides (a sliver along it) goes to both.
   out.side = (reaches_true ? side_true : 0) | (reaches_false ? side_false : 0);
   if (out.side == 0) out.side = side_both;
+  if (out.side != side_both && settled == 0) part.settled.emplace_back(pl, out.side);
   return out;
 }
 
