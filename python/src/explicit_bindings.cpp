@@ -11,6 +11,7 @@
 #include "empc/core/error.hpp"
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/merge.hpp"
+#include "empc/explicit/solution_view.hpp"
 #include "empc/explicit/solution_file.hpp"
 #include "empc/explicit/symmetry.hpp"
 #include "empc/mpc/mpc_problem.hpp"
@@ -435,6 +436,33 @@ void bind_explicit(py::module_& m) {
           py::arg("clamps") = false,
           "The ExplicitController of this solution (output z[:n_output]); with clamps=True the MPC "
           "first move's input and move-rate bounds are installed as exact clamps (smaller trees).");
+
+  py::class_<SolutionView>(m, "SolutionView",
+                           "A binary solution file evaluated in place: mapped, only the parts an evaluation needs "
+                           "are read and checked (docs/formats.md, \"Mapped evaluation\").")
+      .def(py::init<const std::string&>(), py::arg("path"))
+      .def_property_readonly("metadata", &SolutionView::metadata, "The SolutionFile without its regions.")
+      .def_property_readonly("n_regions", &SolutionView::n_regions)
+      .def_property_readonly("n_parameter", &SolutionView::n_parameter)
+      .def_property_readonly("n_output", &SolutionView::n_output)
+      .def_property_readonly("bytes_checked", &SolutionView::bytes_checked)
+      .def_property_readonly("file_bytes", &SolutionView::file_bytes)
+      .def(
+          "locate",
+          [](const SolutionView& v, const Vector& theta) {
+            check_size(theta, v.n_parameter(), "theta");
+            return v.locate(theta.data());
+          },
+          py::arg("theta"), "A region holding theta, or -1.")
+      .def(
+          "evaluate",
+          [](const SolutionView& v, const Vector& theta) -> py::tuple {
+            check_size(theta, v.n_parameter(), "theta");
+            Vector out(v.n_output());
+            if (v.evaluate(theta.data(), out.data()) == EvalStatus::outside) return py::make_tuple("outside", py::none());
+            return py::make_tuple("found", out);
+          },
+          py::arg("theta"), "(\"found\", u) or (\"outside\", None) when theta lies in no region.");
 
   m.def(
       "save_solution",

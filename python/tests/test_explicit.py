@@ -141,6 +141,18 @@ def test_solution_file_formats(tmp_path, fj_spec_path):
     with pytest.raises(empc.Error, match="unknown solution format"):
         empc.save_solution(str(tmp_path / "c.solution"), f, format="xml")
     assert not (tmp_path / "c.solution").exists()
+    # The mapped view answers as the loaded law.
+    view = empc.SolutionView(str(tmp_path / "a.solution"))
+    assert view.n_regions == len(f.solution.regions) and view.n_parameter == 6
+    law = f.controller()
+    for theta in random_parameters(np.random.default_rng(4), 200):
+        sa, ua = view.evaluate(theta)
+        sb, ub = law.evaluate(theta)
+        assert sa == sb
+        if sa == "found":
+            np.testing.assert_allclose(ua, ub, rtol=1e-12, atol=1e-12)
+    with pytest.raises(empc.Error, match="not a binary"):
+        empc.SolutionView(str(tmp_path / "a.json"))
     bad = bytearray(data)
     bad[400] ^= 1
     with pytest.raises(empc.Error, match="corrupted"):

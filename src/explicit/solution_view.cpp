@@ -99,6 +99,7 @@ std::uint64_t SolutionView::file_bytes() const { return impl_->L.file_bytes; }
 
 bool SolutionView::contains(int r, const double* theta) const {
   auto& I = *impl_;
+  if (r < 0 || static_cast<std::uint64_t>(r) >= I.L.regions) return false;
   const std::uint64_t p = I.L.p, r0 = I.row_begin(r), r1 = I.row_end(r);
   if (r1 < r0 || r1 > I.L.rows) region_fail(map_.path(), r, "E", "its row starts are out of order");
   const double* E = I.entries<double>(binary::E, r0 * p, (r1 - r0) * p);

@@ -42,7 +42,7 @@ public:
   int locate(const double* theta) const;
   /// locate, then the region's law: z.head(n_output) = K theta + k (no clamping).
   EvalStatus evaluate(const double* theta, double* out) const;
-  /// Whether region r holds theta within the tolerance.
+  /// Whether region r holds theta within the tolerance (false for an index out of range).
   bool contains(int r, const double* theta) const;
 
   /// Of the last locate: the walk's steps (-1: it fell back to the scan of every region).
