@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "empc/explicit/solution_file.hpp"
+#include "empc/mpc/fingerprint.hpp"
 #include "empc/io/mpqp_json.hpp"
 #include "empc/io/setup.hpp"
 #include "empc/io/spec.hpp"
@@ -63,6 +64,7 @@ int run_solve(const SolveOptions& o) {
     file.kind = "mpqp";
     file.source = o.input;
     file.name = qp.name;
+    file.problem = mpc::fingerprint(qp);
     file.n_output = qp.n();
     for (Index i = 0; i < qp.n(); ++i) file.output_names.push_back(fmt::format("z{}", i + 1));
   } else {

@@ -18,6 +18,7 @@
 #include "empc/explicit/verify.hpp"
 #include "empc/io/mpqp_json.hpp"
 #include "empc/io/spec.hpp"
+#include "empc/mpc/fingerprint.hpp"
 #include "empc/mpc/mpc_problem.hpp"
 #include "empc/mpqp/enumerate.hpp"
 
@@ -62,12 +63,21 @@ int run_verify(const VerifyOptions& o) {
                        fmt::format("the problem it was made from ('{}') is not there: give PROBLEM", file.source));
   }
   mpc::ParametricQp qp;
+  std::vector<mpc::FingerprintPart> current;  // the problem's parts, of the kind the file records
   if (problem_path.ends_with(".json")) {
     if (!o.sets.empty()) throw Error("--set applies to TOML specs, not to mpQP files");
     qp = io::read_mpqp_json(problem_path);
+    if (file.kind == "mpqp") current = mpc::fingerprint(qp);
   } else {
-    qp = mpc::condense(io::load_spec(problem_path, o.sets).mpc).qp;
+    const io::Spec spec = io::load_spec(problem_path, o.sets);
+    qp = mpc::condense(spec.mpc).qp;
+    if (file.kind == "mpc") current = mpc::fingerprint(spec.mpc);
   }
+  // A solution checked against another problem than its own would fail for that reason alone.
+  if (!file.problem.empty() && !current.empty())
+    if (const std::string key = mpc::first_difference(file.problem, current); !key.empty())
+      throw InputError(problem_path, key,
+                       fmt::format("differs from the problem the solution {} was made for", o.solution));
   const auto& sol = file.solution;
   if (qp.n() != sol.n || qp.m() != sol.m || qp.p() != sol.p)
     throw InputError(problem_path, "",

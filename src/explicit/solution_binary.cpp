@@ -80,9 +80,10 @@ std::string serialize_solution_binary(const SolutionFile& f) {
     actives += r.active_set.size();
   }
   const std::string meta = solution_metadata(f).dump();
-  const Layout L = binary::make_layout(meta.size(), s.regions.size(), rows, actives, static_cast<std::uint32_t>(s.n),
-                                       static_cast<std::uint32_t>(s.m), static_cast<std::uint32_t>(s.p),
-                                       duals ? binary::kFlagDuals : 0);
+  Layout L = binary::make_layout(meta.size(), s.regions.size(), rows, actives, static_cast<std::uint32_t>(s.n),
+                                 static_cast<std::uint32_t>(s.m), static_cast<std::uint32_t>(s.p),
+                                 duals ? binary::kFlagDuals : 0);
+  L.problem = binary::problem_hash(f.problem);
   std::string out(L.file_bytes, '\0');
   std::memcpy(out.data() + L.offset[binary::meta], meta.data(), meta.size());
   Writer<std::uint64_t> row_start(out, L, binary::row_start), active_start(out, L, binary::active_start);
@@ -246,6 +247,8 @@ SolutionFile parse_solution_binary(std::string_view bytes, const std::string& pa
   if (L.regions != static_cast<std::uint64_t>(s.diagnostics.regions))
     throw InputError(path, "regions",
                      fmt::format("{} regions, but diagnostics.regions says {}", L.regions, s.diagnostics.regions));
+  if (L.problem != binary::problem_hash(f.problem))
+    throw InputError(path, "problem", "the header's problem hash differs from the metadata's problem");
   const Reader in(data, L, path);
   check_starts(in, binary::row_start, L.regions, L.rows);
   check_starts(in, binary::active_start, L.regions, L.actives);

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "empc/explicit/solution_file.hpp"
 
@@ -31,8 +32,13 @@ inline constexpr std::array<const char*, kSections> kSectionName{
     "metadata", "row starts", "active-set starts", "E",     "e",      "neighbours", "active sets",
     "K",        "k",          "centres",           "radii", "K_dual", "k_dual"};
 
+/// The problem's hash in the header: hash64 of its fingerprint's "key=hash\n" lines in file order
+/// (sorted by key), 0 when the file records none.
+std::uint64_t problem_hash(const std::vector<mpc::FingerprintPart>& problem);
+
 struct Layout {
   std::uint64_t file_bytes = 0, block_bytes = kBlockBytes, table_offset = 0;
+  std::uint64_t problem = 0;                         ///< problem_hash of the metadata's problem
   std::uint64_t regions = 0, rows = 0, actives = 0;  ///< regions, rows of E over all, active-set entries over all
   std::uint32_t n = 0, m = 0, p = 0, flags = 0;
   std::array<std::uint64_t, kSections> offset{}, bytes{};

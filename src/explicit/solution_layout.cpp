@@ -20,7 +20,8 @@ static_assert(std::endian::native == std::endian::little, "the binary solution f
 constexpr std::size_t kAtVersion = 8, kAtHeaderBytes = 12, kAtFileBytes = 16, kAtBlockBytes = 24, kAtTable = 32,
                       kAtTableSum = 40, kAtHeaderSum = 48, kAtRegions = 56, kAtRows = 64, kAtActives = 72, kAtN = 80,
                       kAtM = 84, kAtP = 88, kAtFlags = 92, kAtSections = 96;
-static_assert(kAtSections + 16 * kSections <= kHeaderBytes);
+constexpr std::size_t kAtProblem = kAtSections + 16 * kSections;
+static_assert(kAtProblem + 8 <= kHeaderBytes);
 
 template <class T>
 void put(unsigned char* out, std::size_t at, T v) {
@@ -52,6 +53,15 @@ std::uint64_t header_checksum(const unsigned char* header) {
 }
 
 }  // namespace
+
+std::uint64_t problem_hash(const std::vector<mpc::FingerprintPart>& problem) {
+  if (problem.empty()) return 0;
+  std::vector<mpc::FingerprintPart> sorted = problem;
+  std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.key < b.key; });
+  std::string text;
+  for (const auto& part : sorted) text += part.key + "=" + part.hash + "\n";
+  return hash64(text);
+}
 
 Layout make_layout(std::uint64_t meta_bytes, std::uint64_t regions, std::uint64_t rows, std::uint64_t actives,
                    std::uint32_t n, std::uint32_t m, std::uint32_t p, std::uint32_t flags) {
@@ -98,6 +108,7 @@ void write_header(const Layout& L, std::uint64_t table_checksum, unsigned char* 
   put(out, kAtM, L.m);
   put(out, kAtP, L.p);
   put(out, kAtFlags, L.flags);
+  put(out, kAtProblem, L.problem);
   for (int s = 0; s < kSections; ++s) {
     put(out, kAtSections + 16 * static_cast<std::size_t>(s), L.offset[s]);
     put(out, kAtSections + 16 * static_cast<std::size_t>(s) + 8, L.bytes[s]);
@@ -136,6 +147,7 @@ Layout read_layout(const unsigned char* data, std::size_t size, const std::strin
     throw InputError(path, "", "the header's sizes overflow");
   }
   L.block_bytes = get<std::uint64_t>(data, kAtBlockBytes);
+  L.problem = get<std::uint64_t>(data, kAtProblem);
   if (L.block_bytes != kBlockBytes)
     throw InputError(path, "block_bytes", fmt::format("{} (expected {})", L.block_bytes, kBlockBytes));
   bool canonical = L.file_bytes == file_bytes && get<std::uint64_t>(data, kAtTable) == L.table_offset &&

@@ -87,6 +87,8 @@ SolutionView::SolutionView(const std::string& path) : map_(path), impl_(std::mak
   if (I.L.regions != static_cast<std::uint64_t>(s.diagnostics.regions))
     throw InputError(path, "regions",
                      fmt::format("{} regions, but diagnostics.regions says {}", I.L.regions, s.diagnostics.regions));
+  if (I.L.problem != binary::problem_hash(meta_.problem))
+    throw InputError(path, "problem", "the header's problem hash differs from the metadata's problem");
 }
 
 SolutionView::~SolutionView() = default;
@@ -96,6 +98,7 @@ SolutionView& SolutionView::operator=(SolutionView&&) noexcept = default;
 Index SolutionView::n_regions() const { return static_cast<Index>(impl_->L.regions); }
 std::uint64_t SolutionView::bytes_checked() const { return impl_->bytes_checked; }
 std::uint64_t SolutionView::file_bytes() const { return impl_->L.file_bytes; }
+std::uint64_t SolutionView::problem_hash() const { return impl_->L.problem; }
 
 bool SolutionView::contains(int r, const double* theta) const {
   auto& I = *impl_;

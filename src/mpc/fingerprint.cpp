@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <cstring>
+#include <type_traits>
 
 namespace empc::mpc {
 namespace {
@@ -37,6 +38,29 @@ private:
 };
 
 }  // namespace
+
+std::vector<FingerprintPart> fingerprint(const ParametricQp& qp) {
+  std::vector<FingerprintPart> out;
+  const auto part = [&](const char* key, const auto& value) {
+    Hash h;
+    if constexpr (std::is_same_v<std::decay_t<decltype(value)>, Matrix>)
+      h.matrix(value);
+    else
+      h.vector(value);
+    out.push_back({key, h.text()});
+  };
+  part("qp.H", qp.H);
+  part("qp.f", qp.f);
+  part("qp.F", qp.F);
+  part("qp.A", qp.A);
+  part("qp.b", qp.b);
+  part("qp.B", qp.B);
+  part("qp.theta_lb", qp.theta_lb);
+  part("qp.theta_ub", qp.theta_ub);
+  part("qp.theta_A", qp.theta_A);
+  part("qp.theta_b", qp.theta_b);
+  return out;
+}
 
 std::vector<FingerprintPart> fingerprint(const MpcProblem& p) {
   std::vector<FingerprintPart> out;

@@ -8,6 +8,8 @@
 #include <sstream>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "cli/cli_runner.hpp"
 
 namespace empc::cli_test {
@@ -71,6 +73,23 @@ TEST(SolutionFormat, MisuseIsStatus2AndWritesNothing) {
   r = run_cli({"convert", bin.string(), out.string(), "--format", "xml"});
   EXPECT_EQ(r.status, 2);
   EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(SolutionFormat, AnMpqpSolutionRecordsItsProblemAndVerifyChecksIt) {
+  const fs::path dir = scratch_dir() / "solution_format_problem";
+  fs::create_directories(dir);
+  const fs::path qp = dir / "small.json", other = dir / "other.json", sol = dir / "small.solution";
+  fs::copy_file(std::string(EMPC_SOURCE_DIR) + "/fuzz/corpus/mpqp_json/small.json", qp,
+                fs::copy_options::overwrite_existing);
+  ASSERT_EQ(run_cli({"solve", qp.string(), "-o", sol.string()}).status, 0);
+  CliResult r = run_cli({"verify", sol.string(), qp.string(), "--samples", "200"});
+  EXPECT_EQ(r.status, 0) << r.out << r.err;
+  auto j = nlohmann::json::parse(file_bytes(qp));
+  j["b"][0] = j["b"][0].get<double>() + 0.5;
+  std::ofstream(other) << j.dump();
+  r = run_cli({"verify", sol.string(), other.string(), "--samples", "200"});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find(other.string() + ": qp.b: differs from the problem the solution"), std::string::npos) << r.err;
 }
 
 }  // namespace

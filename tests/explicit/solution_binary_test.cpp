@@ -55,7 +55,12 @@ TEST(SolutionBinary, LayoutIsTheDocumentedOne) {
   EXPECT_EQ(field<std::uint64_t>(bytes, 64), rows);
   EXPECT_EQ(field<std::uint32_t>(bytes, 80), static_cast<std::uint32_t>(s.n));
   EXPECT_EQ(field<std::uint32_t>(bytes, 88), static_cast<std::uint32_t>(s.p));
-  EXPECT_EQ(field<std::uint32_t>(bytes, 92), 1u);  // the random files carry the multipliers
+  EXPECT_EQ(field<std::uint32_t>(bytes, 92), 1u);   // the random files carry the multipliers
+  EXPECT_EQ(field<std::uint64_t>(bytes, 304), 0u);  // no problem recorded
+  SolutionFile with_problem = f;
+  with_problem.problem = {{"qp.H", "fnv1a64:0123456789abcdef"}, {"qp.A", "fnv1a64:fedcba9876543210"}};
+  EXPECT_EQ(field<std::uint64_t>(binary_of(with_problem), 304),
+            hash64("qp.A=fnv1a64:fedcba9876543210\nqp.H=fnv1a64:0123456789abcdef\n"));
   const binary::Layout L = binary::read_layout(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size(), "x");
   // Region 1's rows, law and neighbours at the offsets the header gives, row-major doubles.
   const auto& r1 = s.regions[1];

@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
+#include "empc/mpc/parametric_qp.hpp"
+
 namespace empc::mpc {
 namespace {
 
@@ -32,6 +36,24 @@ TEST(Fingerprint, NamesThePartThatDiffers) {
   auto partial = fa;
   partial.pop_back();
   EXPECT_EQ(first_difference(partial, fa), fa.back().key);
+}
+
+TEST(Fingerprint, OfAnMpqpNamesThePartThatDiffers) {
+  const ParametricQp a = condense(flexible_joint_benchmark(3)).qp;
+  const auto fa = fingerprint(a);
+  ASSERT_EQ(fa.size(), 10u);
+  EXPECT_EQ(fa.front().key, "qp.H");
+  EXPECT_EQ(first_difference(fa, fingerprint(condense(flexible_joint_benchmark(3)).qp)), "");
+  ParametricQp b = a;
+  b.B(2, 1) += 1e-12;
+  EXPECT_EQ(first_difference(fa, fingerprint(b)), "qp.B");
+  b = a;
+  b.theta_ub(0) = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(first_difference(fa, fingerprint(b)), "qp.theta_ub");
+  b = a;
+  b.name = "renamed";
+  b.parameter_names.assign(static_cast<std::size_t>(a.p()), "x");
+  EXPECT_EQ(first_difference(fa, fingerprint(b)), "");  // names are no part of the problem
 }
 
 }  // namespace

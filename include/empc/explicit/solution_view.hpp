@@ -50,6 +50,8 @@ public:
   /// Bytes of the file checked so far (read and hashed): the header, the table, the blocks touched.
   std::uint64_t bytes_checked() const;
   std::uint64_t file_bytes() const;
+  /// The header's hash of the problem the solution was made for (docs/formats.md; 0: none recorded).
+  std::uint64_t problem_hash() const;
 
   /// The walk's step limit (then the scan of every region).
   static constexpr int kMaxWalkSteps = 100000;
