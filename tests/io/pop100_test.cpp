@@ -5,16 +5,19 @@
 #include <map>
 #include <string>
 
+#include "empc/explicit/solution_file.hpp"
 #include "empc/explicit/verify.hpp"
 #include "empc/io/mpqp_json.hpp"
 #include "empc/mpqp/enumerate.hpp"
 #include "empc/mpqp/mpqp_solver.hpp"
+#include "empc/mpc/fingerprint.hpp"
 
 namespace empc::explicit_ {
 namespace {
 
 // The public POP100 set (../shared/benchmarks/pop100): every problem of fewer than 20 000 regions,
-// verified at 1000 parameters and at every region's centre, and against an exhaustive enumeration
+// its solution file read back in both formats, verified at 1000 parameters and at every region's centre,
+// and against an exhaustive enumeration
 // where one finishes within a second. (Skipped when the set is not there.)
 class Pop100 : public ::testing::TestWithParam<int> {};
 
@@ -33,6 +36,16 @@ TEST_P(Pop100, SolvedAndVerified) {
   const auto sol = mpqp::solve_mpqp(qp, ms);
   if (sol.status == mpqp::MpqpStatus::region_limit) GTEST_SKIP() << path << " has 20 000 regions or more";
   ASSERT_EQ(sol.status, mpqp::MpqpStatus::solved);
+  // Its solution file reads back bit for bit in either format: binary -> JSON -> binary, the same bytes.
+  SolutionFile file;
+  file.solution = sol;
+  file.kind = "mpqp";
+  file.source = path;
+  file.n_output = qp.n();
+  file.problem = mpc::fingerprint(qp);
+  const std::string binary = serialize_solution(file, SolutionFormat::binary);
+  const SolutionFile as_json = parse_solution(serialize_solution(parse_solution(binary, path)), path);
+  EXPECT_EQ(serialize_solution(as_json, SolutionFormat::binary), binary) << path;
   VerifySettings s;
   s.samples = 1000;
   s.centres = true;
