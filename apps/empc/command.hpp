@@ -9,7 +9,9 @@
 #include <string>
 #include <vector>
 
+#include "empc/core/error.hpp"
 #include "empc/explicit/explicit_controller.hpp"
+#include "empc/explicit/solution_file.hpp"
 
 namespace empc::cli {
 
@@ -28,6 +30,14 @@ struct Registered {
   Setup setup;
 };
 std::vector<Registered>& registry();
+
+/// The solution format of `--format TEXT` ("binary" or "json"), or the one the output's name asks for
+/// when TEXT is empty; empc::Error naming the option otherwise.
+inline explicit_::SolutionFormat solution_format_option(const std::string& text, const std::string& output) {
+  if (text.empty()) return explicit_::solution_format_for(output);
+  if (text != "json" && text != "binary") throw Error("--format: expected binary or json, got '" + text + "'");
+  return explicit_::parse_solution_format(text);
+}
 
 /// The number in an option's text; empc::Error naming the option when it is not a finite number.
 double parse_number(const std::string& option, const std::string& text);
