@@ -17,10 +17,7 @@ struct ConvertOptions {
 };
 
 int run_convert(const ConvertOptions& o) {
-  if (!o.format.empty() && o.format != "json" && o.format != "binary")
-    throw Error(fmt::format("--format: expected binary or json, got '{}'", o.format));
-  const auto format =
-      o.format.empty() ? explicit_::solution_format_for(o.output) : explicit_::parse_solution_format(o.format);
+  const auto format = solution_format_option(o.format, o.output);
   const explicit_::SolutionFile file = explicit_::load_solution(o.input);
   explicit_::save_solution(o.output, file, format);
   fmt::print("{}: {} regions written as {}\n", o.output, file.solution.regions.size(), explicit_::to_string(format));

@@ -38,10 +38,7 @@ struct SolveOptions {
 
 int run_solve(const SolveOptions& o) {
   // The format is checked before the solve, which may take long.
-  if (!o.format.empty() && o.format != "json" && o.format != "binary")
-    throw Error(fmt::format("--format: expected binary or json, got '{}'", o.format));
-  const auto format =
-      o.format.empty() ? explicit_::solution_format_for(o.output) : explicit_::parse_solution_format(o.format);
+  const auto format = solution_format_option(o.format, o.output);
   explicit_::SolutionFile file;
   Index terminal_rows = 0;
   int terminal_steps = -1;
