@@ -9,6 +9,7 @@
 
 #include "command.hpp"
 #include "empc/core/error.hpp"
+#include "empc/explicit/box_tree.hpp"
 #include "empc/explicit/merge.hpp"
 
 namespace empc::cli {
@@ -26,6 +27,10 @@ void add_law_options(CLI::App* sub, LawOptions& o) {
                   "Point symmetry u(-theta) = -u(theta): auto (store one half when the law has it), on (required), "
                   "off")
       ->capture_default_str();
+  sub->add_option("--tree-method", o.tree_method,
+                  "Search tree: hyperplanes (leaves of one law, the smallest worst case) or boxes (region leaves "
+                  "over the regions' bounding boxes: 2p LPs a region, for large laws of many distinct laws)")
+      ->capture_default_str();
   sub->add_option("--time-limit", o.time_limit,
                   "Seconds the search tree's build may take (0: none); then the nodes left become region leaves "
                   "(exact answers, a larger worst case)")
@@ -33,6 +38,8 @@ void add_law_options(CLI::App* sub, LawOptions& o) {
 }
 
 void check_law_options(const LawOptions& o) {
+  if (o.tree_method != "hyperplanes" && o.tree_method != "boxes")
+    throw Error(fmt::format("--tree-method: expected hyperplanes or boxes, got '{}'", o.tree_method));
   if (o.lattice_laws < 1 || o.lattice_laws > explicit_::SearchTree::kMaxLatticeLaws)
     throw Error(fmt::format("--lattice-laws: expected 1 (off) to {}, got {}", explicit_::SearchTree::kMaxLatticeLaws,
                             o.lattice_laws));
@@ -72,7 +79,10 @@ PreparedLaw prepare_law(const explicit_::SolutionFile& file, const std::string& 
     tree_progress_line(n, l, pending, t, done);
   };
   const auto t0 = std::chrono::steady_clock::now();
-  r.law.set_search_tree(explicit_::build_search_tree(r.law, ts, &r.tree));
+  if (o.tree_method == "boxes")
+    r.law.set_search_tree(explicit_::build_box_tree(r.law, {}, &r.tree));
+  else
+    r.law.set_search_tree(explicit_::build_search_tree(r.law, ts, &r.tree));
   r.tree_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.tree_built = true;
   if (shown && ::isatty(2)) std::fputc('\n', stderr);

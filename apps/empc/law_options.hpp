@@ -1,7 +1,7 @@
 #pragma once
 // What `empc codegen` and `empc bench` do to a solution before they emit or time it, with the same
 // options and defaults in both, so that `bench` times what `codegen` emits: the MPC's clamps, merging
-// (--merge), the point-symmetric half (--symmetry) and the search tree (--lattice-laws,
+// (--merge), the point-symmetric half (--symmetry) and the search tree (--tree-method, --lattice-laws,
 // --max-path-tests, --time-limit), with a progress line and its estimate of the time left.
 #include <CLI/CLI.hpp>
 
@@ -19,6 +19,9 @@ struct LawOptions {
   std::string symmetry = "auto";
   bool merge = false;
   double time_limit = 0.0;  ///< of the tree's build [s], 0: none
+  /// "hyperplanes" (build_search_tree) or "boxes" (build_box_tree: region leaves over bounding boxes,
+  /// for laws too large or with too many distinct laws for the other)
+  std::string tree_method = "hyperplanes";
 };
 
 /// Registers the options of LawOptions on `sub`.

@@ -1,0 +1,34 @@
+#pragma once
+// A search tree over the regions' bounding boxes (Christophersen, Kvasnica, Jones and Morari,
+// "Efficient evaluation of piecewise control laws defined over a large number of polyhedra", ECC
+// 2007): each internal node tests one coordinate against a threshold, theta_j <= v, and each leaf lists
+// the regions whose box meets its cell, checked in order of their index. It is built from 2p LPs a
+// region (its box) and sorting, without an LP per split, so it scales to laws of many regions and many
+// distinct laws, where the hyperplane tree (search_tree.hpp) splits law by law; its worst case (the
+// largest leaf's rows) is larger. The result is a SearchTree of region leaves only, installed and
+// emitted as C like any other, and it answers exactly as the sequential search does: a region that
+// holds a parameter (within the controller's tolerance) is listed in the leaf the parameter reaches,
+// and the leaf tries its regions in the sequential search's order.
+#include "empc/explicit/explicit_controller.hpp"
+#include "empc/explicit/search_tree.hpp"
+
+namespace empc::explicit_ {
+
+struct BoxTreeSettings {
+  int leaf_regions = 8;  ///< a node of at most this many regions is a leaf
+  int max_depth = 60;    ///< a node at this depth is a leaf
+  /// A split must leave each child at most this share of the node's regions; otherwise the node is a
+  /// leaf (boxes that overlap too much to be told apart by a coordinate).
+  double max_child_share = 0.9;
+  int threads = 0;  ///< threads for the boxes' LPs (0: one per hardware thread)
+  /// Throws empc::Error naming the first setting out of range.
+  void validate() const;
+};
+
+/// The box tree of `law` (its stored regions; a point-symmetric controller maps theta first, as for any
+/// tree). The report counts nodes, leaves, region leaves, outside leaves (cells that meet no box), LPs,
+/// the depth and the seconds.
+SearchTree build_box_tree(const ExplicitController& law, const BoxTreeSettings& settings = {},
+                          TreeReport* report = nullptr);
+
+}  // namespace empc::explicit_
