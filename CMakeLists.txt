@@ -88,6 +88,8 @@ endfunction()
 # The codegen stage writes its fixed C evaluation (src/codegen/c/evaluator.c, real C compiled by the
 # tests) into every generated source.
 empc_embed_text(empc_codegen ${PROJECT_SOURCE_DIR}/src/codegen/c/evaluator.c kEvaluatorC codegen/evaluator_c.hpp)
+# ... and its online MPC's solver (src/codegen/c/online_solver.c) into the source of an online MPC.
+empc_embed_text(empc_codegen ${PROJECT_SOURCE_DIR}/src/codegen/c/online_solver.c kOnlineSolverC codegen/online_solver_c.hpp)
 # The design stage writes its figure script (python/empc/design_figures.py) next to its results.
 empc_embed_text(empc_design ${PROJECT_SOURCE_DIR}/python/empc/design_figures.py kDesignFiguresPy design_figures_py.hpp)
 
