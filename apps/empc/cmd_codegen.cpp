@@ -1,5 +1,5 @@
 // empc codegen: a self-contained C99 controller folder from a solution file (with the observer of an
-// offset-free MPC next to it).
+// offset-free MPC next to it), or with --controller mpc the online MPC of a spec (codegen_online.hpp).
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -11,6 +11,7 @@
 
 #include <unistd.h>
 
+#include "codegen_online.hpp"
 #include "command.hpp"
 #include "law_options.hpp"
 #include "empc/codegen/codegen.hpp"
@@ -26,7 +27,23 @@ struct CodegenCliOptions {
   std::string solution, output, prefix = "empc_controller", real = "float", index = "auto", tree = "bst";
   double tolerance = -1.0;
   LawOptions law;
+  std::string controller = "explicit";
+  OnlineCodegenCliOptions online;
 };
+
+// The options that belong to one controller only, given for the other: misuse.
+void check_controller_options(const CodegenCliOptions& o, const CLI::App& sub) {
+  require(o.controller == "explicit" || o.controller == "mpc",
+          fmt::format("--controller: expected explicit or mpc, got '{}'", o.controller));
+  const bool online = o.controller == "mpc";
+  const std::vector<std::string> explicit_only = {"--index", "--tree",     "--tolerance",  "--lattice-laws",
+                                                  "--merge", "--symmetry", "--time-limit", "--max-path-tests"};
+  const std::vector<std::string> online_only = {"--max-iterations", "--samples", "--partition", "--set"};
+  for (const auto& name : online ? explicit_only : online_only)
+    if (sub.count(name) > 0)
+      throw Error(fmt::format("{} applies to --controller {}, not to --controller {}", name,
+                              online ? "explicit" : "mpc", o.controller));
+}
 
 int run_codegen(const CodegenCliOptions& o) {
   codegen::CodegenSettings opt;
@@ -82,9 +99,14 @@ int run_codegen(const CodegenCliOptions& o) {
 const Command codegen_command(60, [](CLI::App& app, CLI::App*& sub) -> Runner {
   auto o = std::make_shared<CodegenCliOptions>();
   sub = app.add_subcommand("codegen",
-                           "Generate a C99 controller (header, source, CMakeLists.txt, main.c; for an offset-free MPC "
-                           "also its observer)");
-  sub->add_option("solution", o->solution, "Solution file (from empc solve)")->required();
+                           "Generate a C99 controller (header, source, CMakeLists.txt, main.c): the explicit law of a "
+                           "solution (for an offset-free MPC also its observer), or with --controller mpc the online "
+                           "MPC of a spec");
+  sub->add_option("solution", o->solution, "Solution file (from empc solve); with --controller mpc the MPC spec (TOML)")
+      ->required();
+  sub->add_option("--controller", o->controller,
+                  "explicit (the law of a solution file) or mpc (the online MPC of a spec: its QP solver in C)")
+      ->capture_default_str();
   sub->add_option("-o,--output", o->output, "Folder to write (created when missing)")->required();
   sub->add_option("--prefix", o->prefix, "C prefix of functions, types and macros")->capture_default_str();
   sub->add_option("--real", o->real, "Real type: float or double")->capture_default_str();
@@ -95,7 +117,26 @@ const Command codegen_command(60, [](CLI::App& app, CLI::App*& sub) -> Runner {
   sub->add_option("--tree", o->tree, "Point location: bst (binary search tree) or sequential")->capture_default_str();
   sub->add_option("--tolerance", o->tolerance, "Half-space tolerance (default: 1e-9 double, 1e-5 float)");
   add_law_options(sub, o->law);
-  return [o] { return run_codegen(*o); };
+  sub->add_option("--max-iterations", o->online.max_iterations,
+                  "mpc: the cap on the solver's working-set changes (<PREFIX>_MAX_ITERATIONS)")
+      ->capture_default_str();
+  sub->add_option("--samples", o->online.samples,
+                  "mpc: random feasible parameters over which the iteration count is measured")
+      ->capture_default_str();
+  sub->add_option("--partition", o->online.partition,
+                  "mpc: a solution file of the same spec; the iteration count is measured at its regions' Chebyshev "
+                  "centres too");
+  sub->add_option("--set", o->online.sets, "mpc: override a spec entry, KEY=VALUE (repeatable)");
+  return [o, sub] {
+    check_controller_options(*o, *sub);
+    if (o->controller == "explicit") return run_codegen(*o);
+    OnlineCodegenCliOptions online = o->online;
+    online.spec = o->solution;
+    online.output = o->output;
+    online.prefix = o->prefix;
+    online.real = o->real;
+    return run_online_codegen(online);
+  };
 });
 
 }  // namespace

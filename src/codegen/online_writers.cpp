@@ -28,22 +28,43 @@ std::string name_of(const std::vector<std::string>& names, Index i, const char* 
                                               : fmt::format("{}{}", fallback, i + 1);
 }
 
-// What the header says about the iteration count.
-std::string iterations_comment(const OnlineTables& t, const OnlineCodegenSettings& settings, const std::string& P) {
+// What the header says about the iteration count, wrapped.
+std::string iterations_comment(const OnlineTables& t, const std::string& P) {
   const IterationMeasurement& m = t.report.iterations;
-  std::string h = "/* Iterations (working-set changes). ";
-  if (!m.measured) return h + "Not measured: no bound on them is known beyond " + P + "_MAX_ITERATIONS. */\n";
-  h += "The count is not certified: a dual active-set solver's count varies within a critical region,\n"
-       "   and the largest seen bounds nothing beyond the parameters tried. " +
-       comment_safe(m.statement()) + ". Feasible parameters by count:";
-  std::vector<std::string> items;
-  for (std::size_t k = 0; k < m.histogram.size(); ++k)
-    if (m.histogram[k] > 0) items.push_back(fmt::format("{}: {}", k, m.histogram[k]));
-  std::string line;
-  for (std::size_t k = 0; k < items.size(); ++k) line += (k ? ", " : " ") + items[k];
-  h += line + ". */\n";
-  (void)settings;
-  return h;
+  std::string text = "Iterations (working-set changes): ";
+  if (!m.measured) {
+    text += "not measured; no bound on them is known beyond " + P + "_MAX_ITERATIONS.";
+  } else {
+    text += comment_safe(m.statement()) +
+            ". A dual active-set solver's count varies within a critical region, so the largest seen bounds "
+            "nothing beyond the parameters tried. Feasible parameters by count:";
+    bool first = true;
+    for (std::size_t k = 0; k < m.histogram.size(); ++k)
+      if (m.histogram[k] > 0) {
+        text += fmt::format("{} {}: {}", first ? "" : ",", k, m.histogram[k]);
+        first = false;
+      }
+    text += ".";
+  }
+  std::vector<std::string> words;
+  std::size_t start = 0;
+  while (start < text.size()) {
+    const std::size_t end = std::min(text.find(' ', start), text.size());
+    if (end > start) words.push_back(text.substr(start, end - start));
+    start = end + 1;
+  }
+  words.front() = "/* " + words.front();
+  words.back() += " */";
+  std::string h;
+  append_wrapped(h, words, "");
+  // Continuation lines of the comment are indented by three spaces.
+  std::string out;
+  std::size_t line = 0;
+  for (std::size_t i = 0; i < h.size(); i = h.find('\n', i) + 1, ++line) {
+    out += (line ? "   " : "") + h.substr(i, h.find('\n', i) - i + 1);
+    if (h.find('\n', i) == std::string::npos) break;
+  }
+  return out;
 }
 
 std::string literal(double x) { return c_literal(x, false); }
@@ -91,7 +112,7 @@ std::string write_online_header(const OnlineTables& t, const OnlineCodegenSettin
        "   every call by a dual active-set method on its least-distance form (Goldfarb and Idnani 1983; the\n"
        "   scheme of DAQP, Arnstrom, Bemporad and Axehill 2022), cold-started, step for step the empc\n"
        "   library's qp::DualActiveSetSolver; see the empc documentation, docs/codegen.md. */\n";
-  h += iterations_comment(t, settings, P);
+  h += iterations_comment(t, P);
   h += "\n#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n";
   std::string names = "/* param = [";
   for (Index j = 0; j < t.p; ++j)

@@ -30,7 +30,9 @@ enum class OnlineStatus : int {
 };
 
 struct OnlineCodegenSettings {
-  std::string prefix = "empc_mpc";  ///< C identifier: functions <prefix>_..., macros <PREFIX>_...
+  /// C identifier: functions <prefix>_..., macros <PREFIX>_... (the explicit law's default: the online MPC
+  /// is a drop-in replacement, with the same evaluate and the same FOUND = 0)
+  std::string prefix = "empc_controller";
   RealType real = RealType::float64;
   /// <PREFIX>_MAX_ITERATIONS, the cap on working-set changes (>= 1); the library's QpSettings default,
   /// so that by default the generated code stops where the library does.
