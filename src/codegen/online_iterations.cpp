@@ -59,6 +59,7 @@ bool in_parameter_set(const mpc::ParametricQp& qp, const Vector& theta) {
 
 std::string IterationMeasurement::statement() const {
   if (!measured) return "not measured";
+  if (feasible() == 0) return fmt::format("not measured: no feasible parameter among the {} tried", draws + points);
   std::string over =
       fmt::format("{} random feasible parameters of {} drawn in the parameter box", random_feasible, draws);
   if (points > 0)

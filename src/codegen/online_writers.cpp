@@ -32,8 +32,9 @@ std::string name_of(const std::vector<std::string>& names, Index i, const char* 
 std::string iterations_comment(const OnlineTables& t, const std::string& P) {
   const IterationMeasurement& m = t.report.iterations;
   std::string text = "Iterations (working-set changes): ";
-  if (!m.measured) {
-    text += "not measured; no bound on them is known beyond " + P + "_MAX_ITERATIONS.";
+  if (!m.measured || m.feasible() == 0) {
+    text += (m.measured ? comment_safe(m.statement()) : std::string("not measured")) +
+            "; no bound on them is known beyond " + P + "_MAX_ITERATIONS.";
   } else {
     text += comment_safe(m.statement()) +
             ". A dual active-set solver's count varies within a critical region, so the largest seen bounds "
@@ -130,7 +131,7 @@ std::string write_online_header(const OnlineTables& t, const OnlineCodegenSettin
       "/* The cap on working-set changes (may be overridden with -D). */\n#ifndef {0}_MAX_ITERATIONS\n"
       "#define {0}_MAX_ITERATIONS {1}\n#endif\n",
       P, settings.max_iterations);
-  if (r.iterations.measured)
+  if (r.iterations.measured && r.iterations.feasible() > 0)
     h += fmt::format("#define {}_MEASURED_ITERATIONS {} /* the largest count measured (not certified), above */\n", P,
                      r.iterations.max_iterations());
   h += fmt::format(

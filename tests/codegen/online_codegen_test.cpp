@@ -205,15 +205,26 @@ TEST(OnlineGenerate, FilesSizesAndBanner) {
                         "measured, not certified: at most 7 iterations over 10 feasible parameters",
                         "int ctl_evaluate(const ctl_real param[CTL_N_PARAMETER], ctl_real u[CTL_N_OUTPUT]);",
                         "typedef double ctl_real;", "} ctl_workspace;", "#define CTL_INFEASIBLE 1",
-                        "param = [theta, alpha, dtheta, dalpha, u_prev, r]", "2: 3, 3: 7"})
+                        "param = [theta, alpha, dtheta, dalpha, u_prev, r]"})
     EXPECT_NE(h.find(s), std::string::npos) << s;
+  // The comment's text, its lines joined.
+  std::string joined;
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    if (h[i] == '\n') {
+      joined += ' ';
+      while (i + 1 < h.size() && h[i + 1] == ' ') ++i;
+    } else {
+      joined += h[i];
+    }
+  }
+  EXPECT_NE(joined.find("Feasible parameters by count: 2: 3, 3: 7. */"), std::string::npos) << h.substr(0, 1200);
   // The solver's text, specialised: no template names, no feature directive left.
   EXPECT_EQ(code.code.source.find("empc_"), std::string::npos);
   EXPECT_EQ(code.code.source.find("#if"), std::string::npos);
   EXPECT_NE(code.code.source.find("int ctl_solve("), std::string::npos);
   // Without a measurement the header says so.
   const auto plain = generate_online_c(fj(4), o);
-  EXPECT_NE(plain.code.header.find("Not measured"), std::string::npos);
+  EXPECT_NE(plain.code.header.find("Iterations (working-set changes): not measured; no bound"), std::string::npos);
   EXPECT_EQ(plain.code.header.find("MEASURED_ITERATIONS"), std::string::npos);
 }
 

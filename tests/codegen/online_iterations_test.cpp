@@ -72,6 +72,10 @@ TEST(OnlineIterations, RandomFeasibleParametersInTheBox) {
   const IterationMeasurement again = measure_iterations(cm.qp, s);
   EXPECT_EQ(again.draws, m.draws);
   EXPECT_EQ(again.histogram, m.histogram);
+  IterationSettings none;
+  none.samples = 0;
+  const IterationMeasurement empty = measure_iterations(cm.qp, none);
+  EXPECT_EQ(empty.statement(), "not measured: no feasible parameter among the 0 tried");
   EXPECT_FALSE(IterationMeasurement{}.measured);
   EXPECT_EQ(IterationMeasurement{}.statement(), "not measured");
 }
