@@ -18,7 +18,7 @@
 #include "empc/mpc/mpc_problem.hpp"
 
 namespace empc::codegen {
-namespace {
+namespace online_codegen_test {
 
 using testing::OnlineAnswer;
 
@@ -80,8 +80,8 @@ TEST_F(OnlineCompiled, Fj5DoubleMatchesTheLibrary) {
 }
 
 // Float (the Cortex-M4F's type): the library's status except next to the feasible set's boundary (at most
-// 0.5 % of the parameters), u within 1e-4 where both answer (3e-5 of the input range 3.3; the largest
-// difference measured is about 7 times smaller, docs/codegen.md).
+// 0.5 % of the parameters), u within 1e-4 where both answer (3e-5 of the input range 3.3; the tolerance's
+// reasons in docs/codegen.md, "Float").
 TEST_F(OnlineCompiled, Fj5FloatWithinItsTolerance) {
   const auto& cm = fj(5);
   auto thetas = testing::online_samples(cm.qp, 10000, 6);
@@ -257,5 +257,5 @@ TEST(OnlineGenerate, Misuse) {
   EXPECT_NE(error_of([&] { generate_online_c(none, 1, o); }).find("no constraint on its variables"), std::string::npos);
 }
 
-}  // namespace
+}  // namespace online_codegen_test
 }  // namespace empc::codegen

@@ -18,7 +18,7 @@
 #include "empc/mpc/mpc_problem.hpp"
 
 namespace empc::codegen {
-namespace {
+namespace online_cortex_m4_test {
 
 struct Emulated {
   int status = -1, iterations = -1;
@@ -320,5 +320,5 @@ TEST(CortexM4Online, FlashAndRam) {
   }
 }
 
-}  // namespace
+}  // namespace online_cortex_m4_test
 }  // namespace empc::codegen

@@ -12,7 +12,7 @@
 #include "empc/mpc/mpc_problem.hpp"
 
 namespace empc::codegen {
-namespace {
+namespace online_iterations_test {
 
 TEST(OnlineIterations, GivenPointsAreCountedAsTheLibrarySolvesThem) {
   const auto cm = mpc::condense(mpc::flexible_joint_benchmark(3));
@@ -109,5 +109,5 @@ TEST(OnlineIterations, Misuse) {
   }
 }
 
-}  // namespace
+}  // namespace online_iterations_test
 }  // namespace empc::codegen

@@ -15,7 +15,7 @@
 #include "empc/qp/qp_solver.hpp"
 
 namespace empc::codegen {
-namespace {
+namespace online_solver_test {
 
 struct Triple {
   double t1, t2, c;
@@ -99,5 +99,5 @@ TEST(OnlineSolver, CompilesAsStrictC99AndSolvesLikeTheLibrary) {
   EXPECT_EQ(at_once.iterations, 0);
 }
 
-}  // namespace
+}  // namespace online_solver_test
 }  // namespace empc::codegen

@@ -11,7 +11,7 @@
 #include "empc/mpc/mpc_problem.hpp"
 
 namespace empc::codegen {
-namespace {
+namespace online_tables_test {
 
 Vector row_vector(const std::vector<double>& r, Index cols) {
   Vector v(cols);
@@ -90,5 +90,5 @@ TEST(OnlineTables, FloatTolerancesAreLargerAndDoubleTheLibrarys) {
   EXPECT_GT(f.accuracy, d.accuracy);
 }
 
-}  // namespace
+}  // namespace online_tables_test
 }  // namespace empc::codegen
