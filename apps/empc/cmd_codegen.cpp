@@ -38,7 +38,8 @@ void check_controller_options(const CodegenCliOptions& o, const CLI::App& sub) {
   const bool online = o.controller == "mpc";
   const std::vector<std::string> explicit_only = {"--index", "--tree",     "--tolerance",  "--lattice-laws",
                                                   "--merge", "--symmetry", "--time-limit", "--max-path-tests"};
-  const std::vector<std::string> online_only = {"--max-iterations", "--samples", "--partition", "--set"};
+  const std::vector<std::string> online_only = {"--max-iterations", "--samples",       "--partition", "--set",
+                                                "--certify",        "--certify-pieces"};
   for (const auto& name : online ? explicit_only : online_only)
     if (sub.count(name) > 0)
       throw Error(fmt::format("{} applies to --controller {}, not to --controller {}", name,
@@ -127,6 +128,10 @@ const Command codegen_command(60, [](CLI::App& app, CLI::App*& sub) -> Runner {
                   "mpc: a solution file of the same spec; the iteration count is measured at its regions' Chebyshev "
                   "centres too");
   sub->add_option("--set", o->online.sets, "mpc: override a spec entry, KEY=VALUE (repeatable)");
+  sub->add_flag("--certify", o->online.certify,
+                "mpc: certify the iteration count over the parameter box (a parametric execution of the solver)");
+  sub->add_option("--certify-pieces", o->online.certify_pieces, "mpc: the certificate's budget of pieces")
+      ->capture_default_str();
   return [o, sub] {
     check_controller_options(*o, *sub);
     if (o->controller == "explicit") return run_codegen(*o);

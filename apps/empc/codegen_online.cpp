@@ -45,6 +45,7 @@ int run_online_codegen(const OnlineCodegenCliOptions& o) {
   opt.source = o.spec;
   require(o.max_iterations >= 1, fmt::format("--max-iterations: expected at least 1, got {}", o.max_iterations));
   require(o.samples >= 0, fmt::format("--samples: expected at least 0, got {}", o.samples));
+  require(o.certify_pieces >= 1, fmt::format("--certify-pieces: expected at least 1, got {}", o.certify_pieces));
   const io::Spec spec = io::load_spec(o.spec, o.sets);
   const mpc::CondensedMpc cm = mpc::condense(spec.mpc);
   opt.output_names = spec.mpc.input_names;
@@ -57,7 +58,20 @@ int run_online_codegen(const OnlineCodegenCliOptions& o) {
   }
   // Generated before anything is written, so that misuse stops with no file half-written.
   const codegen::IterationMeasurement measured = codegen::measure_iterations(cm.qp, is);
-  const codegen::GeneratedOnlineCode code = codegen::generate_online_c(cm, opt, &measured);
+  codegen::IterationCertificate certificate;
+  if (o.certify) {
+    // With the generated code's own tolerances and cap.
+    codegen::CertifySettings cs;
+    const codegen::OnlineTolerances tol = codegen::online_tolerances(opt.real);
+    cs.qp.primal_tolerance = tol.primal;
+    cs.qp.dual_tolerance = tol.dual;
+    cs.qp.pivot_tolerance = tol.pivot;
+    cs.qp.max_iterations = o.max_iterations;
+    cs.max_pieces = o.certify_pieces;
+    certificate = codegen::certify_iterations(cm.qp, cs);
+  }
+  const codegen::GeneratedOnlineCode code =
+      codegen::generate_online_c(cm, opt, &measured, o.certify ? &certificate : nullptr);
   codegen::write_generated(o.output, code);
   const auto& r = code.report;
   fmt::print(
@@ -67,6 +81,8 @@ int run_online_codegen(const OnlineCodegenCliOptions& o) {
       o.output, code.code.prefix, code.code.prefix, r.n_variable, r.n_constraint + r.n_zero_rows, r.n_zero_rows,
       r.n_parameter, codegen::to_string(opt.real), r.table_bytes, r.workspace_bytes, opt.max_iterations);
   fmt::print("  iterations: {}\n", measured.statement());
+  if (o.certify)
+    fmt::print("  certificate: {} ({:.1f} s, {} LPs)\n", certificate.statement(), certificate.seconds, certificate.lps);
   if (measured.feasible() == 0)
     fmt::print(stderr, "empc: warning: no feasible parameter was found to measure the iteration count on\n");
   return 0;

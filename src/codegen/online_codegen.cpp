@@ -7,11 +7,16 @@
 namespace empc::codegen {
 
 GeneratedOnlineCode generate_online_c(const mpc::ParametricQp& qp, Index n_output,
-                                      const OnlineCodegenSettings& settings, const IterationMeasurement* measured) {
+                                      const OnlineCodegenSettings& settings, const IterationMeasurement* measured,
+                                      const IterationCertificate* certificate) {
   OnlineCodegenSettings o = settings;
   if (o.parameter_names.empty()) o.parameter_names = qp.parameter_names;
   OnlineTables t = make_online_tables(qp, n_output, o);
   if (measured) t.report.iterations = *measured;
+  if (certificate) {
+    t.report.certificate = *certificate;
+    t.report.certificate_tried = true;
+  }
   GeneratedOnlineCode out;
   out.report = t.report;
   out.code.prefix = o.prefix;
@@ -26,8 +31,8 @@ GeneratedOnlineCode generate_online_c(const mpc::ParametricQp& qp, Index n_outpu
 }
 
 GeneratedOnlineCode generate_online_c(const mpc::CondensedMpc& cm, const OnlineCodegenSettings& settings,
-                                      const IterationMeasurement* measured) {
-  return generate_online_c(cm.qp, cm.nu, settings, measured);
+                                      const IterationMeasurement* measured, const IterationCertificate* certificate) {
+  return generate_online_c(cm.qp, cm.nu, settings, measured, certificate);
 }
 
 std::vector<std::string> write_generated(const std::string& folder, const GeneratedOnlineCode& code) {

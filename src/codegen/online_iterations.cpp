@@ -1,6 +1,8 @@
 // The measured iteration count of the online MPC's solver (online_iterations.hpp).
 #include "empc/codegen/online_iterations.hpp"
 
+#include "codegen/online_tables.hpp"
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -10,18 +12,19 @@
 #include "empc/mpqp/feasible_extent.hpp"
 
 namespace empc::codegen {
-namespace online_iterations_detail {
 
-// The box to sample: the QP's bounds, its feasible extent where a bound is infinite.
-void sampling_box(const mpc::ParametricQp& qp, Vector& lo, Vector& hi) {
+void parameter_box(const mpc::ParametricQp& qp, Vector& lo, Vector& hi, const char* who) {
   mpqp::feasible_extent(qp, lo, hi, true);
-  for (Index j = 0; j < qp.p(); ++j)
-    require(
-        std::isfinite(lo(j)) && std::isfinite(hi(j)),
-        fmt::format("measure_iterations: parameter {} ({}) is unbounded over the feasible set: no box to sample", j,
-                    j < static_cast<Index>(qp.parameter_names.size()) ? qp.parameter_names[static_cast<std::size_t>(j)]
-                                                                      : std::string("unnamed")));
+  for (Index j = 0; j < qp.p(); ++j) {
+    const std::string name = j < static_cast<Index>(qp.parameter_names.size())
+                                 ? qp.parameter_names[static_cast<std::size_t>(j)]
+                                 : std::string("unnamed");
+    require(std::isfinite(lo(j)) && std::isfinite(hi(j)),
+            fmt::format("{}: parameter {} ({}) is unbounded over the feasible set: no box to sample", who, j, name));
+  }
 }
+
+namespace online_iterations_detail {
 
 // Solves at theta and counts; returns the status.
 struct Solve {
@@ -88,7 +91,7 @@ IterationMeasurement measure_iterations(const mpc::ParametricQp& qp, const Itera
   IterationMeasurement m;
   m.measured = true;
   m.points_label = settings.points_label;
-  sampling_box(qp, m.box_lo, m.box_hi);
+  parameter_box(qp, m.box_lo, m.box_hi, "measure_iterations");
   Solve solve(qp, settings.qp, m);
   int iterations = 0;
   for (const Vector& theta : settings.points) {

@@ -31,6 +31,10 @@ struct OnlineTables {
 /// finite and, for float, within float's range.
 OnlineTables make_online_tables(const mpc::ParametricQp& qp, Index n_output, const OnlineCodegenSettings& settings);
 
+/// The parameter box of the QP: its bounds, its feasible extent (LPs) where a bound is infinite; throws
+/// empc::Error naming `who` when a parameter is unbounded over the feasible set.
+void parameter_box(const mpc::ParametricQp& qp, Vector& lo, Vector& hi, const char* who);
+
 /// <prefix>.h, <prefix>.c, main.c and CMakeLists.txt of the online MPC.
 std::string write_online_header(const OnlineTables& t, const OnlineCodegenSettings& settings);
 std::string write_online_source(const OnlineTables& t, const OnlineCodegenSettings& settings);

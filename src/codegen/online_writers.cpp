@@ -47,6 +47,7 @@ std::string iterations_comment(const OnlineTables& t, const std::string& P) {
       }
     text += ".";
   }
+  if (t.report.certificate_tried) text += " Certificate: " + comment_safe(t.report.certificate.statement()) + ".";
   std::vector<std::string> words;
   std::size_t start = 0;
   while (start < text.size()) {
@@ -134,6 +135,10 @@ std::string write_online_header(const OnlineTables& t, const OnlineCodegenSettin
   if (r.iterations.measured && r.iterations.feasible() > 0)
     h += fmt::format("#define {}_MEASURED_ITERATIONS {} /* the largest count measured (not certified), above */\n", P,
                      r.iterations.max_iterations());
+  if (r.certificate_tried && r.certificate.certified)
+    h += fmt::format(
+        "#define {}_CERTIFIED_ITERATIONS {} /* no parameter of the box needs more, in exact arithmetic (above) */\n", P,
+        r.certificate.max_iterations);
   h += fmt::format(
       "\n/* Tolerances: a constraint is violated beyond PRIMAL, a multiplier negative below -DUAL, a new\n"
       "   constraint dependent on the working set below PIVOT; ACCURACY bounds the residual of the final\n"

@@ -37,6 +37,15 @@ TEST(CodegenOnline, MeasuresAtThePartitionsCentres) {
                                dir.string(), "--samples", "100", "--partition", sol.string()});
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("Chebyshev centres of the regions of " + sol.string()), std::string::npos) << r.out;
+  // The certificate, when asked for: printed, and its bound in the header.
+  const auto cert = scratch_dir() / "online_fj2_cert";
+  const CliResult c = run_cli({"codegen", kFlexibleJoint, "--controller", "mpc", "--set", "mpc.horizon=2", "-o",
+                               cert.string(), "--samples", "100", "--certify", "--real", "double"});
+  ASSERT_EQ(c.status, 0) << c.err;
+  EXPECT_NE(c.out.find("certificate: certified in exact arithmetic: at most 11 iterations"), std::string::npos)
+      << c.out;
+  EXPECT_NE(slurp(cert / "empc_controller.h").find("#define EMPC_CONTROLLER_CERTIFIED_ITERATIONS 11 "),
+            std::string::npos);
   // Of another horizon: refused, naming the file and what differs, nothing written.
   const auto other = scratch_dir() / "online_fj2_other";
   const CliResult bad = run_cli({"codegen", kFlexibleJoint, "--controller", "mpc", "--set", "mpc.horizon=3", "-o",
@@ -62,6 +71,8 @@ TEST(CodegenOnline, MisuseIsStatusTwoAndWritesNothing) {
       {{"--controller", "mpc", "--real", "half"}, "expected float or double"},
       {{"--controller", "mpc", "--set", "mpc.horizon=0"}, "mpc.horizon"},
       {{"--max-iterations", "5"}, "--max-iterations applies to --controller mpc"},
+      {{"--certify"}, "--certify applies to --controller mpc"},
+      {{"--controller", "mpc", "--certify", "--certify-pieces", "0"}, "--certify-pieces: expected at least 1, got 0"},
   };
   for (const auto& c : cases) {
     const auto dir = scratch_dir() / "online_bad";

@@ -222,6 +222,20 @@ TEST(OnlineGenerate, FilesSizesAndBanner) {
   EXPECT_EQ(code.code.source.find("empc_"), std::string::npos);
   EXPECT_EQ(code.code.source.find("#if"), std::string::npos);
   EXPECT_NE(code.code.source.find("int ctl_solve("), std::string::npos);
+  EXPECT_EQ(h.find("CERTIFIED_ITERATIONS"), std::string::npos);
+  // With a certificate: its bound as a macro and its statement; a failed one only its statement.
+  IterationCertificate cert;
+  cert.certified = true;
+  cert.max_iterations = 9;
+  const auto with = generate_online_c(fj(4), o, &m, &cert);
+  EXPECT_NE(with.code.header.find("#define CTL_CERTIFIED_ITERATIONS 9 "), std::string::npos);
+  EXPECT_NE(with.code.header.find("Certificate: certified in exact arithmetic: at most 9 iterations"),
+            std::string::npos);
+  cert.certified = false;
+  cert.reason = "more than 10 pieces";
+  const auto failed = generate_online_c(fj(4), o, &m, &cert);
+  EXPECT_EQ(failed.code.header.find("CERTIFIED_ITERATIONS"), std::string::npos);
+  EXPECT_NE(failed.code.header.find("Certificate: not certified: more than 10 pieces."), std::string::npos);
   // Without a measurement the header says so.
   const auto plain = generate_online_c(fj(4), o);
   EXPECT_NE(plain.code.header.find("Iterations (working-set changes): not measured; no bound"), std::string::npos);

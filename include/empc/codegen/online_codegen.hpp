@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "empc/codegen/codegen.hpp"
+#include "empc/codegen/online_certify.hpp"
 #include "empc/codegen/online_iterations.hpp"
 #include "empc/mpc/mpc_problem.hpp"
 #include "empc/mpc/parametric_qp.hpp"
@@ -51,7 +52,9 @@ struct OnlineCodegenReport {
   std::size_t workspace_bytes = 0;  ///< sizeof(<prefix>_workspace) as the generator counts it (ints of 4 bytes)
   /// The tolerances written into the header (double: the library's QpSettings defaults).
   double primal_tolerance = 0, dual_tolerance = 0, pivot_tolerance = 0, accuracy = 0;
-  IterationMeasurement iterations;  ///< as given to generate_online_c (empty: not measured)
+  IterationMeasurement iterations;   ///< as given to generate_online_c (empty: not measured)
+  IterationCertificate certificate;  ///< as given to generate_online_c (default: not certified, not tried)
+  bool certificate_tried = false;
 };
 
 struct GeneratedOnlineCode {
@@ -59,16 +62,18 @@ struct GeneratedOnlineCode {
   OnlineCodegenReport report;
 };
 
-/// Generates the online solver of `qp` whose first `n_output` variables are the output. `measured`
-/// (optional) goes into the header's comment. Throws empc::Error on misuse: an invalid prefix or
+/// Generates the online solver of `qp` whose first `n_output` variables are the output. `measured` and
+/// `certificate` (optional) go into the header's comment. Throws empc::Error on misuse: an invalid prefix or
 /// iteration cap, n_output out of range, a QP that does not validate or has no constraint with
 /// variables, numbers that are not finite or overflow float.
 GeneratedOnlineCode generate_online_c(const mpc::ParametricQp& qp, Index n_output,
                                       const OnlineCodegenSettings& settings = {},
-                                      const IterationMeasurement* measured = nullptr);
+                                      const IterationMeasurement* measured = nullptr,
+                                      const IterationCertificate* certificate = nullptr);
 /// For a condensed MPC: the output is u0 (cm.nu entries), the names from the QP and the problem.
 GeneratedOnlineCode generate_online_c(const mpc::CondensedMpc& cm, const OnlineCodegenSettings& settings = {},
-                                      const IterationMeasurement* measured = nullptr);
+                                      const IterationMeasurement* measured = nullptr,
+                                      const IterationCertificate* certificate = nullptr);
 
 /// The settings' tolerances of the generated solver for a real type: for double the library's
 /// (qp::QpSettings defaults, and 1e-8 for the final accuracy check), for float larger ones
