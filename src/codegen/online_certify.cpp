@@ -23,6 +23,8 @@ struct Piece {
   std::vector<std::vector<int>> settled;  // working sets (sorted) at which no multiplier blocked, in order
   Matrix A;                               // the piece: A theta <= b (unit rows)
   Vector b;
+  Vector centre;  // a ball inside the piece
+  double radius = 0.0;
   int iterations = 0;
   bool singular = false;
   bool lam_known = false;  // lam(theta) = K theta + k on the piece (after adds and exchanges)
@@ -95,22 +97,30 @@ private:
     }
     A.conservativeResize(r, p_);
     b.conservativeResize(r);
-    ++out_.lps;
-    const qp::ChebyshevBall ball = qp::chebyshev_ball(A, b, 1e6);
-    if (ball.status != qp::LpStatus::optimal || !(ball.radius > s_.min_radius)) return false;
+    // The parent's ball, shrunk to the new rows, when it stays thick enough: no LP needed (the LP's
+    // ball would be at least as large).
+    double radius = piece.radius;
+    for (Index i = piece.A.rows(); i < r; ++i) radius = std::min(radius, b(i) - A.row(i).dot(piece.centre));
+    Vector centre = piece.centre;
+    if (!(radius > s_.min_radius)) {
+      ++out_.lps;
+      const qp::ChebyshevBall ball = qp::chebyshev_ball(A, b, 1e6);
+      if (ball.status != qp::LpStatus::optimal || !(ball.radius > s_.min_radius)) return false;
+      centre = ball.center;
+      radius = ball.radius;
+    }
     child = piece;
     child.A = std::move(A);
     child.b = std::move(b);
-    centre_ = ball.center;
-    radius_ = ball.radius;
+    child.centre = std::move(centre);
+    child.radius = radius;
     return true;
   }
 
-  // `piece` was the last one cut (centre_, radius_ are its ball).
   void finish(const Piece& piece) {
     ++out_.final_pieces;
-    out_.final_centres.push_back(centre_);
-    out_.final_radius.push_back(radius_);
+    out_.final_centres.push_back(piece.centre);
+    out_.final_radius.push_back(piece.radius);
     out_.final_iterations.push_back(piece.iterations);
     out_.max_iterations = std::max(out_.max_iterations, piece.iterations);
   }
@@ -136,8 +146,6 @@ private:
   Matrix M_, Dm_;
   Vector d0_;
   std::vector<Piece> stack_;
-  Vector centre_;
-  double radius_ = 0.0;
 };
 
 // The working set is independent: the multipliers lam* = -(M_W M_W')^{-1} d_W are affine in theta.
@@ -248,8 +256,7 @@ void Explorer::dependent(const Piece& piece) {
   for (Index i = 0; i < s - 1; ++i)
     if (p(i) < -pivtol) cand.push_back(i);
   if (cand.empty()) {  // dual unbounded: infeasible on the whole piece
-    Piece same;
-    if (cut(piece, Matrix(0, p_), Vector(0), same)) finish(same);
+    finish(piece);
     return;
   }
   const Matrix& K = piece.lam_K;
@@ -331,6 +338,8 @@ IterationCertificate certify_iterations(const mpc::ParametricQp& qp, const Certi
     root.A.row(2 * p + i) = qp.theta_A.row(i) / norm;
     root.b(2 * p + i) = qp.theta_b(i) / norm;
   }
+  root.centre = 0.5 * (out.box_lo + out.box_hi);
+  root.radius = 0.0;  // the first cut solves its LP
   Explorer explorer(t, settings, out);
   explorer.run(std::move(root));
   out.certified = out.reason.empty();

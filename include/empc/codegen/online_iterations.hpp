@@ -4,7 +4,8 @@
 // such as the Chebyshev centres of an explicit partition's regions. A dual active-set method's count is
 // not constant over a critical region (its sequence of working sets depends on theta), so the largest
 // count seen bounds nothing beyond the parameters tried; a certificate needs a parametric execution of
-// the solver over the parameter set (Arnstrom and Axehill, IEEE TAC 2022), which this is not.
+// the solver over the parameter set (Arnstrom and Axehill, IEEE TAC 2022): certify_iterations
+// (online_certify.hpp), not this.
 #include <string>
 #include <vector>
 
