@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "codegen/online_tables.hpp"
@@ -137,6 +138,24 @@ private:
     return true;
   }
 
+  // lo <= theta <= hi on the piece (its Chebyshev ball's box where an LP fails).
+  void bounding_box(const Piece& piece, Vector& lo, Vector& hi) {
+    lo.resize(p_);
+    hi.resize(p_);
+    for (Index j = 0; j < p_; ++j) {
+      Vector cost = Vector::Zero(p_);
+      for (const int sign : {1, -1}) {
+        cost(j) = sign;
+        ++out_.lps;
+        const qp::LpResult lp = qp::solve_lp(cost, piece.A, piece.b, piece.centre);
+        const double fallback =
+            sign > 0 ? -std::numeric_limits<double>::infinity() : std::numeric_limits<double>::infinity();
+        const double v = lp.status == qp::LpStatus::optimal ? lp.x(j) : fallback;
+        (sign > 0 ? lo(j) : hi(j)) = v;
+      }
+    }
+  }
+
   void independent(const Piece& piece);
   void dependent(const Piece& piece);
 
@@ -207,9 +226,16 @@ void Explorer::independent(const Piece& piece) {
   }
   Piece done;
   if (cut(free, vK, Vector::Constant(c, ptol) - vk, done)) finish(done);
+  // The piece's bounding box (2 p LPs) rules out, without an LP each, the constraints that are violated
+  // nowhere in it.
+  Vector lo, hi;
+  bounding_box(free, lo, hi);
   Matrix L;
   for (Index r = 0; r < c; ++r) {
     // Constraint out[r] the most violated: v_r >= ptol and v_j <= v_r.
+    double top = vk(r);
+    for (Index j = 0; j < p_; ++j) top += std::max(vK(r, j) * lo(j), vK(r, j) * hi(j));
+    if (top < ptol) continue;
     Matrix K(c, p_);
     Vector k(c);
     K.row(0) = -vK.row(r);
