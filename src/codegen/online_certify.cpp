@@ -157,6 +157,8 @@ private:
   }
 
   void independent(const Piece& piece);
+  void exchange(const Piece& piece, const Vector& p, Index b, Piece& child);
+  void settle(const Piece& free, const Matrix& MW, const Matrix& lamK, const Vector& lamk);
   void dependent(const Piece& piece);
 
   const CertifySettings& s_;
@@ -171,8 +173,7 @@ private:
 void Explorer::independent(const Piece& piece) {
   const std::vector<int>& w = piece.working;
   const Index s = static_cast<Index>(w.size());
-  const double dtol = s_.qp.dual_tolerance, ptol = s_.qp.primal_tolerance;
-  const double pivtol = std::max(s_.qp.pivot_tolerance, 1e-15);
+  const double dtol = s_.qp.dual_tolerance;
   Matrix MW(s, n_), DW(s, p_);
   Vector dW(s);
   for (Index i = 0; i < s; ++i) {
@@ -197,7 +198,7 @@ void Explorer::independent(const Piece& piece) {
     stack_.push_back(std::move(child));
   }
   if (blocking > 1) ++out_.over_approximated;
-  // No multiplier blocks: lam = lam*, u = -M_W' lam*, and the most violated constraint is added.
+  // No multiplier blocks: see settle.
   Piece free;
   if (!cut(piece, -lamK, Vector::Constant(s, dtol) + lamk, free)) return;
   // Between two working sets at which no multiplier blocks, the least-distance objective 1/2 |u|^2
@@ -210,6 +211,16 @@ void Explorer::independent(const Piece& piece) {
     return;
   }
   free.settled.push_back(sorted);
+  settle(free, MW, lamK, lamk);
+}
+
+// No multiplier blocks on `free`: lam = lam*, u = -M_W' lam*; the piece where no constraint is violated
+// is final, and each constraint that can be the most violated is added on its part.
+void Explorer::settle(const Piece& free, const Matrix& MW, const Matrix& lamK, const Vector& lamk) {
+  const std::vector<int>& w = free.working;
+  const Index s = static_cast<Index>(w.size());
+  const double ptol = s_.qp.primal_tolerance;
+  const double pivtol = std::max(s_.qp.pivot_tolerance, 1e-15);
   const Matrix uK = -MW.transpose() * lamK;
   const Vector uk = -MW.transpose() * lamk;
   std::vector<char> in_w(static_cast<std::size_t>(m_), 0);
@@ -300,33 +311,44 @@ void Explorer::dependent(const Piece& piece) {
     Piece child;
     if (!cut(piece, C.topRows(row), c.head(row), child)) continue;
     if (!step(child)) return;
-    // lam += alpha p, alpha = lam_b / -p_b; lam_b = 0; k moves to the end without b.
-    Matrix nK = K - (p / p(b)) * K.row(b);
-    Vector nk = k - (p / p(b)) * k(b);
-    nK.row(b).setZero();
-    nk(b) = 0.0;
-    const int kept = w[static_cast<std::size_t>(s - 1)];
-    std::vector<int> order;
-    std::vector<Index> rows;
-    for (Index i = 0; i < s - 1; ++i)
-      if (i != b) {
-        order.push_back(w[static_cast<std::size_t>(i)]);
-        rows.push_back(i);
-      }
-    order.push_back(kept);
-    rows.push_back(s - 1);
-    child.working = order;
-    child.lam_K.resize(static_cast<Index>(rows.size()), p_);
-    child.lam_k.resize(static_cast<Index>(rows.size()));
-    for (std::size_t r = 0; r < rows.size(); ++r) {
-      child.lam_K.row(static_cast<Index>(r)) = nK.row(rows[r]);
-      child.lam_k(static_cast<Index>(r)) = nk(rows[r]);
-    }
-    const Vector D = factor(M_, order, L);
-    child.singular = static_cast<Index>(order.size()) > n_ || !(D(D.size() - 1) > pivtol);
-    child.lam_known = true;
+    exchange(piece, p, b, child);
     stack_.push_back(std::move(child));
   }
+}
+
+// The dependent step's result on `child`: lam += alpha p with alpha = lam_b / -p_b, lam_b = 0, and the
+// dependent row moves to the end without b (as the solver's remove_at and add_row leave it).
+void Explorer::exchange(const Piece& piece, const Vector& p, Index b, Piece& child) {
+  const std::vector<int>& w = piece.working;
+  const Index s = static_cast<Index>(w.size());
+  const double pivtol = std::max(s_.qp.pivot_tolerance, 1e-15);
+  const Matrix& K = piece.lam_K;
+  const Vector& k = piece.lam_k;
+  Matrix L;
+  Matrix nK = K - (p / p(b)) * K.row(b);
+  Vector nk = k - (p / p(b)) * k(b);
+  nK.row(b).setZero();
+  nk(b) = 0.0;
+  const int kept = w[static_cast<std::size_t>(s - 1)];
+  std::vector<int> order;
+  std::vector<Index> rows;
+  for (Index i = 0; i < s - 1; ++i)
+    if (i != b) {
+      order.push_back(w[static_cast<std::size_t>(i)]);
+      rows.push_back(i);
+    }
+  order.push_back(kept);
+  rows.push_back(s - 1);
+  child.working = order;
+  child.lam_K.resize(static_cast<Index>(rows.size()), p_);
+  child.lam_k.resize(static_cast<Index>(rows.size()));
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    child.lam_K.row(static_cast<Index>(r)) = nK.row(rows[r]);
+    child.lam_k(static_cast<Index>(r)) = nk(rows[r]);
+  }
+  const Vector D = factor(M_, order, L);
+  child.singular = static_cast<Index>(order.size()) > n_ || !(D(D.size() - 1) > pivtol);
+  child.lam_known = true;
 }
 
 }  // namespace online_certify_detail
