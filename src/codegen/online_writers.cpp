@@ -31,10 +31,13 @@ std::string name_of(const std::vector<std::string>& names, Index i, const char* 
 // What the header says about the iteration count, wrapped.
 std::string iterations_comment(const OnlineTables& t, const std::string& P) {
   const IterationMeasurement& m = t.report.iterations;
+  const IterationCertificate& c = t.report.certificate;
+  const bool certified = t.report.certificate_tried && c.certified;
   std::string text = "Iterations (working-set changes): ";
+  if (t.report.certificate_tried) text += "certificate: " + comment_safe(c.statement()) + ". Sample: ";
   if (!m.measured || m.feasible() == 0) {
-    text += (m.measured ? comment_safe(m.statement()) : std::string("not measured")) +
-            "; no bound on them is known beyond " + P + "_MAX_ITERATIONS.";
+    text += (m.measured ? comment_safe(m.statement()) : std::string("not measured"));
+    text += certified ? "." : "; no bound on them is known beyond " + P + "_MAX_ITERATIONS.";
   } else {
     text += comment_safe(m.statement()) +
             ". A dual active-set solver's count varies within a critical region, so the largest seen bounds "
@@ -47,7 +50,6 @@ std::string iterations_comment(const OnlineTables& t, const std::string& P) {
       }
     text += ".";
   }
-  if (t.report.certificate_tried) text += " Certificate: " + comment_safe(t.report.certificate.statement()) + ".";
   std::vector<std::string> words;
   std::size_t start = 0;
   while (start < text.size()) {

@@ -29,6 +29,20 @@ const mpc::CondensedMpc& fj(int horizon) {
   return *slot;
 }
 
+// `text` with each line break and the indentation after it made one space (a comment's wrapped text).
+std::string joined_lines(const std::string& text) {
+  std::string joined;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] == '\n') {
+      joined += ' ';
+      while (i + 1 < text.size() && text[i + 1] == ' ') ++i;
+    } else {
+      joined += text[i];
+    }
+  }
+  return joined;
+}
+
 GeneratedOnlineCode generate(int horizon, RealType real, int max_iterations = 1000) {
   OnlineCodegenSettings o;
   o.prefix = fmt::format("fj{}_{}", horizon, to_string(real));
@@ -207,16 +221,7 @@ TEST(OnlineGenerate, FilesSizesAndBanner) {
                         "typedef double ctl_real;", "} ctl_workspace;", "#define CTL_INFEASIBLE 1",
                         "param = [theta, alpha, dtheta, dalpha, u_prev, r]"})
     EXPECT_NE(h.find(s), std::string::npos) << s;
-  // The comment's text, its lines joined.
-  std::string joined;
-  for (std::size_t i = 0; i < h.size(); ++i) {
-    if (h[i] == '\n') {
-      joined += ' ';
-      while (i + 1 < h.size() && h[i + 1] == ' ') ++i;
-    } else {
-      joined += h[i];
-    }
-  }
+  const std::string joined = joined_lines(h);
   EXPECT_NE(joined.find("Feasible parameters by count: 2: 3, 3: 7. */"), std::string::npos) << h.substr(0, 1200);
   // The solver's text, specialised: no template names, no feature directive left.
   EXPECT_EQ(code.code.source.find("empc_"), std::string::npos);
@@ -229,16 +234,21 @@ TEST(OnlineGenerate, FilesSizesAndBanner) {
   cert.max_iterations = 9;
   const auto with = generate_online_c(fj(4), o, &m, &cert);
   EXPECT_NE(with.code.header.find("#define CTL_CERTIFIED_ITERATIONS 9 "), std::string::npos);
-  EXPECT_NE(with.code.header.find("Certificate: certified in exact arithmetic: at most 9 iterations"),
-            std::string::npos);
+  EXPECT_NE(joined_lines(with.code.header)
+                .find("Iterations (working-set changes): certificate: certified in exact arithmetic: at most 9 "
+                      "iterations"),
+            std::string::npos)
+      << with.code.header.substr(0, 1000);
   cert.certified = false;
   cert.reason = "more than 10 pieces";
   const auto failed = generate_online_c(fj(4), o, &m, &cert);
   EXPECT_EQ(failed.code.header.find("CERTIFIED_ITERATIONS"), std::string::npos);
-  EXPECT_NE(failed.code.header.find("Certificate: not certified: more than 10 pieces."), std::string::npos);
+  EXPECT_NE(joined_lines(failed.code.header).find("certificate: not certified: more than 10 pieces. Sample:"),
+            std::string::npos);
   // Without a measurement the header says so.
   const auto plain = generate_online_c(fj(4), o);
-  EXPECT_NE(plain.code.header.find("Iterations (working-set changes): not measured; no bound"), std::string::npos);
+  EXPECT_NE(joined_lines(plain.code.header).find("Iterations (working-set changes): not measured; no bound"),
+            std::string::npos);
   EXPECT_EQ(plain.code.header.find("MEASURED_ITERATIONS"), std::string::npos);
 }
 
