@@ -14,6 +14,7 @@
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/solution_file.hpp"
 #include "empc/io/spec.hpp"
+#include "empc/mpc/mpc_problem.hpp"
 #include "empc/sim/closed_loop.hpp"
 #include "io/result_json.hpp"
 
@@ -85,6 +86,11 @@ void step_horizon(Context& ctx);
 void step_sampling(Context& ctx);
 void step_constraints(Context& ctx);
 void step_explicit(Context& ctx);
+/// The flash a 128 KiB target has for a controller's tables (step 6 compares both laws' against it).
+inline constexpr std::size_t kTargetBytes = 128 * 1024;
+/// Step 6: the float tables that codegen emits for the explicit law of L (clamps, the point-symmetric
+/// half when odd, its search tree) and for the online MPC of cm, against kTargetBytes (target_size.cpp).
+json target_size_json(const ExplicitLaw& L, const mpc::CondensedMpc& cm);
 void step_closed_loop(Context& ctx);
 void step_slice(Context& ctx);
 void step_offset_free(Context& ctx);

@@ -270,6 +270,7 @@ void step_explicit(Context& ctx) {
              {"samples", {{"total", t.samples}, {"inside", t.inside}, {"merged_mismatches", t.mismatches}}}};
     row["real_time"] = real_time_json(L, t, cost, cost_merged, paper);
     row["certificate"] = certificate_json(L, cm);
+    row["target"] = target_size_json(L, cm);
     if (ctx.settings.detail)
       ctx.settings.detail(
           fmt::format("N = {}: {} regions ({}) in {:.2f} s, merged to {} in {:.2f} s, sequential worst case {:.0f} us",
@@ -278,7 +279,16 @@ void step_explicit(Context& ctx) {
     rows.push_back(row);
     ctx.laws.push_back(std::move(L));
   }
-  ctx.summary["explicit"] = {{"timing_samples", ctx.settings.timing_samples}, {"cases", rows}};
+  // The first horizon whose explicit tables do not fit the target, where the online C takes over.
+  json first_too_large = nullptr;
+  for (const auto& r : rows)
+    if (!r["target"]["explicit"]["fits"].get<bool>()) {
+      first_too_large = r["N"];
+      break;
+    }
+  ctx.summary["explicit"] = {{"timing_samples", ctx.settings.timing_samples},
+                             {"cases", rows},
+                             {"explicit_exceeds_target_from_N", first_too_large}};
 }
 
 }  // namespace empc::design

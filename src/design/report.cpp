@@ -238,6 +238,40 @@ void section_explicit(const json& s, std::string& r) {
           num(margin));
   }
   {
+    // The explicit table against the online solver on a 128 KiB target, and where the latter takes over.
+    r += "\nOn a microcontroller with 128 KiB for the controller's tables (float, as `empc codegen` emits them: "
+         "the explicit law with its clamps, its point-symmetric half when the law is odd and its search tree; "
+         "the online MPC's condensed QP and dual active-set solver, `empc codegen SPEC --controller mpc`; the "
+         "code adds a few KiB to either):\n\n";
+    r += header({"N", "explicit tables", "tree nodes", "worst case (half-space tests)", "online tables",
+                 "online workspace (RAM)", "explicit fits"});
+    for (const auto& c : e["cases"]) {
+      const json& t = c["target"];
+      r += row({num(c["N"]), fmt::format("{:.1f} KiB", t["explicit"]["table_bytes"].get<double>() / 1024),
+                num(t["explicit"]["tree_nodes"]), num(t["explicit"]["worst_halfspace_tests"]),
+                fmt::format("{:.1f} KiB", t["online"]["table_bytes"].get<double>() / 1024),
+                fmt::format("{} B", t["online"]["workspace_bytes"].get<long>()),
+                t["explicit"]["fits"].get<bool>() ? "yes" : "no"});
+    }
+    if (!e["cases"].empty() && e["explicit_exceeds_target_from_N"].is_null()) {
+      r += fmt::format(
+          "\nThe explicit table fits for every horizon designed here (up to N = {}); at longer horizons, once it "
+          "does not, the online C takes over (its tables grow with the horizon's square, not with the "
+          "regions).\n",
+          e["cases"].back()["N"].get<int>());
+    } else if (!e["cases"].empty()) {
+      r += fmt::format(
+          "\nFrom N = {} the explicit table no longer fits in 128 KiB: there the online C takes over ({:.1f} KiB "
+          "of tables at that horizon).\n",
+          e["explicit_exceeds_target_from_N"].get<int>(), [&] {
+            for (const auto& c : e["cases"])
+              if (c["N"] == e["explicit_exceeds_target_from_N"])
+                return c["target"]["online"]["table_bytes"].get<double>() / 1024;
+            return 0.0;
+          }());
+    }
+  }
+  {
     // Recursive feasibility of each law (empc certify), and the smallest horizon that has it.
     r += "\nRecursive feasibility on the nominal model (`empc certify`: does every region's next step stay in the "
          "law's domain?):\n\n";
