@@ -139,11 +139,11 @@ int SolutionView::nearest_centre(const double* theta) const {
   return best;
 }
 
-int SolutionView::walk(const double* theta, int r) const {
+int SolutionView::walk(const double* theta, int r, int max_steps) const {
   auto& I = *impl_;
   const std::uint64_t p = I.L.p;
   int prev = -1;
-  for (int step = 0; step <= kMaxWalkSteps; ++step) {
+  for (int step = 0; step <= max_steps; ++step) {
     if (contains(r, theta)) {  // also checks the region's numbers and neighbours
       last_steps_ = step;
       return r;
@@ -179,9 +179,16 @@ int SolutionView::locate(const double* theta) const {
   for (Index j = 0; j < n_parameter(); ++j)
     if (!std::isfinite(theta[j])) return -1;
   if (n_regions() == 0) return -1;
-  const int start = nearest_centre(theta);
-  const int r = start >= 0 ? walk(theta, start) : -2;
-  return r >= 0 ? r : scan(theta);
+  // From the previous answer (a trajectory's next parameter is near it), briefly; then from the nearest
+  // centre; then every region.
+  int r = previous_ >= 0 ? walk(theta, previous_, kWarmWalkSteps) : -2;
+  if (r < 0) {
+    const int start = nearest_centre(theta);
+    r = start >= 0 ? walk(theta, start, kMaxWalkSteps) : -2;
+  }
+  if (r < 0) r = scan(theta);
+  if (r >= 0) previous_ = r;
+  return r;
 }
 
 EvalStatus SolutionView::evaluate(const double* theta, double* out) const {

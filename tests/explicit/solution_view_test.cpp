@@ -110,6 +110,14 @@ TEST(SolutionView, ReadsAFractionOfALargeFile) {
     EXPECT_EQ(z[2], 1.0);
   }
   EXPECT_LT(view.bytes_checked(), view.file_bytes() / 4) << view.bytes_checked() << " of " << view.file_bytes();
+  // The next parameter of a trajectory: one step from the previous answer's region (from the nearest
+  // centre it would be none).
+  theta[0] = 10.5, theta[1] = 10.5;
+  ASSERT_EQ(view.evaluate(theta, z), EvalStatus::found);
+  theta[0] = 11.5;
+  ASSERT_EQ(view.evaluate(theta, z), EvalStatus::found);
+  EXPECT_EQ(view.last_walk_steps(), 1);
+  EXPECT_EQ(z[1], 10.0 - 11.0 * 10.5);
   // A parameter in no region is decided by the scan of every region.
   theta[0] = -1, theta[1] = 3;
   EXPECT_EQ(view.evaluate(theta, z), EvalStatus::outside);

@@ -1,7 +1,8 @@
 #pragma once
 // A binary solution file (format version 2, solution_file.hpp) evaluated in place: the file is mapped,
 // not read, and an evaluation touches only what it needs:
-//   * the regions' Chebyshev centres, to start from the region whose centre is nearest the parameter,
+//   * a short walk from the previous evaluation's region (a trajectory's next parameter is near it),
+//   * else the regions' Chebyshev centres, to start from the region whose centre is nearest the parameter,
 //   * the regions on a walk from there across the most violated facet to a region that holds the
 //     parameter (a subdivision walk, Wang, Jones and Maciejowski 2007, as
 //     ExplicitController::locate_walk),
@@ -53,19 +54,22 @@ public:
   /// The header's hash of the problem the solution was made for (docs/formats.md; 0: none recorded).
   std::uint64_t problem_hash() const;
 
-  /// The walk's step limit (then the scan of every region).
+  /// The walk's step limits: from the previous answer (then from the nearest centre), and from the
+  /// nearest centre (then the scan of every region).
+  static constexpr int kWarmWalkSteps = 8;
   static constexpr int kMaxWalkSteps = 100000;
 
 private:
   struct Impl;  // the layout and what has been checked
   int nearest_centre(const double* theta) const;
-  int walk(const double* theta, int start) const;
+  int walk(const double* theta, int start, int max_steps) const;
   int scan(const double* theta) const;
   MappedFile map_;
   SolutionFile meta_;
   double tol_ = 1e-9;
   std::unique_ptr<Impl> impl_;
   mutable int last_steps_ = -1;
+  mutable int previous_ = -1;  // the last region found
 };
 
 }  // namespace empc::explicit_
