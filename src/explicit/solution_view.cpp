@@ -20,8 +20,8 @@ struct SolutionView::Impl {
   std::vector<std::uint8_t> block_checked;   // per block of the file
   std::vector<std::uint8_t> region_checked;  // per region: its numbers finite, its neighbours in range
   std::uint64_t bytes_checked = 0;
-  const unsigned char* data = nullptr;
-  const std::string* path = nullptr;
+  const unsigned char* data = nullptr;  // the map's (a moved view keeps the same map)
+  std::string path;
 
   // Checks the blocks that hold bytes [offset, offset + bytes) once.
   void touch(std::uint64_t offset, std::uint64_t bytes) {
@@ -29,7 +29,7 @@ struct SolutionView::Impl {
     const std::uint64_t first = binary::block_of(L, offset), last = binary::block_of(L, offset + bytes - 1) + 1;
     for (std::uint64_t b = first; b < last; ++b) {
       if (block_checked[b]) continue;
-      binary::check_blocks(data, L, b, b + 1, *path);
+      binary::check_blocks(data, L, b, b + 1, path);
       block_checked[b] = 1;
       bytes_checked += std::min(L.block_bytes, L.table_offset - (binary::kHeaderBytes + b * L.block_bytes));
     }
@@ -65,7 +65,7 @@ void require_finite(const double* x, std::uint64_t count, const std::string& pat
 SolutionView::SolutionView(const std::string& path) : map_(path), impl_(std::make_unique<Impl>()) {
   auto& I = *impl_;
   I.data = map_.data();
-  I.path = &map_.path();
+  I.path = path;
   if (!is_binary_solution(map_.view()))
     throw InputError(path, "", "not a binary empc solution file (a JSON solution is read with load_solution)");
   I.L = binary::read_layout(map_.data(), map_.size(), path);

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "empc/core/error.hpp"
@@ -135,7 +136,8 @@ TEST(SolutionView, CorruptionIsFoundWhereItIsRead) {
   const std::uint64_t middle = static_cast<std::uint64_t>(g / 2) * g + g / 2;
   bad[L.offset[binary::K] + 8 * (middle * 3 * 2) + 3] ^= 8;
   write_bytes(dir.file("k.solution"), bad);
-  const SolutionView view(dir.file("k.solution"));
+  SolutionView opened(dir.file("k.solution"));
+  const SolutionView view = std::move(opened);  // a moved view reads and reports as the original
   double theta[2] = {0.5, 0.5}, z[3];
   EXPECT_EQ(view.evaluate(theta, z), EvalStatus::found);
   theta[0] = g / 2 + 0.5, theta[1] = g / 2 + 0.5;
