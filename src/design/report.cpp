@@ -248,7 +248,10 @@ void section_explicit(const json& s, std::string& r) {
     for (const auto& c : e["cases"]) {
       const json& t = c["target"];
       r += row({num(c["N"]), fmt::format("{:.1f} KiB", t["explicit"]["table_bytes"].get<double>() / 1024),
-                num(t["explicit"]["tree_nodes"]), num(t["explicit"]["worst_halfspace_tests"]),
+                t["explicit"]["tree_timed_out"].get<bool>()
+                    ? num(t["explicit"]["tree_nodes"]) + " (build stopped at its time limit: region leaves)"
+                    : num(t["explicit"]["tree_nodes"]),
+                num(t["explicit"]["worst_halfspace_tests"]),
                 fmt::format("{:.1f} KiB", t["online"]["table_bytes"].get<double>() / 1024),
                 fmt::format("{} B", t["online"]["workspace_bytes"].get<long>()),
                 t["explicit"]["fits"].get<bool>() ? "yes" : "no"});

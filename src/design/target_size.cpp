@@ -11,6 +11,9 @@
 #include "empc/explicit/symmetry.hpp"
 
 namespace empc::design {
+namespace {
+constexpr double kTreeSeconds = 120.0;  // a tree's build at most (long horizons)
+}  // namespace
 
 json target_size_json(const ExplicitLaw& L, const mpc::CondensedMpc& cm) {
   explicit_::ExplicitController law = L.law;
@@ -22,7 +25,9 @@ json target_size_json(const ExplicitLaw& L, const mpc::CondensedMpc& cm) {
   } catch (const Error&) {
   }
   explicit_::TreeReport tree_report;
-  const explicit_::SearchTree tree = explicit_::build_search_tree(law, {}, &tree_report);
+  explicit_::TreeSettings ts;
+  ts.time_limit = kTreeSeconds;  // then the nodes left are region leaves: larger tables, said in the report
+  const explicit_::SearchTree tree = explicit_::build_search_tree(law, ts, &tree_report);
   law.set_search_tree(tree);
   codegen::CodegenSettings es;
   es.real = codegen::RealType::float32;
@@ -36,6 +41,7 @@ json target_size_json(const ExplicitLaw& L, const mpc::CondensedMpc& cm) {
             {"point_symmetric_half", halved},
             {"tree_nodes", tree_report.nodes},
             {"tree_seconds", tree_report.seconds},
+            {"tree_timed_out", tree_report.timed_out},
             {"worst_halfspace_tests", law.tree_cost().max_halfspace_tests},
             {"fits", ex.stats.table_bytes <= kTargetBytes}}},
           {"online",
