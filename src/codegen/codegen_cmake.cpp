@@ -6,17 +6,22 @@
 
 namespace empc::codegen {
 
-std::string write_cmake(const CodegenTables& t, const CodegenSettings& settings) {
-  const std::string banner = writer_text::banner(t, settings);
+std::string writer_text::cmake_lists(std::string_view title, const std::string& prefix, bool observer) {
+  const std::string with_observer =
+      observer
+          ? fmt::format(
+                "# An offset-free law comes with the observer of its disturbance (empc codegen writes it beside).\n"
+                "if(EXISTS ${{CMAKE_CURRENT_SOURCE_DIR}}/{0}_observer.c)\n"
+                "  target_sources({0} PRIVATE {0}_observer.c)\n"
+                "endif()\n",
+                prefix)
+          : std::string();
   return fmt::format(
       "# {0}\n"
       "cmake_minimum_required(VERSION 3.10)\n"
       "project({1} C)\n\n"
       "add_library({1} STATIC {1}.c)\n"
-      "# An offset-free law comes with the observer of its disturbance (empc codegen writes it beside).\n"
-      "if(EXISTS ${{CMAKE_CURRENT_SOURCE_DIR}}/{1}_observer.c)\n"
-      "  target_sources({1} PRIVATE {1}_observer.c)\n"
-      "endif()\n"
+      "{2}"
       "target_include_directories({1} PUBLIC ${{CMAKE_CURRENT_SOURCE_DIR}})\n"
       "set_target_properties({1} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)\n\n"
       "# The example program, for a hosted build of this folder on its own.\n"
@@ -25,7 +30,12 @@ std::string write_cmake(const CodegenTables& t, const CodegenSettings& settings)
       "  target_link_libraries({1}_example PRIVATE {1})\n"
       "  set_target_properties({1}_example PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)\n"
       "endif()\n",
-      banner.substr(3, banner.size() - 7), settings.prefix);
+      title, prefix, with_observer);
+}
+
+std::string write_cmake(const CodegenTables& t, const CodegenSettings& settings) {
+  const std::string banner = writer_text::banner(t, settings);
+  return writer_text::cmake_lists(std::string_view(banner).substr(3, banner.size() - 7), settings.prefix, true);
 }
 
 }  // namespace empc::codegen

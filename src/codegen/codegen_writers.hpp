@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "codegen/codegen_tables.hpp"
@@ -74,6 +75,11 @@ inline std::vector<std::string> row_items(const std::vector<double>& row, const 
                     (k + 1 < row.size() ? "," : "}" + close));
   return items;
 }
+
+/// The CMakeLists.txt of a generated folder: the static library <prefix> (with <prefix>_observer.c when
+/// `observer` and the file is beside it) and, built on its own, the example program; `title` is the
+/// first line's comment.
+std::string cmake_lists(std::string_view title, const std::string& prefix, bool observer);
 
 }  // namespace writer_text
 }  // namespace empc::codegen

@@ -226,20 +226,7 @@ std::string write_online_example(const OnlineTables& t, const OnlineCodegenSetti
 
 std::string write_online_cmake(const OnlineTables& t, const OnlineCodegenSettings& settings) {
   const std::string banner = online_writer_detail::banner(t, settings);
-  return fmt::format(
-      "# {0}\n"
-      "cmake_minimum_required(VERSION 3.10)\n"
-      "project({1} C)\n\n"
-      "add_library({1} STATIC {1}.c)\n"
-      "target_include_directories({1} PUBLIC ${{CMAKE_CURRENT_SOURCE_DIR}})\n"
-      "set_target_properties({1} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)\n\n"
-      "# The example program, for a hosted build of this folder on its own.\n"
-      "if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)\n"
-      "  add_executable({1}_example main.c)\n"
-      "  target_link_libraries({1}_example PRIVATE {1})\n"
-      "  set_target_properties({1}_example PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)\n"
-      "endif()\n",
-      banner.substr(3, banner.size() - 7), settings.prefix);
+  return writer_text::cmake_lists(std::string_view(banner).substr(3, banner.size() - 7), settings.prefix, false);
 }
 
 }  // namespace empc::codegen
