@@ -39,7 +39,7 @@ std::uint64_t hash64(const void* data, std::size_t bytes) {
     for (int l = 0; l < 4; ++l) lane[l] = step(lane[l], load_le(p + 8 * (w + static_cast<std::size_t>(l))));
   for (int l = 0; w < words; ++w, ++l) lane[l] = step(lane[l], load_le(p + 8 * w));
   unsigned char tail[8] = {};
-  std::memcpy(tail, p + 8 * words, bytes - 8 * words);
+  if (bytes > 8 * words) std::memcpy(tail, p + 8 * words, bytes - 8 * words);
   lane[0] = step(lane[0], load_le(tail));
   // Each lane enters through a bijection of its own, so a change of one lane always changes the sum.
   std::uint64_t h = mix(bytes ^ kSeed[2]);

@@ -40,6 +40,7 @@ public:
       for (Index j = 0; j < a.cols(); ++j) put(a(i, j));
   }
   void put_all(const Vector& v) {
+    if (v.size() == 0) return;  // (an empty vector's data() may be null, which memcpy must not get)
     std::memcpy(p_, v.data(), sizeof(double) * static_cast<std::size_t>(v.size()));
     p_ += sizeof(double) * static_cast<std::size_t>(v.size());
   }

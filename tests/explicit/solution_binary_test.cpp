@@ -161,6 +161,19 @@ TEST(SolutionBinary, InconsistentContentUnderValidChecksumsIsRejected) {
   expect_rejected(edit(L.offset[binary::meta], junk.data(), junk.size()), "metadata is not valid JSON");
 }
 
+TEST(SolutionBinary, ARegionWithoutRowsRoundTrips) {
+  // A region without rows (the whole space) has empty E and e: nothing to copy, nothing out of bounds.
+  SolutionFile f = make_file(8);
+  auto& r = f.solution.regions[0];
+  r.E.resize(0, f.solution.p);
+  r.e.resize(0);
+  r.neighbours.clear();
+  const std::string bytes = binary_of(f);
+  const SolutionFile g = parse_solution(bytes, "x");
+  expect_same_file(g, f);
+  EXPECT_EQ(binary_of(g), bytes);
+}
+
 TEST(SolutionBinary, PartialMultipliersAreRefusedNotDropped) {
   SolutionFile f = make_file(7);
   for (auto& r : f.solution.regions)
