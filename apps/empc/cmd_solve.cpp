@@ -13,6 +13,7 @@
 #include "command.hpp"
 #include "empc/core/atomic_file.hpp"
 #include "empc/core/error.hpp"
+#include "empc/core/system_memory.hpp"
 #include <unistd.h>
 
 #include "empc/explicit/solution_file.hpp"
@@ -51,7 +52,6 @@ int run_solve(const SolveOptions& o) {
   json disturbance = nullptr;  // the offset-free model of a spec, when it has one
   mpqp::MpqpSettings settings;
   settings.threads = o.threads;
-  auto gib = [](double g) { return static_cast<std::int64_t>(g * 1073741824.0); };
   // Progress on stderr for long solves: one line, rewritten in place on a terminal.
   bool progress_shown = false;
   settings.progress = [&](long r, long p, double s) {
@@ -64,7 +64,7 @@ int run_solve(const SolveOptions& o) {
     const mpc::ParametricQp qp = io::read_mpqp_json(o.input);
     if (o.time_limit >= 0) settings.time_limit = o.time_limit;
     if (o.region_limit >= 0) settings.region_limit = o.region_limit;
-    if (o.memory_limit >= 0) settings.memory_limit = gib(o.memory_limit);
+    if (o.memory_limit >= 0) settings.memory_limit = gib_bytes(o.memory_limit);
     file.solution = mpqp::solve_mpqp(qp, settings);
     file.kind = "mpqp";
     file.source = o.input;
@@ -76,7 +76,7 @@ int run_solve(const SolveOptions& o) {
     const io::Spec spec = io::load_spec(o.input, o.sets);
     settings.time_limit = o.time_limit >= 0 ? o.time_limit : spec.explicit_solver.time_limit;
     settings.region_limit = o.region_limit >= 0 ? o.region_limit : spec.explicit_solver.region_limit;
-    settings.memory_limit = gib(o.memory_limit >= 0 ? o.memory_limit : spec.explicit_solver.memory_limit);
+    settings.memory_limit = gib_bytes(o.memory_limit >= 0 ? o.memory_limit : spec.explicit_solver.memory_limit);
     const auto cm = mpc::condense(spec.mpc);
     file = io::solution_file_for(spec, cm, mpqp::solve_mpqp(cm.qp, settings));
     terminal_rows = cm.terminal_set_rows;

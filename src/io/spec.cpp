@@ -8,6 +8,7 @@
 
 #include "empc/core/atomic_file.hpp"
 #include "empc/core/error.hpp"
+#include "empc/core/system_memory.hpp"
 #include "empc/core/text.hpp"
 #include "empc/model/lqr.hpp"
 #include "empc/sim/reference.hpp"
@@ -578,7 +579,7 @@ mpqp::MpqpSettings ExplicitSpec::solver_settings() const {
   mpqp::MpqpSettings s;
   s.time_limit = time_limit;
   s.region_limit = region_limit;
-  s.memory_limit = static_cast<std::int64_t>(memory_limit * 1073741824.0);
+  s.memory_limit = gib_bytes(memory_limit);
   return s;
 }
 

@@ -14,4 +14,7 @@ std::int64_t usable_memory_bytes();
 /// the bytes, or 0 for no limit or text that is not a limit.
 std::int64_t parse_memory_limit(std::string_view text);
 
+/// A size given in GiB (as spec files and command lines give memory limits), in bytes.
+constexpr std::int64_t gib_bytes(double gib) { return static_cast<std::int64_t>(gib * 1073741824.0); }
+
 }  // namespace empc
