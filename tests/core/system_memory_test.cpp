@@ -23,4 +23,11 @@ TEST(SystemMemory, UsableMemoryIsAtMostThePhysicalMemory) {
 }
 
 }  // namespace
+TEST(SystemMemory, GibBytesIsTheBinaryGigabyte) {
+  EXPECT_EQ(gib_bytes(1.0), std::int64_t{1} << 30);
+  EXPECT_EQ(gib_bytes(0.5), std::int64_t{1} << 29);
+  EXPECT_EQ(gib_bytes(0.0), 0);
+  EXPECT_EQ(gib_bytes(24.0), std::int64_t{24} << 30);
+}
+
 }  // namespace empc
