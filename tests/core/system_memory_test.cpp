@@ -22,7 +22,6 @@ TEST(SystemMemory, UsableMemoryIsAtMostThePhysicalMemory) {
   EXPECT_LE(usable, phys);
 }
 
-}  // namespace
 TEST(SystemMemory, GibBytesIsTheBinaryGigabyte) {
   EXPECT_EQ(gib_bytes(1.0), std::int64_t{1} << 30);
   EXPECT_EQ(gib_bytes(0.5), std::int64_t{1} << 29);
@@ -30,4 +29,5 @@ TEST(SystemMemory, GibBytesIsTheBinaryGigabyte) {
   EXPECT_EQ(gib_bytes(24.0), std::int64_t{24} << 30);
 }
 
+}  // namespace
 }  // namespace empc
