@@ -24,7 +24,7 @@ find_package(fmt REQUIRED)
 set(EMPC_FUZZ_SANITIZE -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
 
 # The library sources the readers need: every file of the stages core .. explicit, the reference
-# parser and the failure policy's names of sim, and the two readers of io (setup.cpp would pull in all
+# parser and the failure policy's names of sim, and the readers of io (setup.cpp would pull in all
 # of sim).
 set(lib_sources)
 foreach(stage core model qp mpc mpqp explicit)
@@ -32,7 +32,8 @@ foreach(stage core model qp mpc mpqp explicit)
   list(APPEND lib_sources ${s})
 endforeach()
 list(APPEND lib_sources ${EMPC_ROOT}/src/sim/reference.cpp ${EMPC_ROOT}/src/sim/failure_policy.cpp
-     ${EMPC_ROOT}/src/io/spec.cpp ${EMPC_ROOT}/src/io/mpqp_json.cpp)
+     ${EMPC_ROOT}/src/io/spec.cpp ${EMPC_ROOT}/src/io/toml_table.cpp
+     ${EMPC_ROOT}/src/io/mpqp_json.cpp)
 
 add_library(empc_fuzz_lib STATIC ${lib_sources})
 target_include_directories(empc_fuzz_lib PUBLIC ${EMPC_ROOT}/include PRIVATE ${EMPC_ROOT}/src)

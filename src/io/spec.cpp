@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <toml++/toml.h>
 
 #include "empc/core/atomic_file.hpp"
 #include "empc/core/error.hpp"
@@ -12,187 +11,16 @@
 #include "empc/core/text.hpp"
 #include "empc/model/lqr.hpp"
 #include "empc/sim/reference.hpp"
+#include "io/toml_table.hpp"
 
 namespace empc::io {
 
 namespace {
 
+using detail::apply_override;
+using detail::TableReader;
+
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-std::string type_name(const toml::node& n) {
-  switch (n.type()) {
-    case toml::node_type::string: return "a string";
-    case toml::node_type::integer: return "an integer";
-    case toml::node_type::floating_point: return "a number";
-    case toml::node_type::boolean: return "a boolean";
-    case toml::node_type::array: return "an array";
-    case toml::node_type::table: return "a table";
-    default: return "a date or time";
-  }
-}
-
-// Reads one TOML table, naming `prefix.key` and the file in every error, and rejecting keys it
-// does not know (with a suggestion).
-class TableReader {
-public:
-  TableReader(const toml::table* table, std::string prefix, const std::string& file,
-              const std::vector<std::string>& known)
-      : table_(table), prefix_(std::move(prefix)), file_(file) {
-    if (!table_) return;
-    for (const auto& [k, v] : *table_) {
-      const std::string key(k.str());
-      if (std::find(known.begin(), known.end(), key) != known.end()) continue;
-      const std::string hint = closest_match(key, known);
-      throw InputError(file_, full(key),
-                       hint.empty() ? "unknown key" : fmt::format("unknown key (did you mean '{}'?)", hint));
-    }
-  }
-
-  bool has(const std::string& key) const { return table_ && table_->contains(key); }
-  std::string full(const std::string& key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
-  [[noreturn]] void fail(const std::string& key, const std::string& reason) const {
-    throw InputError(file_, full(key), reason);
-  }
-  const toml::node* node(const std::string& key) const { return table_ ? table_->get(key) : nullptr; }
-
-  const toml::table* table(const std::string& key) const {
-    const toml::node* n = node(key);
-    if (!n) return nullptr;
-    if (!n->is_table()) fail(key, fmt::format("expected a table, got {}", type_name(*n)));
-    return n->as_table();
-  }
-
-  double number_of(const toml::node& n, const std::string& key, bool allow_infinite) const {
-    double x;
-    if (auto i = n.as_integer())
-      x = static_cast<double>(i->get());
-    else if (auto f = n.as_floating_point())
-      x = f->get();
-    else
-      fail(key, fmt::format("expected a number, got {}", type_name(n)));
-    if (std::isnan(x) || (!allow_infinite && std::isinf(x))) fail(key, fmt::format("must be finite, got {}", x));
-    return x;
-  }
-
-  double number(const std::string& key, double fallback, bool allow_infinite = false) const {
-    const toml::node* n = node(key);
-    return n ? number_of(*n, key, allow_infinite) : fallback;
-  }
-  double required_number(const std::string& key) const {
-    if (!has(key)) fail(key, "missing (a number is required)");
-    return number(key, 0.0);
-  }
-  double positive(const std::string& key, double fallback) const {
-    const double x = number(key, fallback);
-    if (!(x > 0)) fail(key, fmt::format("must be positive, got {}", x));
-    return x;
-  }
-
-  long integer(const std::string& key, long fallback, long lo, long hi) const {
-    const toml::node* n = node(key);
-    if (!n) return fallback;
-    long v = 0;
-    if (auto i = n->as_integer()) {
-      v = static_cast<long>(i->get());
-    } else if (auto f = n->as_floating_point(); f && std::floor(f->get()) == f->get() && std::abs(f->get()) < 1e15) {
-      v = static_cast<long>(f->get());
-    } else {
-      fail(key, fmt::format("expected an integer, got {}", type_name(*n)));
-    }
-    if (v < lo || v > hi) fail(key, fmt::format("must be between {} and {}, got {}", lo, hi, v));
-    return v;
-  }
-
-  bool boolean(const std::string& key, bool fallback) const {
-    const toml::node* n = node(key);
-    if (!n) return fallback;
-    if (auto b = n->as_boolean()) return b->get();
-    fail(key, fmt::format("expected true or false, got {}", type_name(*n)));
-  }
-
-  std::string string(const std::string& key, const std::string& fallback,
-                     const std::vector<std::string>& allowed = {}) const {
-    const toml::node* n = node(key);
-    if (!n) return fallback;
-    auto s = n->as_string();
-    if (!s) fail(key, fmt::format("expected a string, got {}", type_name(*n)));
-    std::string v = s->get();
-    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
-      const std::string hint = closest_match(v, allowed);
-      fail(key, fmt::format("'{}' is not one of {}{}", v, fmt::join(allowed, ", "),
-                            hint.empty() ? "" : fmt::format(" (did you mean '{}'?)", hint)));
-    }
-    return v;
-  }
-
-  // A vector of `size` entries (size < 0: any); a scalar broadcasts when `broadcast`.
-  Vector vector(const std::string& key, Index size, bool broadcast, bool allow_infinite) const {
-    const toml::node* n = node(key);
-    if (!n) return {};
-    if (!n->is_array()) {
-      if (!broadcast || size < 0) fail(key, fmt::format("expected an array of numbers, got {}", type_name(*n)));
-      return Vector::Constant(size, number_of(*n, key, allow_infinite));
-    }
-    const auto& a = *n->as_array();
-    if (size >= 0 && static_cast<Index>(a.size()) != size)
-      fail(key, fmt::format("expected {} entries, got {}", size, a.size()));
-    Vector v(static_cast<Index>(a.size()));
-    for (std::size_t i = 0; i < a.size(); ++i)
-      v(static_cast<Index>(i)) = number_of(a[i], fmt::format("{}[{}]", key, i), allow_infinite);
-    return v;
-  }
-
-  // A rows x cols matrix (rows/cols < 0: any) given as an array of rows. When `square_shorthand`,
-  // a scalar s means s*I and a flat array its diagonal.
-  Matrix matrix(const std::string& key, Index rows, Index cols, bool square_shorthand) const {
-    const toml::node* n = node(key);
-    if (!n) return {};
-    if (square_shorthand && rows >= 0 && rows == cols) {
-      if (!n->is_array()) return Matrix::Identity(rows, rows) * number_of(*n, key, false);
-      const auto& a = *n->as_array();
-      if (a.empty() || !a[0].is_array()) return vector(key, rows, false, false).asDiagonal();
-    }
-    if (!n->is_array()) fail(key, fmt::format("expected an array of rows, got {}", type_name(*n)));
-    const auto& a = *n->as_array();
-    if (rows >= 0 && static_cast<Index>(a.size()) != rows)
-      fail(key, fmt::format("expected {} rows, got {}", rows, a.size()));
-    Index c = cols;
-    Matrix m;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      const std::string rk = fmt::format("{}[{}]", key, i);
-      const auto* row = a[i].as_array();
-      if (!row) fail(rk, fmt::format("expected a row (an array of numbers), got {}", type_name(a[i])));
-      if (c < 0) c = static_cast<Index>(row->size());
-      if (static_cast<Index>(row->size()) != c) fail(rk, fmt::format("expected {} columns, got {}", c, row->size()));
-      if (i == 0) m.resize(static_cast<Index>(a.size()), c);
-      for (std::size_t j = 0; j < row->size(); ++j)
-        m(static_cast<Index>(i), static_cast<Index>(j)) = number_of((*row)[j], fmt::format("{}[{}]", rk, j), false);
-    }
-    if (a.empty()) m.resize(0, std::max<Index>(cols, 0));
-    return m;
-  }
-
-  std::vector<std::string> names(const std::string& key, Index size) const {
-    const toml::node* n = node(key);
-    if (!n) return {};
-    const auto* a = n->as_array();
-    if (!a) fail(key, fmt::format("expected an array of strings, got {}", type_name(*n)));
-    if (size >= 0 && static_cast<Index>(a->size()) != size)
-      fail(key, fmt::format("expected {} names, got {}", size, a->size()));
-    std::vector<std::string> out;
-    for (std::size_t i = 0; i < a->size(); ++i) {
-      auto s = (*a)[i].as_string();
-      if (!s) fail(fmt::format("{}[{}]", key, i), "expected a string");
-      out.push_back(s->get());
-    }
-    return out;
-  }
-
-private:
-  const toml::table* table_;
-  std::string prefix_;
-  const std::string& file_;
-};
 
 bool symmetric(const Matrix& m) { return (m - m.transpose()).norm() <= 1e-9 * std::max(1.0, m.norm()); }
 double min_eigenvalue(const Matrix& m) {
@@ -200,65 +28,94 @@ double min_eigenvalue(const Matrix& m) {
   return es.eigenvalues().minCoeff();
 }
 
-void apply_override(toml::table& root, const std::string& text, const std::string& file) {
-  const auto eq = text.find('=');
-  if (eq == std::string::npos || eq == 0)
-    throw InputError(file, text, "--set expects KEY=VALUE (for example mpc.horizon=4)");
-  std::string key = text.substr(0, eq);
-  const std::string value = text.substr(eq + 1);
-  key.erase(0, key.find_first_not_of(" \t"));
-  key.erase(key.find_last_not_of(" \t") + 1);
-  std::vector<std::string> parts;
-  for (std::size_t start = 0;;) {
-    const auto dot = key.find('.', start);
-    parts.push_back(key.substr(start, dot - start));
-    if (dot == std::string::npos) break;
-    start = dot + 1;
-  }
-  for (const auto& p : parts)
-    if (p.empty()) throw InputError(file, key, "--set: empty part in the dotted key");
-  toml::table holder;
-  try {
-    holder = toml::parse("v = " + value);
-  } catch (const toml::parse_error&) {
-    holder = toml::table{};
-    holder.insert("v", value);  // not TOML: take the text as a string
-  }
-  toml::table* t = &root;
-  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
-    toml::node* n = t->get(parts[i]);
-    if (!n) {
-      t->insert(parts[i], toml::table{});
-      n = t->get(parts[i]);
-    }
-    if (!n->is_table()) throw InputError(file, key, fmt::format("--set: '{}' is not a table", parts[i]));
-    t = n->as_table();
-  }
-  t->insert_or_assign(parts.back(), *holder.get("v"));
-}
-
 const std::vector<std::string> kFjStates{"theta", "alpha", "dtheta", "dalpha"};
 const std::vector<std::string> kFjOutputs{"theta", "alpha"};
 
-}  // namespace
+struct ModelNames {
+  std::vector<std::string> states, inputs, outputs;
+};
 
-Spec parse_spec(std::string_view text, const std::string& path, const std::vector<std::string>& overrides) {
-  toml::table root;
+// model.kind = "flexible_joint": the paper's model (eq. 7) or the physical one, and the spring.
+void read_flexible_joint(const TableReader& mt, const std::string& path, Spec& spec, ModelNames& names) {
+  spec.flexible_joint = true;
+  for (const char* k : {"A", "B", "C", "D", "discrete"})
+    if (mt.has(k)) mt.fail(k, "not used with kind = \"flexible_joint\" (use kind = \"lti\")");
+  const std::string source = mt.string("source", "eq7", {"eq7", "physical"});
+  const TableReader pt(
+      mt.table("physical"), "model.physical", path,
+      {"J_hub", "J_arm", "K_s", "B_eq", "torque_gain", "motor_model", "K_t", "K_m", "K_g", "R_m", "eta_g", "eta_m"});
+  auto& p = spec.physical;
+  p.J_hub = pt.positive("J_hub", p.J_hub);
+  p.J_arm = pt.positive("J_arm", p.J_arm);
+  p.K_s = pt.positive("K_s", p.K_s);
+  p.B_eq = pt.number("B_eq", p.B_eq);
+  if (p.B_eq < 0) pt.fail("B_eq", "must be non-negative");
+  p.torque_gain = pt.number("torque_gain", p.torque_gain);
+  p.motor_model = pt.boolean("motor_model", p.motor_model);
+  p.K_t = pt.positive("K_t", p.K_t);
+  p.K_m = pt.positive("K_m", p.K_m);
+  p.K_g = pt.positive("K_g", p.K_g);
+  p.R_m = pt.positive("R_m", p.R_m);
+  p.eta_g = pt.positive("eta_g", p.eta_g);
+  p.eta_m = pt.positive("eta_m", p.eta_m);
   try {
-    root = toml::parse(text, path);
-  } catch (const toml::parse_error& e) {
-    const auto& src = e.source().begin;
-    throw InputError(path, fmt::format("line {}, column {}", src.line, src.column),
-                     fmt::format("not valid TOML: {}", e.description()));
+    p.validate();
+  } catch (const Error& e) {
+    throw InputError(path, "model.physical", e.what());
   }
-  for (const auto& o : overrides) apply_override(root, o, path);
+  const TableReader st(mt.table("spring"), "model.spring", path, {"r", "R", "d", "L", "K_L", "F_r"});
+  spec.spring = model::default_spring_geometry(p.K_s);
+  auto& g = spec.spring;
+  g.r = st.positive("r", g.r);
+  g.R = st.positive("R", g.R);
+  g.d = st.number("d", g.d);
+  g.L = st.positive("L", g.L);
+  g.K_L = st.positive("K_L", g.K_L);
+  g.F_r = st.number("F_r", g.F_r);
+  try {
+    g.validate();
+  } catch (const Error& e) {
+    throw InputError(path, "model.spring", e.what());
+  }
+  spec.continuous = source == "eq7" ? model::flexible_joint_paper_eq7() : model::flexible_joint(p);
+  spec.has_continuous = true;
+  names.states = kFjStates;
+  names.inputs = {"u"};
+  names.outputs = kFjOutputs;
+}
 
-  Spec spec;
-  spec.path = path;
-  const TableReader top(&root, "", path, {"name", "model", "mpc", "simulation", "explicit"});
-  spec.name = top.string("name", "");
+// model.kind = "lti": the matrices (C defaults to I, D to 0). True when they are discrete.
+bool read_lti(const TableReader& mt, double dt, Spec& spec, ModelNames& names) {
+  if (mt.has("source")) mt.fail("source", "only used with kind = \"flexible_joint\"");
+  if (mt.has("physical")) mt.fail("physical", "only used with kind = \"flexible_joint\"");
+  if (mt.has("spring")) mt.fail("spring", "only used with kind = \"flexible_joint\"");
+  if (!mt.has("A")) mt.fail("A", "missing (the state matrix is required)");
+  if (!mt.has("B")) mt.fail("B", "missing (the input matrix is required)");
+  const Matrix A = mt.matrix("A", -1, -1, false);
+  if (A.rows() == 0 || A.rows() != A.cols())
+    mt.fail("A", fmt::format("must be square and non-empty, got {}x{}", A.rows(), A.cols()));
+  const Index nx = A.rows();
+  if (nx > 100) mt.fail("A", fmt::format("{} states is more than empc supports (100)", nx));
+  Matrix B = mt.matrix("B", nx, -1, false);
+  if (B.cols() == 0) mt.fail("B", "needs at least one column (input)");
+  Matrix C = mt.has("C") ? mt.matrix("C", -1, nx, false) : Matrix::Identity(nx, nx);
+  if (C.rows() == 0) mt.fail("C", "needs at least one row (output)");
+  Matrix D = mt.has("D") ? mt.matrix("D", C.rows(), B.cols(), false) : Matrix::Zero(C.rows(), B.cols());
+  const bool discrete = mt.boolean("discrete", false);
+  if (discrete) {
+    spec.discrete = model::DiscreteLti(A, B, C, D, dt);
+  } else {
+    spec.continuous = model::LtiSystem(A, B, C, D);
+    spec.has_continuous = true;
+  }
+  names.states = mt.names("state_names", nx);
+  names.inputs = mt.names("input_names", B.cols());
+  names.outputs = mt.names("output_names", C.rows());
+  return discrete;
+}
 
-  // ---- model ---------------------------------------------------------------------------------
+// [model]: the plant, discretised at model.dt unless it is given discrete.
+ModelNames read_model(const TableReader& top, const std::string& path, Spec& spec) {
   if (!top.has("model")) top.fail("model", "missing (the [model] table is required)");
   const TableReader mt(top.table("model"), "model", path,
                        {"kind", "source", "dt", "physical", "spring", "A", "B", "C", "D", "discrete", "state_names",
@@ -268,82 +125,12 @@ Spec parse_spec(std::string_view text, const std::string& path, const std::vecto
   if (!mt.has("dt")) mt.fail("dt", "missing (the sampling time in seconds is required)");
   const double dt = mt.positive("dt", 0.0);
   if (dt > 1e4) mt.fail("dt", fmt::format("absurdly large: {} s", dt));
-  std::vector<std::string> state_names, input_names, output_names;
+  ModelNames names;
   bool discrete_given = false;
-
-  if (spec.model_kind == "flexible_joint") {
-    spec.flexible_joint = true;
-    for (const char* k : {"A", "B", "C", "D", "discrete"})
-      if (mt.has(k)) mt.fail(k, "not used with kind = \"flexible_joint\" (use kind = \"lti\")");
-    const std::string source = mt.string("source", "eq7", {"eq7", "physical"});
-    const TableReader pt(
-        mt.table("physical"), "model.physical", path,
-        {"J_hub", "J_arm", "K_s", "B_eq", "torque_gain", "motor_model", "K_t", "K_m", "K_g", "R_m", "eta_g", "eta_m"});
-    auto& p = spec.physical;
-    p.J_hub = pt.positive("J_hub", p.J_hub);
-    p.J_arm = pt.positive("J_arm", p.J_arm);
-    p.K_s = pt.positive("K_s", p.K_s);
-    p.B_eq = pt.number("B_eq", p.B_eq);
-    if (p.B_eq < 0) pt.fail("B_eq", "must be non-negative");
-    p.torque_gain = pt.number("torque_gain", p.torque_gain);
-    p.motor_model = pt.boolean("motor_model", p.motor_model);
-    p.K_t = pt.positive("K_t", p.K_t);
-    p.K_m = pt.positive("K_m", p.K_m);
-    p.K_g = pt.positive("K_g", p.K_g);
-    p.R_m = pt.positive("R_m", p.R_m);
-    p.eta_g = pt.positive("eta_g", p.eta_g);
-    p.eta_m = pt.positive("eta_m", p.eta_m);
-    try {
-      p.validate();
-    } catch (const Error& e) {
-      throw InputError(path, "model.physical", e.what());
-    }
-    const TableReader st(mt.table("spring"), "model.spring", path, {"r", "R", "d", "L", "K_L", "F_r"});
-    spec.spring = model::default_spring_geometry(p.K_s);
-    auto& g = spec.spring;
-    g.r = st.positive("r", g.r);
-    g.R = st.positive("R", g.R);
-    g.d = st.number("d", g.d);
-    g.L = st.positive("L", g.L);
-    g.K_L = st.positive("K_L", g.K_L);
-    g.F_r = st.number("F_r", g.F_r);
-    try {
-      g.validate();
-    } catch (const Error& e) {
-      throw InputError(path, "model.spring", e.what());
-    }
-    spec.continuous = source == "eq7" ? model::flexible_joint_paper_eq7() : model::flexible_joint(p);
-    spec.has_continuous = true;
-    state_names = kFjStates;
-    input_names = {"u"};
-    output_names = kFjOutputs;
-  } else {
-    if (mt.has("source")) mt.fail("source", "only used with kind = \"flexible_joint\"");
-    if (mt.has("physical")) mt.fail("physical", "only used with kind = \"flexible_joint\"");
-    if (mt.has("spring")) mt.fail("spring", "only used with kind = \"flexible_joint\"");
-    if (!mt.has("A")) mt.fail("A", "missing (the state matrix is required)");
-    if (!mt.has("B")) mt.fail("B", "missing (the input matrix is required)");
-    const Matrix A = mt.matrix("A", -1, -1, false);
-    if (A.rows() == 0 || A.rows() != A.cols())
-      mt.fail("A", fmt::format("must be square and non-empty, got {}x{}", A.rows(), A.cols()));
-    const Index nx = A.rows();
-    if (nx > 100) mt.fail("A", fmt::format("{} states is more than empc supports (100)", nx));
-    Matrix B = mt.matrix("B", nx, -1, false);
-    if (B.cols() == 0) mt.fail("B", "needs at least one column (input)");
-    Matrix C = mt.has("C") ? mt.matrix("C", -1, nx, false) : Matrix::Identity(nx, nx);
-    if (C.rows() == 0) mt.fail("C", "needs at least one row (output)");
-    Matrix D = mt.has("D") ? mt.matrix("D", C.rows(), B.cols(), false) : Matrix::Zero(C.rows(), B.cols());
-    discrete_given = mt.boolean("discrete", false);
-    if (discrete_given) {
-      spec.discrete = model::DiscreteLti(A, B, C, D, dt);
-    } else {
-      spec.continuous = model::LtiSystem(A, B, C, D);
-      spec.has_continuous = true;
-    }
-    state_names = mt.names("state_names", nx);
-    input_names = mt.names("input_names", B.cols());
-    output_names = mt.names("output_names", C.rows());
-  }
+  if (spec.model_kind == "flexible_joint")
+    read_flexible_joint(mt, path, spec, names);
+  else
+    discrete_given = read_lti(mt, dt, spec, names);
   if (!discrete_given) {
     try {
       spec.discrete = model::discretize_zoh(spec.continuous, dt);
@@ -352,11 +139,145 @@ Spec parse_spec(std::string_view text, const std::string& path, const std::vecto
                        fmt::format("cannot discretise at dt = {} s: {}", dt, e.what()));
     }
   }
-  const Index nx = spec.discrete.nx(), nu = spec.discrete.nu(), ny = spec.discrete.ny();
-  if (output_names.empty())
-    for (Index i = 0; i < ny; ++i) output_names.push_back(fmt::format("y{}", i + 1));
+  if (names.outputs.empty())
+    for (Index i = 0; i < spec.discrete.ny(); ++i) names.outputs.push_back(fmt::format("y{}", i + 1));
+  return names;
+}
 
-  // ---- mpc -----------------------------------------------------------------------------------
+// Lower and upper bounds `lo` and `hi` of `size` entries (a scalar broadcasts), either may be absent.
+void read_bounds(const TableReader& r, const std::string& lo, const std::string& hi, Index size, Vector& vlo,
+                 Vector& vhi) {
+  if (size == 0 && (r.has(lo) || r.has(hi)))  // only r can have no entries
+    r.fail(r.has(lo) ? lo : hi, "no output is tracked (mpc.track is empty), so there is no reference to bound");
+  vlo = r.vector(lo, size, true, true);
+  vhi = r.vector(hi, size, true, true);
+  for (Index i = 0; i < vlo.size(); ++i)
+    if (vlo(i) == kInf) r.fail(lo, fmt::format("entry {} is +inf: a lower bound of +inf leaves nothing feasible", i));
+  for (Index i = 0; i < vhi.size(); ++i)
+    if (vhi(i) == -kInf) r.fail(hi, fmt::format("entry {} is -inf: an upper bound of -inf leaves nothing feasible", i));
+  if (vlo.size() || vhi.size()) {
+    if (!vlo.size()) vlo = Vector::Constant(size, -kInf);
+    if (!vhi.size()) vhi = Vector::Constant(size, kInf);
+    for (Index i = 0; i < size; ++i)
+      if (vlo(i) > vhi(i)) r.fail(lo, fmt::format("entry {} ({}) is greater than {} ({})", i, vlo(i), hi, vhi(i)));
+  }
+}
+
+// mpc.Q, mpc.R and mpc.terminal (a matrix, or "dare", "Q" or "none").
+void read_weights(const TableReader& ct, mpc::MpcProblem& m) {
+  const Index nx = m.model.nx(), nu = m.model.nu();
+  if (!ct.has("Q")) ct.fail("Q", "missing (the state weight is required)");
+  m.Q = ct.matrix("Q", nx, nx, true);
+  if (!symmetric(m.Q)) ct.fail("Q", "must be symmetric");
+  if (min_eigenvalue(m.Q) < -1e-10 * std::max(1.0, m.Q.norm()))
+    ct.fail("Q", fmt::format("must be positive semidefinite (smallest eigenvalue {:.6g})", min_eigenvalue(m.Q)));
+  if (!ct.has("R")) ct.fail("R", "missing (the input weight is required)");
+  m.R = ct.matrix("R", nu, nu, true);
+  if (!symmetric(m.R)) ct.fail("R", "must be symmetric");
+  if (!(min_eigenvalue(m.R) > 1e-12 * std::max(1.0, m.R.norm())))
+    ct.fail("R", fmt::format("must be positive definite (smallest eigenvalue {:.6g})", min_eigenvalue(m.R)));
+  if (const toml::node* t = ct.node("terminal"); t && t->is_string()) {
+    const std::string kind = ct.string("terminal", "dare", {"dare", "Q", "none"});
+    if (kind == "Q") m.P = m.Q;
+    if (kind == "none") m.P = Matrix::Zero(nx, nx);
+  } else if (t) {
+    m.P = ct.matrix("terminal", nx, nx, true);
+    if (!symmetric(m.P)) ct.fail("terminal", "must be symmetric");
+    if (min_eigenvalue(m.P) < -1e-10 * std::max(1.0, m.P.norm())) ct.fail("terminal", "must be positive semidefinite");
+  }
+}
+
+// [mpc.observer]: the offset-free model's estimator, checked against mpc.disturbance.
+void read_observer(const TableReader& ct, const std::string& path, Spec& spec) {
+  const auto& m = spec.mpc;
+  const TableReader ot(ct.table("observer"), "mpc.observer", path,
+                       {"state_noise", "disturbance_noise", "measurement_noise", "measure"});
+  auto& o = spec.observer;
+  o.state_noise = ot.positive("state_noise", o.state_noise);
+  o.disturbance_noise = ot.positive("disturbance_noise", o.disturbance_noise);
+  o.measurement_noise = ot.positive("measurement_noise", o.measurement_noise);
+  o.measure = ot.string("measure", o.measure, {"outputs", "states"});
+  if (o.measure == "states" && m.disturbance == "output")
+    ot.fail("measure",
+            "\"states\" measures the states, not the outputs an output disturbance adds to (use it with "
+            "mpc.disturbance = \"input\")");
+  if (m.disturbance != "none") {
+    spec.disturbance_check =
+        mpc::check_disturbance_model(m.model, mpc::disturbance_model(m.model, m.disturbance), o.measure);
+    if (!spec.disturbance_check.detectable)
+      ct.fail("disturbance", fmt::format("\"{}\": the augmented model is not detectable, so the disturbance cannot be "
+                                         "estimated: {}",
+                                         m.disturbance, spec.disturbance_check.message));
+  }
+}
+
+// mpc.track: the outputs that follow a reference, by name.
+void read_tracked(const TableReader& ct, const std::vector<std::string>& output_names, mpc::MpcProblem& m) {
+  for (const auto& t : ct.names("track", -1)) {
+    auto it = std::find(output_names.begin(), output_names.end(), t);
+    if (it == output_names.end()) {
+      const std::string hint = closest_match(t, output_names);
+      ct.fail("track", fmt::format("'{}' is not an output (outputs: {}){}", t, fmt::join(output_names, ", "),
+                                   hint.empty() ? "" : fmt::format("; did you mean '{}'?", hint)));
+    }
+    const int idx = static_cast<int>(it - output_names.begin());
+    if (std::find(m.tracked_outputs.begin(), m.tracked_outputs.end(), idx) != m.tracked_outputs.end())
+      ct.fail("track", fmt::format("'{}' is listed twice", t));
+    m.tracked_outputs.push_back(idx);
+  }
+}
+
+// The limits: inputs, moves, states and outputs, which of them are soft, and move blocking.
+void read_constraints(const TableReader& ct, mpc::MpcProblem& m) {
+  const Index nx = m.model.nx(), nu = m.model.nu(), ny = m.model.ny();
+  read_bounds(ct, "u_min", "u_max", nu, m.u_min, m.u_max);
+  read_bounds(ct, "du_min", "du_max", nu, m.du_min, m.du_max);
+  read_bounds(ct, "x_min", "x_max", nx, m.x_min, m.x_max);
+  read_bounds(ct, "y_min", "y_max", ny, m.y_min, m.y_max);
+  for (const auto& s : ct.names("soft", -1)) {
+    if (s == "states") {
+      m.soft_states = true;
+    } else if (s == "outputs") {
+      m.soft_outputs = true;
+    } else {
+      ct.fail("soft", fmt::format("'{}' is not one of states, outputs", s));
+    }
+  }
+  m.soft_quadratic_weight = ct.positive("soft_quadratic_weight", m.soft_quadratic_weight);
+  m.soft_linear_weight = ct.number("soft_linear_weight", m.soft_linear_weight);
+  if (m.soft_linear_weight < 0) ct.fail("soft_linear_weight", "must be non-negative");
+  if (ct.has("move_blocks")) {
+    const Vector blocks = ct.vector("move_blocks", -1, false, false);
+    long total = 0;
+    for (Index i = 0; i < blocks.size(); ++i) {
+      if (blocks(i) < 1 || std::floor(blocks(i)) != blocks(i))
+        ct.fail("move_blocks", fmt::format("entry {} must be a positive integer, got {}", i, blocks(i)));
+      m.move_blocks.push_back(static_cast<int>(blocks(i)));
+      total += m.move_blocks.back();
+    }
+    if (total != m.horizon)
+      ct.fail("move_blocks", fmt::format("block lengths sum to {}, but the horizon is {}", total, m.horizon));
+  }
+}
+
+// [mpc.region]: the region of interest of the explicit law's parameters.
+void read_region(const TableReader& ct, const std::string& path, mpc::MpcProblem& m) {
+  const Index nx = m.model.nx(), nu = m.model.nu();
+  const TableReader rt(ct.table("region"), "mpc.region", path,
+                       {"x_min", "x_max", "u_prev_min", "u_prev_max", "r_min", "r_max", "d_min", "d_max"});
+  read_bounds(rt, "x_min", "x_max", nx, m.x_lb, m.x_ub);
+  read_bounds(rt, "u_prev_min", "u_prev_max", nu, m.u_prev_lb, m.u_prev_ub);
+  read_bounds(rt, "r_min", "r_max", static_cast<Index>(m.tracked_outputs.size()), m.r_lb, m.r_ub);
+  {
+    const Index nd = mpc::disturbance_model(m.model, m.disturbance).size();
+    if (nd == 0 && (rt.has("d_min") || rt.has("d_max")))
+      rt.fail(rt.has("d_min") ? "d_min" : "d_max", "bounds a disturbance, but mpc.disturbance is \"none\"");
+    if (nd > 0) read_bounds(rt, "d_min", "d_max", nd, m.d_lb, m.d_ub);
+  }
+}
+
+// [mpc]: horizon, weights, limits, the offset-free model and the region of interest.
+void read_mpc(const TableReader& top, const std::string& path, const ModelNames& names, Spec& spec) {
   if (!top.has("mpc")) top.fail("mpc", "missing (the [mpc] table is required)");
   const TableReader ct(top.table("mpc"), "mpc", path,
                        {"horizon",
@@ -385,125 +306,19 @@ Spec parse_spec(std::string_view text, const std::string& path, const std::vecto
   m.model = spec.discrete;
   if (!ct.has("horizon")) ct.fail("horizon", "missing (the prediction horizon N is required)");
   m.horizon = static_cast<int>(ct.integer("horizon", 0, 1, 200));
-  if (!ct.has("Q")) ct.fail("Q", "missing (the state weight is required)");
-  m.Q = ct.matrix("Q", nx, nx, true);
-  if (!symmetric(m.Q)) ct.fail("Q", "must be symmetric");
-  if (min_eigenvalue(m.Q) < -1e-10 * std::max(1.0, m.Q.norm()))
-    ct.fail("Q", fmt::format("must be positive semidefinite (smallest eigenvalue {:.6g})", min_eigenvalue(m.Q)));
-  if (!ct.has("R")) ct.fail("R", "missing (the input weight is required)");
-  m.R = ct.matrix("R", nu, nu, true);
-  if (!symmetric(m.R)) ct.fail("R", "must be symmetric");
-  if (!(min_eigenvalue(m.R) > 1e-12 * std::max(1.0, m.R.norm())))
-    ct.fail("R", fmt::format("must be positive definite (smallest eigenvalue {:.6g})", min_eigenvalue(m.R)));
-  if (const toml::node* t = ct.node("terminal"); t && t->is_string()) {
-    const std::string kind = ct.string("terminal", "dare", {"dare", "Q", "none"});
-    if (kind == "Q") m.P = m.Q;
-    if (kind == "none") m.P = Matrix::Zero(nx, nx);
-  } else if (t) {
-    m.P = ct.matrix("terminal", nx, nx, true);
-    if (!symmetric(m.P)) ct.fail("terminal", "must be symmetric");
-    if (min_eigenvalue(m.P) < -1e-10 * std::max(1.0, m.P.norm())) ct.fail("terminal", "must be positive semidefinite");
-  }
+  read_weights(ct, m);
   if (ct.has("terminal_set")) m.terminal_set = ct.string("terminal_set", "none", {"none", "lqr"});
   m.disturbance = ct.string("disturbance", "none", {"none", "input", "output"});
-  {
-    const TableReader ot(ct.table("observer"), "mpc.observer", path,
-                         {"state_noise", "disturbance_noise", "measurement_noise", "measure"});
-    auto& o = spec.observer;
-    o.state_noise = ot.positive("state_noise", o.state_noise);
-    o.disturbance_noise = ot.positive("disturbance_noise", o.disturbance_noise);
-    o.measurement_noise = ot.positive("measurement_noise", o.measurement_noise);
-    o.measure = ot.string("measure", o.measure, {"outputs", "states"});
-    if (o.measure == "states" && m.disturbance == "output")
-      ot.fail("measure",
-              "\"states\" measures the states, not the outputs an output disturbance adds to (use it with "
-              "mpc.disturbance = \"input\")");
-    if (m.disturbance != "none") {
-      spec.disturbance_check =
-          mpc::check_disturbance_model(m.model, mpc::disturbance_model(m.model, m.disturbance), o.measure);
-      if (!spec.disturbance_check.detectable)
-        ct.fail("disturbance",
-                fmt::format("\"{}\": the augmented model is not detectable, so the disturbance cannot be "
-                            "estimated: {}",
-                            m.disturbance, spec.disturbance_check.message));
-    }
-  }
+  read_observer(ct, path, spec);
   if (m.P.size() == 0 && !model::is_stabilisable(m.model.A, m.model.B))
     ct.fail("terminal", "the DARE needs a stabilisable (A, B), and this model is not stabilisable; give a matrix");
 
-  for (const auto& t : ct.names("track", -1)) {
-    auto it = std::find(output_names.begin(), output_names.end(), t);
-    if (it == output_names.end()) {
-      const std::string hint = closest_match(t, output_names);
-      ct.fail("track", fmt::format("'{}' is not an output (outputs: {}){}", t, fmt::join(output_names, ", "),
-                                   hint.empty() ? "" : fmt::format("; did you mean '{}'?", hint)));
-    }
-    const int idx = static_cast<int>(it - output_names.begin());
-    if (std::find(m.tracked_outputs.begin(), m.tracked_outputs.end(), idx) != m.tracked_outputs.end())
-      ct.fail("track", fmt::format("'{}' is listed twice", t));
-    m.tracked_outputs.push_back(idx);
-  }
-
-  auto bounds = [&](const TableReader& r, const std::string& lo, const std::string& hi, Index size, Vector& vlo,
-                    Vector& vhi) {
-    if (size == 0 && (r.has(lo) || r.has(hi)))  // only r can have no entries
-      r.fail(r.has(lo) ? lo : hi, "no output is tracked (mpc.track is empty), so there is no reference to bound");
-    vlo = r.vector(lo, size, true, true);
-    vhi = r.vector(hi, size, true, true);
-    for (Index i = 0; i < vlo.size(); ++i)
-      if (vlo(i) == kInf) r.fail(lo, fmt::format("entry {} is +inf: a lower bound of +inf leaves nothing feasible", i));
-    for (Index i = 0; i < vhi.size(); ++i)
-      if (vhi(i) == -kInf)
-        r.fail(hi, fmt::format("entry {} is -inf: an upper bound of -inf leaves nothing feasible", i));
-    if (vlo.size() || vhi.size()) {
-      if (!vlo.size()) vlo = Vector::Constant(size, -kInf);
-      if (!vhi.size()) vhi = Vector::Constant(size, kInf);
-      for (Index i = 0; i < size; ++i)
-        if (vlo(i) > vhi(i)) r.fail(lo, fmt::format("entry {} ({}) is greater than {} ({})", i, vlo(i), hi, vhi(i)));
-    }
-  };
-  bounds(ct, "u_min", "u_max", nu, m.u_min, m.u_max);
-  bounds(ct, "du_min", "du_max", nu, m.du_min, m.du_max);
-  bounds(ct, "x_min", "x_max", nx, m.x_min, m.x_max);
-  bounds(ct, "y_min", "y_max", ny, m.y_min, m.y_max);
-  for (const auto& s : ct.names("soft", -1)) {
-    if (s == "states") {
-      m.soft_states = true;
-    } else if (s == "outputs") {
-      m.soft_outputs = true;
-    } else {
-      ct.fail("soft", fmt::format("'{}' is not one of states, outputs", s));
-    }
-  }
-  m.soft_quadratic_weight = ct.positive("soft_quadratic_weight", m.soft_quadratic_weight);
-  m.soft_linear_weight = ct.number("soft_linear_weight", m.soft_linear_weight);
-  if (m.soft_linear_weight < 0) ct.fail("soft_linear_weight", "must be non-negative");
-  if (ct.has("move_blocks")) {
-    const Vector blocks = ct.vector("move_blocks", -1, false, false);
-    long total = 0;
-    for (Index i = 0; i < blocks.size(); ++i) {
-      if (blocks(i) < 1 || std::floor(blocks(i)) != blocks(i))
-        ct.fail("move_blocks", fmt::format("entry {} must be a positive integer, got {}", i, blocks(i)));
-      m.move_blocks.push_back(static_cast<int>(blocks(i)));
-      total += m.move_blocks.back();
-    }
-    if (total != m.horizon)
-      ct.fail("move_blocks", fmt::format("block lengths sum to {}, but the horizon is {}", total, m.horizon));
-  }
-  const TableReader rt(ct.table("region"), "mpc.region", path,
-                       {"x_min", "x_max", "u_prev_min", "u_prev_max", "r_min", "r_max", "d_min", "d_max"});
-  bounds(rt, "x_min", "x_max", nx, m.x_lb, m.x_ub);
-  bounds(rt, "u_prev_min", "u_prev_max", nu, m.u_prev_lb, m.u_prev_ub);
-  bounds(rt, "r_min", "r_max", static_cast<Index>(m.tracked_outputs.size()), m.r_lb, m.r_ub);
-  {
-    const Index nd = mpc::disturbance_model(m.model, m.disturbance).size();
-    if (nd == 0 && (rt.has("d_min") || rt.has("d_max")))
-      rt.fail(rt.has("d_min") ? "d_min" : "d_max", "bounds a disturbance, but mpc.disturbance is \"none\"");
-    if (nd > 0) bounds(rt, "d_min", "d_max", nd, m.d_lb, m.d_ub);
-  }
-  m.state_names = state_names;
-  m.input_names = input_names;
-  m.output_names = output_names;
+  read_tracked(ct, names.outputs, m);
+  read_constraints(ct, m);
+  read_region(ct, path, m);
+  m.state_names = names.states;
+  m.input_names = names.inputs;
+  m.output_names = names.outputs;
   {
     const std::string policy = ct.string("on_failure", "soft", {"soft", "lqr", "hold"});
     for (auto p : {sim::FailurePolicy::hold, sim::FailurePolicy::lqr, sim::FailurePolicy::soft})
@@ -514,8 +329,12 @@ Spec parse_spec(std::string_view text, const std::string& path, const std::vecto
   } catch (const Error& e) {
     throw InputError(path, "mpc", e.what());
   }
+}
 
-  // ---- simulation ----------------------------------------------------------------------------
+// [simulation]: the closed loop's duration, reference, plant, sensor and the plant's differences.
+void read_simulation(const TableReader& top, const std::string& path, Spec& spec) {
+  const double dt = spec.discrete.dt;
+  const Index nx = spec.discrete.nx(), nu = spec.discrete.nu();
   const TableReader sm(top.table("simulation"), "simulation", path,
                        {"duration", "reference", "plant", "sensor", "encoder_counts", "observer_bandwidth",
                         "integration_step", "x0", "input_disturbance", "friction", "mismatch"});
@@ -564,7 +383,10 @@ Spec parse_spec(std::string_view text, const std::string& path, const std::vecto
       if (*v < 0) mm.fail(key, "must be non-negative");
     }
   }
+}
 
+// [explicit]: the mpQP solver's limits.
+void read_explicit(const TableReader& top, const std::string& path, Spec& spec) {
   const TableReader et(top.table("explicit"), "explicit", path, {"time_limit", "region_limit", "memory_limit"});
   spec.explicit_solver.time_limit = et.number("time_limit", 0.0);
   if (spec.explicit_solver.time_limit < 0) et.fail("time_limit", "must be non-negative (0: no limit)");
@@ -572,6 +394,30 @@ Spec parse_spec(std::string_view text, const std::string& path, const std::vecto
   spec.explicit_solver.memory_limit = et.number("memory_limit", 0.0);
   if (!(spec.explicit_solver.memory_limit >= 0) || spec.explicit_solver.memory_limit > 1e9)
     et.fail("memory_limit", "must be between 0 and 1e9 GiB (0: half the usable memory)");
+}
+
+}  // namespace
+
+Spec parse_spec(std::string_view text, const std::string& path, const std::vector<std::string>& overrides) {
+  toml::table root;
+  try {
+    root = toml::parse(text, path);
+  } catch (const toml::parse_error& e) {
+    const auto& src = e.source().begin;
+    throw InputError(path, fmt::format("line {}, column {}", src.line, src.column),
+                     fmt::format("not valid TOML: {}", e.description()));
+  }
+  for (const auto& o : overrides) apply_override(root, o, path);
+
+  Spec spec;
+  spec.path = path;
+  const TableReader top(&root, "", path, {"name", "model", "mpc", "simulation", "explicit"});
+  spec.name = top.string("name", "");
+
+  const ModelNames names = read_model(top, path, spec);
+  read_mpc(top, path, names, spec);
+  read_simulation(top, path, spec);
+  read_explicit(top, path, spec);
   return spec;
 }
 

@@ -98,88 +98,61 @@ std::string indexed_name(const std::string& base, Index count, Index i) {
   return count == 1 ? base : fmt::format("{}{}", base, i + 1);
 }
 
-}  // namespace
-
-CondensedMpc condense(const MpcProblem& problem) {
-  problem.validate();
-  const model::DiscreteLti& sys = problem.model;
-  const Index nx = problem.nx(), nu = problem.nu(), ny = problem.ny();
-  const Index N = problem.horizon;
-
-  CondensedMpc out;
-  out.nu = nu;
-
-  // Blocks of the input: block j covers steps start[j] .. start[j] + len[j] - 1.
-  std::vector<int> blocks = problem.move_blocks;
-  if (blocks.empty()) blocks.assign(static_cast<std::size_t>(N), 1);
-  const Index nb = static_cast<Index>(blocks.size());
-  out.n_blocks = nb;
+// The condensed problem's sizes and features (as condense() settles them).
+struct Shape {
+  Index nx = 0, nu = 0, ny = 0, N = 0;
+  Index nb = 0;          // input blocks
+  Index nv = 0, n = 0;   // block inputs, decision variables (with the slack)
+  Index slack = -1;      // the slack's index, -1: none
+  Index nr = 0, nd = 0;  // references, disturbances
+  bool has_du = false, soft_x = false, soft_y = false;
   std::vector<Index> block_of_step;
-  for (Index j = 0; j < nb; ++j)
-    for (int s = 0; s < blocks[static_cast<std::size_t>(j)]; ++s) block_of_step.push_back(j);
+};
 
-  // Terminal weight and tracking target.
-  out.P = problem.P.size() != 0 ? problem.P : model::solve_dare(sys.A, sys.B, problem.Q, problem.R);
-  out.P = 0.5 * (out.P + out.P.transpose());
-  tracking_target(sys, problem.tracked_outputs, out.Mx, out.Mu);
-  const Index nr = static_cast<Index>(problem.tracked_outputs.size());
-  out.disturbance = disturbance_model(sys, problem.disturbance);
-  const DisturbanceModel& dm = out.disturbance;
-  const Index nd = dm.size();
-  disturbance_target(sys, problem.tracked_outputs, dm, out.Mxd, out.Mud);
+// The predictions over the horizon: U = T v, X = [x_1; ..; x_N] = Phi x_0 + GT v + Psi d.
+struct Prediction {
+  Matrix T, Phi, GT, Psi;
+};
 
-  // Which features exist.
-  const bool has_du = has_finite(problem.du_min) || has_finite(problem.du_max);
-  const bool soft_x = problem.soft_states && (has_finite(problem.x_min) || has_finite(problem.x_max));
-  const bool soft_y = problem.soft_outputs && (has_finite(problem.y_min) || has_finite(problem.y_max));
-  out.has_slack = soft_x || soft_y;
-  const Index nv = nb * nu;
-  const Index n = nv + (out.has_slack ? 1 : 0);
-  const Index slack = out.has_slack ? n - 1 : -1;
-
-  ParameterLayout& lay = out.layout;
-  lay.x_offset = 0;
-  lay.nx = nx;
-  if (has_du) {
-    lay.u_prev_offset = nx;
-    lay.nu_prev = nu;
-  }
-  if (nr > 0) {
-    lay.r_offset = nx + lay.nu_prev;
-    lay.nr = nr;
-  }
-  if (nd > 0) {
-    lay.d_offset = nx + lay.nu_prev + lay.nr;
-    lay.nd = nd;
-  }
-  const Index p = lay.size();
-
-  // Input expansion U = T v (U = [u_0; ..; u_{N-1}], v = [v_1; ..; v_nb]).
-  Matrix T = Matrix::Zero(N * nu, nv);
-  for (Index i = 0; i < N; ++i) T.block(i * nu, block_of_step[static_cast<std::size_t>(i)] * nu, nu, nu).setIdentity();
+Prediction predict(const model::DiscreteLti& sys, const DisturbanceModel& dm, const Shape& sh) {
+  const Index N = sh.N, nx = sh.nx, nu = sh.nu, nd = sh.nd;
+  Prediction pr;
+  // Input expansion (U = [u_0; ..; u_{N-1}], v = [v_1; ..; v_nb]).
+  pr.T = Matrix::Zero(N * nu, sh.nv);
+  for (Index i = 0; i < N; ++i)
+    pr.T.block(i * nu, sh.block_of_step[static_cast<std::size_t>(i)] * nu, nu, nu).setIdentity();
 
   // Predictions X = [x_1; ..; x_N] = Phi x_0 + Gamma U.
-  Matrix Phi(N * nx, nx), Gamma = Matrix::Zero(N * nx, N * nu);
+  pr.Phi.resize(N * nx, nx);
+  Matrix Gamma = Matrix::Zero(N * nx, N * nu);
   Matrix Ai = sys.A;               // A^(i+1)
   std::vector<Matrix> AkB{sys.B};  // A^k B, k = 0..N-1
   for (Index k = 1; k < N; ++k) AkB.push_back(sys.A * AkB.back());
   for (Index i = 0; i < N; ++i) {
-    Phi.middleRows(i * nx, nx) = Ai;
+    pr.Phi.middleRows(i * nx, nx) = Ai;
     Ai = sys.A * Ai;
     for (Index k = 0; k <= i; ++k) Gamma.block(i * nx, k * nu, nx, nu) = AkB[static_cast<std::size_t>(i - k)];
   }
-  const Matrix GT = Gamma * T;            // X = Phi x_0 + GT v (+ Psi d)
-  Matrix Psi = Matrix::Zero(N * nx, nd);  // x_{i+1} gains sum_{j<=i} A^j Bd d
+  pr.GT = Gamma * pr.T;
+  pr.Psi = Matrix::Zero(N * nx, nd);  // x_{i+1} gains sum_{j<=i} A^j Bd d
   if (nd > 0) {
     Matrix acc = dm.Bd, AjBd = dm.Bd;
     for (Index i = 0; i < N; ++i) {
-      Psi.middleRows(i * nx, nx) = acc;
+      pr.Psi.middleRows(i * nx, nx) = acc;
       AjBd = sys.A * AjBd;
       acc += AjBd;
     }
   }
 
-  // Cost, up to theta-only terms:  sum_{i=1}^N |x_i - x_ref|^2_{Q or P} + sum_{i=0}^{N-1} |u_i - u_ref|^2_R.
+  return pr;
+}
+
+// The cost, up to theta-only terms:  sum_{i=1}^N |x_i - x_ref|^2_{Q or P} + sum_{i=0}^{N-1} |u_i - u_ref|^2_R.
+void add_cost(const MpcProblem& problem, const Shape& sh, const Prediction& pr, CondensedMpc& out) {
+  const Index N = sh.N, nx = sh.nx, nu = sh.nu, nv = sh.nv, n = sh.n, nr = sh.nr, nd = sh.nd, slack = sh.slack;
+  const Index p = out.layout.size();
+  const ParameterLayout& lay = out.layout;
+  const Matrix &T = pr.T, &GT = pr.GT, &Phi = pr.Phi, &Psi = pr.Psi;
   Matrix Qbar = Matrix::Zero(N * nx, N * nx), Rbar = Matrix::Zero(N * nu, N * nu);
   for (Index i = 0; i < N; ++i) {
     Qbar.block(i * nx, i * nx, nx, nx) = i + 1 < N ? problem.Q : out.P;
@@ -212,8 +185,18 @@ CondensedMpc condense(const MpcProblem& problem) {
     qp.f(slack) = problem.soft_linear_weight;
   }
   qp.H = 0.5 * (qp.H + qp.H.transpose());
+}
 
-  // Constraints.
+// The constraint rows: input, move, state and output bounds, the terminal set, eps >= 0.
+void add_constraints(const MpcProblem& problem, const Shape& sh, const Prediction& pr, CondensedMpc& out) {
+  const model::DiscreteLti& sys = problem.model;
+  const Index N = sh.N, nx = sh.nx, nu = sh.nu, ny = sh.ny, nb = sh.nb, nv = sh.nv, n = sh.n, nr = sh.nr, nd = sh.nd;
+  const Index slack = sh.slack, p = out.layout.size();
+  const bool has_du = sh.has_du, soft_x = sh.soft_x, soft_y = sh.soft_y;
+  const ParameterLayout& lay = out.layout;
+  const DisturbanceModel& dm = out.disturbance;
+  const Matrix &T = pr.T, &GT = pr.GT, &Phi = pr.Phi, &Psi = pr.Psi;
+  ParametricQp& qp = out.qp;
   RowBuilder rows(n, p, 8 * N + 1);
   // Input bounds, one set per block (the input is constant within a block).
   if (has_finite(problem.u_min) || has_finite(problem.u_max)) {
@@ -286,8 +269,16 @@ CondensedMpc condense(const MpcProblem& problem) {
     rows.add(a, 0.0, Eigen::RowVectorXd::Zero(p));
   }
   rows.finish(qp);
+}
 
-  // Region of interest.
+// The region of interest of the parameters: the spec's, else what the bounds imply.
+void set_region_of_interest(const MpcProblem& problem, const Shape& sh, CondensedMpc& out) {
+  const model::DiscreteLti& sys = problem.model;
+  const Index nx = sh.nx, nu = sh.nu, ny = sh.ny, nr = sh.nr, nd = sh.nd, p = out.layout.size();
+  const bool has_du = sh.has_du;
+  const ParameterLayout& lay = out.layout;
+  const DisturbanceModel& dm = out.disturbance;
+  ParametricQp& qp = out.qp;
   qp.theta_lb = Vector::Constant(p, -kInf);
   qp.theta_ub = Vector::Constant(p, kInf);
   if (problem.x_lb.size() != 0) qp.theta_lb.segment(lay.x_offset, nx) = problem.x_lb;
@@ -352,8 +343,13 @@ CondensedMpc condense(const MpcProblem& problem) {
   }
   qp.theta_A = Matrix::Zero(0, p);
   qp.theta_b = Vector::Zero(0);
+}
 
-  // Parameter names.
+// The parameters' names: the states', u_prev, r, d.
+void name_parameters(const MpcProblem& problem, const Shape& sh, CondensedMpc& out) {
+  const Index nx = sh.nx, nr = sh.nr, nd = sh.nd;
+  const ParameterLayout& lay = out.layout;
+  ParametricQp& qp = out.qp;
   qp.parameter_names.clear();
   for (Index k = 0; k < nx; ++k)
     qp.parameter_names.push_back(problem.state_names.empty() ? fmt::format("x{}", k + 1)
@@ -361,9 +357,71 @@ CondensedMpc condense(const MpcProblem& problem) {
   for (Index k = 0; k < lay.nu_prev; ++k) qp.parameter_names.push_back(indexed_name("u_prev", lay.nu_prev, k));
   for (Index k = 0; k < nr; ++k) qp.parameter_names.push_back(indexed_name("r", nr, k));
   for (Index k = 0; k < nd; ++k) qp.parameter_names.push_back(indexed_name("d", nd, k));
-  qp.name = fmt::format("mpc_N{}", N);
+  qp.name = fmt::format("mpc_N{}", sh.N);
+}
 
-  qp.validate();
+}  // namespace
+
+CondensedMpc condense(const MpcProblem& problem) {
+  problem.validate();
+  const model::DiscreteLti& sys = problem.model;
+  Shape sh;
+  sh.nx = problem.nx(), sh.nu = problem.nu(), sh.ny = problem.ny();
+  sh.N = problem.horizon;
+  const Index nx = sh.nx, nu = sh.nu;
+
+  CondensedMpc out;
+  out.nu = nu;
+
+  // Blocks of the input: block j covers steps start[j] .. start[j] + len[j] - 1.
+  std::vector<int> blocks = problem.move_blocks;
+  if (blocks.empty()) blocks.assign(static_cast<std::size_t>(sh.N), 1);
+  sh.nb = static_cast<Index>(blocks.size());
+  out.n_blocks = sh.nb;
+  for (Index j = 0; j < sh.nb; ++j)
+    for (int s = 0; s < blocks[static_cast<std::size_t>(j)]; ++s) sh.block_of_step.push_back(j);
+
+  // Terminal weight and tracking target.
+  out.P = problem.P.size() != 0 ? problem.P : model::solve_dare(sys.A, sys.B, problem.Q, problem.R);
+  out.P = 0.5 * (out.P + out.P.transpose());
+  tracking_target(sys, problem.tracked_outputs, out.Mx, out.Mu);
+  sh.nr = static_cast<Index>(problem.tracked_outputs.size());
+  out.disturbance = disturbance_model(sys, problem.disturbance);
+  const DisturbanceModel& dm = out.disturbance;
+  sh.nd = dm.size();
+  disturbance_target(sys, problem.tracked_outputs, dm, out.Mxd, out.Mud);
+
+  // Which features exist.
+  sh.has_du = has_finite(problem.du_min) || has_finite(problem.du_max);
+  sh.soft_x = problem.soft_states && (has_finite(problem.x_min) || has_finite(problem.x_max));
+  sh.soft_y = problem.soft_outputs && (has_finite(problem.y_min) || has_finite(problem.y_max));
+  out.has_slack = sh.soft_x || sh.soft_y;
+  sh.nv = sh.nb * nu;
+  sh.n = sh.nv + (out.has_slack ? 1 : 0);
+  sh.slack = out.has_slack ? sh.n - 1 : -1;
+
+  ParameterLayout& lay = out.layout;
+  lay.x_offset = 0;
+  lay.nx = nx;
+  if (sh.has_du) {
+    lay.u_prev_offset = nx;
+    lay.nu_prev = nu;
+  }
+  if (sh.nr > 0) {
+    lay.r_offset = nx + lay.nu_prev;
+    lay.nr = sh.nr;
+  }
+  if (sh.nd > 0) {
+    lay.d_offset = nx + lay.nu_prev + lay.nr;
+    lay.nd = sh.nd;
+  }
+
+  const Prediction pr = predict(sys, dm, sh);
+  add_cost(problem, sh, pr, out);
+  add_constraints(problem, sh, pr, out);
+  set_region_of_interest(problem, sh, out);
+  name_parameters(problem, sh, out);
+  out.qp.validate();
   return out;
 }
 
