@@ -134,6 +134,11 @@ int run_solve(const SolveOptions& o) {
   if (s.status == mpqp::MpqpStatus::no_feasible_parameter)
     fmt::print(stderr, "empc: {}: no parameter of the region of interest admits a feasible solution (status {})\n",
                o.input, mpqp::to_string(s.status));
+  else if (s.status == mpqp::MpqpStatus::numerical_error && d.non_finite_laws == 0)
+    fmt::print(stderr,
+               "empc: {}: no region was found although parameters of the region of interest are feasible: the "
+               "exploration failed numerically (status {})\n",
+               o.input, mpqp::to_string(s.status));
   else if (s.status == mpqp::MpqpStatus::numerical_error)
     fmt::print(stderr,
                "empc: {}: {} region(s) had a law or description that is not finite and were not stored: the "

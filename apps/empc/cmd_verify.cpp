@@ -122,6 +122,7 @@ int run_verify(const VerifyOptions& o) {
            {"status", std::string(mpqp::to_string(sol.status))},
            {"regions", sol.regions.size()},
            {"passed", rep.passed()},
+           {"vacuous", rep.vacuous},
            {"samples", counts_json(rep.samples)},
            {"centres", counts_json(rep.centres)},
            {"points", counts_json(rep.points)},
@@ -147,6 +148,11 @@ int run_verify(const VerifyOptions& o) {
       fmt::print("{}  (the Chebyshev centres of the {} regions of an exhaustive enumeration, {}, {:.1f} s)\n",
                  counts_line("points", rep.points), en.regions.size(), en.complete ? "complete" : "INCOMPLETE",
                  en.seconds);
+    if (rep.vacuous)
+      fmt::print(
+          "  nothing was checked: no parameter was strictly feasible, and {} lay within {:.0e} of the "
+          "feasible set's boundary\n",
+          rep.samples.near_boundary + rep.centres.near_boundary + rep.points.near_boundary, vs.boundary);
     fmt::print("  largest law error {:.3g} (relative; tolerance {:.0e})\n", rep.max_error, vs.tolerance);
     fmt::print("  reference solvers: {} disagreements (largest gap {:.3g}), {} failures\n", rep.reference_disagreements,
                rep.max_reference_gap, rep.reference_failures);

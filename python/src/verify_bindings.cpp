@@ -83,6 +83,7 @@ py::dict verify(const mpc::ParametricQp& qp, const mpqp::ExplicitSolution& sol, 
   }
   py::dict d;
   d["passed"] = r.passed();
+  d["vacuous"] = r.vacuous;
   d["samples"] = counts(r.samples);
   d["centres"] = counts(r.centres);
   d["points"] = counts(r.points);
@@ -141,7 +142,8 @@ void bind_verify(py::module_& m) {
       "Checks a solution against its QP at random parameters of the region of interest (and, with "
       "centres=True, at every region's Chebyshev centre, and at the given points) by independent online "
       "solves: holes (feasible, no region), extra (infeasible, a region answers), wrong laws. Returns a dict; "
-      "'passed' is False on any failure.";
+      "'passed' is False on any failure, and when nothing was checked ('vacuous': the solution has regions "
+      "but no parameter was strictly feasible).";
   m.def("certify", &certify, py::arg("solution"), py::arg("model"), py::arg("problem") = py::none(),
         py::arg("samples") = 20000, py::arg("seed") = 1,
         "Recursive feasibility of an MPC law (a SolutionFile) on its nominal model (a DiscreteLti): dict with "

@@ -77,16 +77,35 @@ public:
   Checker(const mpc::ParametricQp& qp, const mpqp::ExplicitSolution& sol, const VerifySettings& s)
       : qp_(qp), s_(s), law_(sol, sol.n), index_(sol, law_) {
     const Index m = qp.m(), n = qp.n();
-    // The margin LP's rows: [a_i / |a_i|, -1] (z, t) <= (b + B theta)_i / |a_i|, and t >= -1.
+    // The margin LP's rows: [a_i / |a_i|, -1] (z, t) <= (b + B theta)_i / |a_i|, and t >= -1. Two rows
+    // that are one equality written as two inequalities (opposite once scaled to unit norm, B and b
+    // included) hold as they are, without t: their feasible set has no interior, and the margin is the
+    // other rows' within it. A row without a z part is a condition on theta alone, judged apart.
     rownorm_ = Vector::Ones(m);
     J_ = Matrix::Zero(m + 1, n + 1);
     for (Index i = 0; i < m; ++i) {
       const double s0 = qp.A.row(i).norm();
       if (s0 > 0) rownorm_(i) = s0;
       J_.row(i).head(n) = qp.A.row(i) / rownorm_(i);
-      J_(i, n) = -1.0;
+      J_(i, n) = s0 > 0 ? -1.0 : 0.0;
     }
     J_(m, n) = -1.0;
+    auto unit = [&](Index i) {
+      Vector r(qp.p() + 1);
+      r << qp.B.row(i).transpose(), qp.b(i);
+      return Vector(r / rownorm_(i));
+    };
+    for (Index i = 0; i < m; ++i)
+      for (Index j = i + 1; j < m && J_(i, n) != 0; ++j) {
+        if (J_(j, n) == 0 || (J_.row(i).head(n) + J_.row(j).head(n)).norm() > 1e-9) continue;
+        const Vector ri = unit(i), rj = unit(j);
+        if ((ri + rj).norm() <= 1e-9 * (1.0 + ri.norm())) {
+          J_(i, n) = 0.0;
+          J_(j, n) = 0.0;
+        }
+      }
+    for (Index i = 0; i < m; ++i)
+      if (qp.A.row(i).norm() == 0) theta_rows_.push_back(i);
     for (std::size_t r = 0; r < sol.regions.size(); ++r)
       by_set_.emplace(sol.regions[r].active_set, static_cast<int>(r));
   }
@@ -98,10 +117,17 @@ public:
     Vector h(m + 1);
     h.head(m) = rhs.cwiseQuotient(rownorm_);
     h(m) = 1.0;
+    for (Index i : theta_rows_) h(i) = 1.0;  // judged below
     Vector c = Vector::Zero(n + 1);
     c(n) = 1.0;
     const qp::LpResult lp = qp::solve_lp(c, J_, h);
     v.margin = lp.status == qp::LpStatus::optimal ? lp.objective : std::numeric_limits<double>::infinity();
+    // A condition 0 <= b_i + B_i theta on theta alone: its distance in theta (or, with B_i = 0, b_i's sign).
+    for (Index i : theta_rows_) {
+      const double g = qp_.B.row(i).norm();
+      if (g == 0 && qp_.b(i) >= 0) continue;
+      v.margin = std::max(v.margin, g > 0 ? -rhs(i) / g : std::numeric_limits<double>::infinity());
+    }
     v.cls = v.margin < -s_.boundary ? -1 : v.margin > s_.boundary ? 1 : 0;
     if (v.cls != -1) {
       v.region = index_.locate(theta);
@@ -204,6 +230,7 @@ private:
   BoxIndex index_;  // the sequential search's answers, located through boxes
   Matrix J_;
   Vector rownorm_;
+  std::vector<Index> theta_rows_;  // rows without a z part
   std::unordered_map<std::vector<int>, int, VectorHash> by_set_;
 };
 
@@ -254,7 +281,10 @@ VerifyReport verify_solution(const mpc::ParametricQp& problem, const mpqp::Expli
     where.push_back(2);
   }
 
-  const Checker checker(problem, solution, settings);
+  // The rows at unit norm (the same problem): the tolerances of the margin and of the references then
+  // mean the same for a row however it was scaled.
+  const mpc::ParametricQp scaled = mpc::with_unit_rows(problem);
+  const Checker checker(scaled, solution, settings);
   std::vector<Verdict> verdicts(thetas.size());
   const unsigned hw = std::max(1U, std::thread::hardware_concurrency());
   const int threads = settings.threads > 0 ? settings.threads : static_cast<int>(std::min(hw, 16U));
@@ -263,7 +293,7 @@ VerifyReport verify_solution(const mpc::ParametricQp& problem, const mpqp::Expli
   std::mutex error_mutex;
   auto work = [&] {
     try {
-      qp::DualActiveSetSolver dual(problem.H, problem.A);
+      qp::DualActiveSetSolver dual(scaled.H, scaled.A);
       qp::QpResult res;
       for (std::size_t j; (j = next.fetch_add(1)) < thetas.size();) {
         verdicts[j] = checker.check(thetas[j], dual, res);
@@ -343,6 +373,8 @@ VerifyReport verify_solution(const mpc::ParametricQp& problem, const mpqp::Expli
       rep.failures.push_back(std::move(f));
     }
   }
+  rep.vacuous = !solution.regions.empty() && rep.samples.feasible + rep.centres.feasible + rep.points.feasible == 0 &&
+                rep.samples.near_boundary + rep.centres.near_boundary + rep.points.near_boundary > 0;
   rep.seconds = elapsed();
   return rep;
 }

@@ -10,6 +10,7 @@
 
 #include "empc/core/atomic_file.hpp"
 #include "empc/core/error.hpp"
+#include "empc/mpqp/mpqp_solver.hpp"
 #include "core/json_util.hpp"
 #include "empc/qp/lp_solver.hpp"
 
@@ -17,11 +18,17 @@ namespace empc::io {
 
 namespace {
 
-// The region of interest {theta_lb <= theta <= theta_ub, theta_A theta <= theta_b} must hold a
-// parameter: an empty one is a mistake in the file, not an outcome of the solve.
+// The region of interest {theta_lb <= theta <= theta_ub, theta_A theta <= theta_b} must hold a ball of
+// parameters: an empty or flat one is a mistake in the file, not an outcome of the solve.
 void check_region_of_interest(const mpc::ParametricQp& qp, const JsonReader& r) {
-  if (qp.theta_A.rows() == 0) return;  // a box with lb <= ub is never empty
   const Index p = qp.p();
+  for (Index j = 0; j < p; ++j)
+    if (std::isfinite(qp.theta_lb(j)) &&
+        qp.theta_ub(j) - qp.theta_lb(j) <= 1e-12 * std::max(1.0, std::abs(qp.theta_lb(j))))
+      r.fail("theta_ub", fmt::format("entry {0}: theta_ub - theta_lb = {1:.3g}, so the region of interest is not "
+                                     "full-dimensional (substitute the fixed parameter into f and b)",
+                                     j, qp.theta_ub(j) - qp.theta_lb(j)));
+  if (qp.theta_A.rows() == 0) return;  // a box with lb < ub is never empty
   std::vector<std::pair<Vector, double>> rows;
   for (Index j = 0; j < p; ++j) {
     Vector e = Vector::Zero(p);
@@ -36,9 +43,14 @@ void check_region_of_interest(const mpc::ParametricQp& qp, const JsonReader& r) 
     G.row(static_cast<Index>(i)) = rows[i].first.transpose();
     h(static_cast<Index>(i)) = rows[i].second;
   }
-  const qp::LpResult lp = qp::solve_lp(Vector::Zero(p), G, h);
-  if (lp.status == qp::LpStatus::infeasible)
+  const qp::ChebyshevBall ball = qp::chebyshev_ball(G, h);
+  if (ball.status == qp::LpStatus::infeasible || ball.radius < -1e-9)
     r.fail("theta_A", "the region of interest {theta_lb <= theta <= theta_ub, theta_A theta <= theta_b} is empty");
+  if (ball.status == qp::LpStatus::optimal &&
+      ball.radius <= 1e-9 * std::max(1.0, ball.center.lpNorm<Eigen::Infinity>()))
+    r.fail("theta_A", fmt::format("the region of interest {{theta_lb <= theta <= theta_ub, theta_A theta <= theta_b}} "
+                                  "has no interior (its largest ball has radius {:.3g}): it is not full-dimensional",
+                                  ball.radius));
 }
 
 }  // namespace
@@ -87,8 +99,11 @@ mpc::ParametricQp parse_mpqp_json(std::string_view text, const std::string& path
   Eigen::LLT<Matrix> llt(qp.H);
   if (llt.info() != Eigen::Success) r.fail("H", "must be positive definite (Cholesky failed)");
   const Eigen::SelfAdjointEigenSolver<Matrix> es(qp.H, Eigen::EigenvaluesOnly);
-  if (es.eigenvalues().minCoeff() <= 1e-14 * es.eigenvalues().maxCoeff())
-    r.fail("H", fmt::format("must be positive definite (condition number above 1e14)"));
+  const double lo = es.eigenvalues().minCoeff(), hi = es.eigenvalues().maxCoeff();
+  if (hi > mpqp::kMaxHessianCondition * lo)
+    r.fail("H", fmt::format("condition number {:.3g} is above {:.0e}: the explicit solution cannot be computed to "
+                            "its accuracy (rescale the decision variables, or regularise H)",
+                            hi / lo, mpqp::kMaxHessianCondition));
   try {
     qp.validate();
   } catch (const Error& e) {

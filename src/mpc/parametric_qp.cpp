@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -71,6 +72,22 @@ void ParametricQp::validate() const {
   }
   detail::check_symmetric(H, "H");
   detail::check_positive_definite(H, "H");
+}
+
+ParametricQp with_unit_rows(const ParametricQp& qp, Vector* scale) {
+  ParametricQp out = qp;
+  if (scale) *scale = Vector::Ones(qp.m());
+  for (Index i = 0; i < qp.m(); ++i) {
+    const double a = qp.A.row(i).norm();
+    const double size = std::max({a, qp.B.row(i).norm(), std::abs(qp.b(i))});
+    const double s = a > 1e-12 * size ? a : size;
+    if (!(s > 0) || !std::isfinite(s)) continue;
+    out.A.row(i) /= s;
+    out.B.row(i) /= s;
+    out.b(i) /= s;
+    if (scale) (*scale)(i) = s;
+  }
+  return out;
 }
 
 }  // namespace empc::mpc

@@ -262,7 +262,9 @@ private:
 
 Enumeration enumerate_regions(const mpc::ParametricQp& problem, const EnumerationSettings& settings) {
   problem.validate();
-  Enumerator e(problem, settings);
+  // (rows of unit norm: its tolerances mean the same for a row however it was scaled)
+  const mpc::ParametricQp scaled = mpc::with_unit_rows(problem);
+  Enumerator e(scaled, settings);
   return e.run();
 }
 

@@ -122,6 +122,10 @@ ExplicitSolution Explorer::run() {
   link_neighbours(search);
   sol_.diagnostics.regions = static_cast<long>(sol_.regions.size());
   if (sol_.diagnostics.non_finite_laws > 0) sol_.status = MpqpStatus::numerical_error;
+  // Feasible parameters with room around them, and not one region: the exploration failed (its start
+  // was not found), which must not read as a solved, empty partition.
+  if (sol_.regions.empty() && sol_.status == MpqpStatus::solved && start_radius_ > 1e-6)
+    sol_.status = MpqpStatus::numerical_error;
   sol_.diagnostics.seconds = elapsed();
   return std::move(sol_);
 }
@@ -155,6 +159,7 @@ std::vector<int> Explorer::initial_active_set(bool& feasible) {
   ++sol_.diagnostics.lps_solved;
   feasible = ball.status == qp::LpStatus::optimal && ball.radius >= -s_.feasibility_tolerance;
   if (!feasible) return {};
+  start_radius_ = ball.radius;
   const Vector theta = N_.c + N_.r.cwiseProduct(ball.center.tail(p));
   qp::DualActiveSetSolver solver(qp_.H, qp_.A);
   qp::QpResult res;

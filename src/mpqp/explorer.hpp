@@ -80,6 +80,7 @@ private:
   // The exploration (explorer.cpp).
   void describe_problem();
   std::vector<int> initial_active_set(bool& feasible);
+  double start_radius_ = 0;  // the Chebyshev radius of the feasible (z, t) set, in t units
   bool explore_level(Search& search);
   bool merge(Search& search, std::size_t base, std::size_t count, std::vector<Outcome>& outcomes);
   void add_diagnostics(const std::vector<Worker>& workers);

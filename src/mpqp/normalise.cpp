@@ -53,10 +53,12 @@ Normalised normalise(const mpc::ParametricQp& qp) {
   N.r = Vector::Ones(p);
   std::vector<Vector> rows;
   std::vector<double> rhs;
-  auto add_row = [&](Vector g, double h) {
+  // A row g't <= h of the parameters; g = 0 (or negligible against h) is the check 0 <= h, where h < 0
+  // by more than 1e-9 of `size` (the size of the constraint it came from) leaves no parameter.
+  auto add_row = [&](Vector g, double h, double size) {
     const double s = g.norm();
-    if (s <= kZero) {
-      if (h < -1e-9) N.empty_parameter_set = true;
+    if (s == 0 || s <= kZero * std::abs(h)) {
+      if (h < -1e-9 * size) N.empty_parameter_set = true;
       return;
     }
     rows.push_back(g / s);
@@ -85,8 +87,8 @@ Normalised normalise(const mpc::ParametricQp& qp) {
       N.r(j) = 0.5 * (hi - lo);
       Vector e = Vector::Zero(p);
       e(j) = 1;
-      add_row(e, 1.0);
-      add_row(-e, 1.0);
+      add_row(e, 1.0, 1.0);
+      add_row(-e, 1.0, 1.0);
       const double pad = 1e-6 * (1.0 + std::abs(ilo) + std::abs(ihi));
       N.t_lo(j) = std::isfinite(ilo) ? std::max(-1.0, (ilo - pad - N.c(j)) / N.r(j)) : -1.0;
       N.t_hi(j) = std::isfinite(ihi) ? std::min(1.0, (ihi + pad - N.c(j)) / N.r(j)) : 1.0;
@@ -94,8 +96,8 @@ Normalised normalise(const mpc::ParametricQp& qp) {
       // theta_j = c_j + r_j t_j
       Vector e = Vector::Zero(p);
       e(j) = N.r(j);
-      if (std::isfinite(hi)) add_row(e, hi - N.c(j));
-      if (std::isfinite(lo)) add_row(-e, N.c(j) - lo);
+      if (std::isfinite(hi)) add_row(e, hi - N.c(j), std::max(N.r(j), std::abs(hi - N.c(j))));
+      if (std::isfinite(lo)) add_row(-e, N.c(j) - lo, std::max(N.r(j), std::abs(N.c(j) - lo)));
       // The implicit extent comes from LPs: widen it a little so that it certainly holds every region.
       const double pad = 1e-6 * (1.0 + std::abs(ilo) + std::abs(ihi));
       if (std::isfinite(ilo)) N.t_lo(j) = (ilo - pad - N.c(j)) / N.r(j);
@@ -104,7 +106,8 @@ Normalised normalise(const mpc::ParametricQp& qp) {
   }
   for (Index i = 0; i < qp.theta_A.rows(); ++i) {
     const Vector g = (qp.theta_A.row(i).transpose().array() * N.r.array()).matrix();
-    add_row(g, qp.theta_b(i) - qp.theta_A.row(i).dot(N.c));
+    const double h = qp.theta_b(i) - qp.theta_A.row(i).dot(N.c);
+    add_row(g, h, std::max(g.norm(), std::abs(h)));
   }
 
   // Least-distance form: H = L L', M = A L^{-T}, d(theta) = b + B theta + A H^{-1} (f + F theta).
@@ -119,12 +122,15 @@ Normalised normalise(const mpc::ParametricQp& qp) {
   N.dc = dc + Dtheta * N.c;
   N.D = Dtheta * N.r.asDiagonal();
   N.nu = Vector::Ones(m);
-  const double scale = std::max(1.0, N.M.cwiseAbs().maxCoeff());
   for (Index i = 0; i < m; ++i) {
+    // A row whose z part is zero, or negligible against its own other entries (the test is the row's
+    // alone, so that scaling a constraint by any positive factor changes nothing), constrains the
+    // parameters only: 0 <= d_i(t).
+    const double a = qp.A.row(i).norm();
+    const double size = std::max({a, qp.B.row(i).norm(), std::abs(qp.b(i))});
     const double s = N.M.row(i).norm();
-    if (s <= kZero * scale) {
-      // 0 <= d_i(t): a constraint on the parameters only.
-      add_row(-N.D.row(i).transpose(), N.dc(i));
+    if (a == 0 || a <= kZero * size || !(s > 0)) {
+      add_row(-N.D.row(i).transpose(), N.dc(i), std::max({N.D.row(i).norm(), std::abs(N.dc(i)), size}));
       N.nu(i) = 0;
       continue;
     }

@@ -141,5 +141,24 @@ TEST(Verify, DegenerateProblemsPass) {
     }
 }
 
+// An equality written as two inequalities leaves no strictly feasible z: the margin is taken within it,
+// so that the parameters are checked (not all counted in the boundary band), and a wrong law is found.
+TEST(Verify, AnEqualityWrittenAsTwoInequalitiesIsCheckedWithinIt) {
+  for (unsigned seed = 1; seed <= 3; ++seed) {
+    const auto qp = testing::degenerate_mpqp(seed, testing::Degeneracy::equality, {.n = 3, .m = 8, .p = 2});
+    VerifySettings s;
+    s.samples = 1000;
+    auto sol = solved(qp);
+    const auto rep = verify_solution(qp, sol, s);
+    EXPECT_TRUE(rep.passed()) << "seed " << seed;
+    EXPECT_GT(rep.samples.feasible, 100) << "seed " << seed;
+    EXPECT_LT(rep.samples.near_boundary, 50) << "seed " << seed;
+    for (auto& r : sol.regions) r.k.array() += 1e-3;
+    const auto bad = verify_solution(qp, sol, s);
+    EXPECT_FALSE(bad.passed()) << "seed " << seed;
+    EXPECT_GT(bad.samples.wrong, 100) << "seed " << seed;
+  }
+}
+
 }  // namespace
 }  // namespace empc::explicit_

@@ -86,9 +86,23 @@ TEST(MpqpJson, EmptyRegionOfInterestIsRejectedAndANonEmptyOneIsNot) {
   // A zero row with a negative right-hand side holds for no theta.
   e = reject_json(kSmall + R"(, "theta_A": [[0.0, 0.0]], "theta_b": [-1.0]})");
   EXPECT_EQ(e.key(), "theta_A");
-  // A single point (lower-dimensional, not empty) is accepted.
-  EXPECT_NO_THROW(
-      (void)parse_mpqp_json(kSmall + R"(, "theta_A": [[1.0, 0.0], [-1.0, 0.0]], "theta_b": [0.5, -0.5]})", "q.json"));
+  // A hyperplane (not empty, but without interior) is not a region of interest either, as the solver
+  // and the verifier need one that holds a ball.
+  e = reject_json(kSmall + R"(, "theta_A": [[1.0, 0.0], [-1.0, 0.0]], "theta_b": [0.5, -0.5]})");
+  EXPECT_EQ(e.key(), "theta_A");
+  EXPECT_NE(e.reason().find("no interior"), std::string::npos) << e.what();
+  // Nor is a box with a side of relative width 1e-12 (the width is named, not called zero).
+  e = reject_json(R"({"H": [[2.0]], "f": [0.0], "F": [[1.0]], "A": [[1.0]], "b": [1.0], "B": [[0.0]],
+                      "theta_lb": [1000.0], "theta_ub": [1000.000000001]})");
+  EXPECT_EQ(e.key(), "theta_ub");
+  EXPECT_NE(e.reason().find("theta_ub - theta_lb = 1e-09"), std::string::npos) << e.what();
+}
+
+TEST(MpqpJson, AnHessianTooIllConditionedIsRejectedNamingH) {
+  InputError e = reject_json(R"({"H": [[1.0, 0.0], [0.0, 1e-9]], "f": [0, 0], "F": [[1], [1]], "A": [[1, 1]],
+                                 "b": [1], "B": [[0]], "theta_lb": [0], "theta_ub": [1]})");
+  EXPECT_EQ(e.key(), "H");
+  EXPECT_NE(e.reason().find("condition number 1e+09 is above 1e+08"), std::string::npos) << e.what();
 }
 
 TEST(MpqpJson, HugeDeclaredShapesDoNotAllocate) {

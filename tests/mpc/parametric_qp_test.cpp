@@ -143,5 +143,31 @@ TEST(ParametricQpValidate, HPositiveDefinite) {
       "H: not positive definite");
 }
 
+TEST(ParametricQpUnitRows, EveryRowHasUnitNormInZOrItsOwnScale) {
+  ParametricQp q;
+  q.H = Matrix::Identity(2, 2);
+  q.f = Vector::Zero(2);
+  q.F = Matrix::Zero(2, 1);
+  q.A.resize(4, 2);
+  q.A << 3e-13, 4e-13, 0.0, 0.0, 1e-20, 0.0, 0.0, 0.0;
+  q.b.resize(4);
+  q.b << 1e-13, 2.0, 1.0, 0.0;
+  q.B.resize(4, 1);
+  q.B << 0.0, -4.0, 0.0, 0.0;
+  q.theta_lb = Vector::Constant(1, -1.0);
+  q.theta_ub = Vector::Constant(1, 1.0);
+  Vector scale;
+  const ParametricQp u = with_unit_rows(q, &scale);
+  EXPECT_NEAR(u.A.row(0).norm(), 1.0, 1e-15);  // 5e-13 of z: a real row
+  EXPECT_NEAR(u.b(0), 0.2, 1e-15);
+  EXPECT_DOUBLE_EQ(scale(0), 5e-13);
+  EXPECT_DOUBLE_EQ(scale(1), 4.0);  // no z part: by its largest entry
+  EXPECT_DOUBLE_EQ(u.b(1), 0.5);
+  EXPECT_DOUBLE_EQ(u.B(1, 0), -1.0);
+  EXPECT_DOUBLE_EQ(scale(2), 1.0);  // z part 1e-20 of the row: by the row's largest entry
+  EXPECT_DOUBLE_EQ(scale(3), 1.0);  // all zero: as it is
+  EXPECT_EQ(u.A.row(3).norm(), 0.0);
+}
+
 }  // namespace
 }  // namespace empc::mpc

@@ -16,7 +16,10 @@
 //                   multiplier wherever no other constraint is);
 //   dependent_sum   the sum of two rows with the summed right-hand side, tilted in one parameter
 //                   (dependent on them exactly on a hyperplane of theta: lower-dimensional sets);
+//   badly_scaled    every row multiplied by its own factor 10^u, u uniform in [-12, 12] (the same
+//                   problem; norms 24 orders of magnitude apart);
 //   all             every one of the above.
+#include <cmath>
 #include <random>
 #include <string>
 #include <vector>
@@ -36,21 +39,22 @@ enum class Degeneracy {
   zero_row,
   weakly_active,
   dependent_sum,
+  badly_scaled,
   all
 };
 
 inline const std::vector<Degeneracy>& every_degeneracy() {
   static const std::vector<Degeneracy> kinds{
-      Degeneracy::exchange,        Degeneracy::antiparallel,  Degeneracy::equality, Degeneracy::concurrent,
-      Degeneracy::concurrent_once, Degeneracy::duplicated,    Degeneracy::scaled,   Degeneracy::zero_row,
-      Degeneracy::weakly_active,   Degeneracy::dependent_sum, Degeneracy::all};
+      Degeneracy::exchange,        Degeneracy::antiparallel,  Degeneracy::equality,     Degeneracy::concurrent,
+      Degeneracy::concurrent_once, Degeneracy::duplicated,    Degeneracy::scaled,       Degeneracy::zero_row,
+      Degeneracy::weakly_active,   Degeneracy::dependent_sum, Degeneracy::badly_scaled, Degeneracy::all};
   return kinds;
 }
 
 inline std::string to_string(Degeneracy d) {
-  static const char* names[] = {"exchange",        "antiparallel",  "equality", "concurrent",
-                                "concurrent_once", "duplicated",    "scaled",   "zero_row",
-                                "weakly_active",   "dependent_sum", "all"};
+  static const char* names[] = {"exchange",        "antiparallel",  "equality",     "concurrent",
+                                "concurrent_once", "duplicated",    "scaled",       "zero_row",
+                                "weakly_active",   "dependent_sum", "badly_scaled", "all"};
   return names[static_cast<int>(d)];
 }
 
@@ -131,6 +135,13 @@ inline mpc::ParametricQp degenerate_mpqp(unsigned seed, Degeneracy kind, const D
     tilt(0) = 0.5;
     row(A[5] + A[6], b[5] + b[6], B[5] + B[6] + tilt);
   }
+  if (has(Degeneracy::badly_scaled))
+    for (std::size_t i = 0; i < A.size(); ++i) {
+      const double f = std::pow(10.0, -12.0 + 24.0 * unif(gen));
+      A[i] *= f;
+      b[i] *= f;
+      B[i] *= f;
+    }
   const Index m = static_cast<Index>(A.size());
   qp.A.resize(m, n);
   qp.b.resize(m);

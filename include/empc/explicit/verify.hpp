@@ -68,8 +68,11 @@ struct VerifyReport {
   std::vector<VerifyFailure> failures;  ///< the first few of each kind and place
   Vector sample_lb, sample_ub;          ///< the box the samples were drawn from
   double seconds = 0.0;
+  /// The solution has regions, yet no parameter was judged feasible and some lay in the boundary band:
+  /// nothing was checked, which is not a pass.
+  bool vacuous = false;
   long failures_total() const;
-  bool passed() const { return failures_total() == 0; }
+  bool passed() const { return failures_total() == 0 && !vacuous; }
 };
 
 /// Checks `solution` against `problem` (the QP it was computed from; sizes must agree, else

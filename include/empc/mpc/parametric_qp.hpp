@@ -33,4 +33,10 @@ struct ParametricQp {
   void validate() const;
 };
 
+/// The same problem with every constraint row (a_i, b_i, B_i) divided by |a_i|, or, for a row whose a_i
+/// is zero or below 1e-12 of its largest entry, by that entry (all-zero rows stay). Solutions and active
+/// sets do not change; the multiplier of row i becomes lambda_i * scale(i). Tolerances applied to the
+/// result mean the same for a row however it was scaled. `scale` (when given) receives the divisors.
+ParametricQp with_unit_rows(const ParametricQp& qp, Vector* scale = nullptr);
+
 }  // namespace empc::mpc

@@ -30,8 +30,14 @@ enum class MpqpStatus : int {
   region_limit = 3,            ///< stopped at the region limit: the partition is incomplete
   memory_limit = 4,            ///< stopped at the memory limit: the partition is incomplete
   no_feasible_parameter = -1,  ///< no parameter of the region of interest admits a feasible z
-  numerical_error = -2,  ///< a region's law or description was not finite (diagnostics.non_finite_laws); incomplete
+  /// a region's law or description was not finite (diagnostics.non_finite_laws), or no region was found
+  /// although parameters are feasible; incomplete
+  numerical_error = -2,
 };
+
+/// The largest condition number of H that solve_mpqp accepts: beyond it the laws and regions cannot be
+/// computed to the accuracy the solution promises (1e-7 relative), and it throws instead.
+inline constexpr double kMaxHessianCondition = 1e8;
 std::string_view to_string(MpqpStatus status);
 /// Whether the status means the partition covers the whole feasible set.
 inline bool complete(MpqpStatus s) { return s == MpqpStatus::solved; }
@@ -125,8 +131,8 @@ struct ExplicitSolution {
   MpqpReport diagnostics;
 };
 
-/// Solves the mpQP. Throws empc::Error on an invalid problem (see ParametricQp::validate); every
-/// outcome (limits, no feasible parameter) is a status.
+/// Solves the mpQP. Throws empc::Error on an invalid problem (see ParametricQp::validate, and an H of
+/// condition number above kMaxHessianCondition); every outcome (limits, no feasible parameter) is a status.
 ExplicitSolution solve_mpqp(const mpc::ParametricQp& problem, const MpqpSettings& settings = {});
 
 /// Index of the region holding theta (the first one found, within `tolerance`), or -1.
