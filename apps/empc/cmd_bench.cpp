@@ -133,6 +133,7 @@ int run_bench(const BenchOptions& o) {
            {"build_seconds", tree_seconds},
            {"timed_out", tree_report.timed_out},
            {"region_leaves", tree_report.region_leaves},
+           {"boxed_leaves", tree_report.boxed_leaves},
            {"lps", tree_report.lps}}},
          {"cost",
           {{"sequential", io::to_json(law.sequential_cost())},

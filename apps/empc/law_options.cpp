@@ -32,8 +32,8 @@ void add_law_options(CLI::App* sub, LawOptions& o) {
                   "over the regions' bounding boxes: 2p LPs a region, for large laws of many distinct laws)")
       ->capture_default_str();
   sub->add_option("--time-limit", o.time_limit,
-                  "Seconds the search tree's build may take (0: none); then the nodes left become region leaves "
-                  "(exact answers, a larger worst case)")
+                  "Seconds the search tree's build may take (0: none); then the nodes left become region leaves, "
+                  "indexed by box subtrees over their regions (exact answers, a larger worst case)")
       ->capture_default_str();
 }
 
@@ -89,8 +89,8 @@ PreparedLaw prepare_law(const explicit_::SolutionFile& file, const std::string& 
   if (r.tree.timed_out)
     std::fprintf(stderr,
                  "empc: warning: the search tree reached --time-limit %g s: its unfinished nodes are region leaves "
-                 "(%ld of %ld leaves; exact, a larger worst case)\n",
-                 o.time_limit, r.tree.region_leaves, r.tree.leaves);
+                 "(%ld of %ld leaves; %ld of them indexed by box subtrees; exact, a larger worst case)\n",
+                 o.time_limit, r.tree.region_leaves, r.tree.leaves, r.tree.boxed_leaves);
   return r;
 }
 

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cmath>
 
+#include "empc/explicit/box_tree.hpp"
 #include "empc/qp/lp_solver.hpp"
 #include "explicit/tree_hoist.hpp"
 #include "explicit/tree_lattice.hpp"
@@ -33,6 +34,12 @@ SearchTree Builder::run(TreeReport* report) {
   const int root = build(parts, 0);
   if (root < 0) tree_.single_leaf = -(root + 1);
   store_hyperplanes();
+  // Cut short by the time limit: the region leaves of the nodes left get box subtrees (box_tree.hpp).
+  if (timed_out_) {
+    BoxTreeSettings bs;
+    bs.threads = s_.threads;
+    boxed_leaves_ = index_region_leaves(tree_, law_, bs, &lps_);
+  }
   // The passes over the finished tree: lattice leaves (law leaves only), then the checks shared below a
   // node hoisted above it (also those of the lattice leaves, which unite the checks of their leaves).
   if (boundary_mode_ && !timed_out_) {
@@ -326,6 +333,7 @@ void Builder::fill_report(TreeReport& report, long hoisted, long removed) const 
   report.check_splits = check_splits_;
   report.lattice_leaves = lattice_leaves_;
   report.lattice_nodes_removed = lattice_removed_;
+  report.boxed_leaves = boxed_leaves_;
   report.nodes = static_cast<long>(tree_.n_nodes());
   report.leaves = static_cast<long>(tree_.n_leaves());
   // Counted on the finished tree: the lattice leaves replace law leaves, hoisting adds one outside leaf.

@@ -214,6 +214,7 @@ private:
   long pruned_ = 0, check_splits_ = 0;
   long lps_ = 0;
   long lattice_leaves_ = 0, lattice_removed_ = 0;
+  long boxed_leaves_ = 0;  // region leaves given box subtrees after the time limit
   SearchTree tree_;
   std::unique_ptr<mpqp::WorkPool> pool_;
   int workers_ = 1;

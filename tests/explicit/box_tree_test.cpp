@@ -64,6 +64,33 @@ TEST(BoxTree, AnswersAsTheSequentialSearch) {
   }
 }
 
+// A tree of large region leaves (a box tree whose leaves may hold up to 10^4 regions: one leaf), indexed
+// afterwards: the leaf becomes a box subtree of small leaves, and the answers stay the sequential
+// search's.
+TEST(BoxTree, IndexingLargeRegionLeavesKeepsTheAnswers) {
+  ExplicitController law = random_law(4, 3, 4, 14);
+  BoxTreeSettings coarse;
+  coarse.leaf_regions = 10000;
+  SearchTree tree = build_box_tree(law, coarse);
+  ASSERT_EQ(tree.n_leaves(), 1);
+  long lps = 0;
+  EXPECT_EQ(index_region_leaves(tree, law, {}, &lps), 1);
+  EXPECT_EQ(lps, 2 * 3 * law.n_regions());
+  EXPECT_EQ(tree.fault(law.n_parameter(), law.n_regions(), law.n_output()), "");
+  EXPECT_GT(tree.n_nodes(), 4);
+  for (const auto& leaf : tree.leaf_regions) EXPECT_LT(leaf.size(), static_cast<std::size_t>(law.n_regions()) / 2);
+  EXPECT_EQ(index_region_leaves(tree, law), 0);  // nothing left to index
+  const ExplicitController sequential = law;
+  law.set_search_tree(std::move(tree));
+  std::mt19937 gen(9);
+  std::uniform_real_distribution<double> u(-1.3, 1.3);
+  double theta[3];
+  for (int k = 0; k < 20000; ++k) {
+    for (double& t : theta) t = u(gen);
+    ASSERT_EQ(law.locate_tree(theta), sequential.locate_sequential(theta)) << k;
+  }
+}
+
 TEST(BoxTree, SettingsAreChecked) {
   const ExplicitController law = random_law(6, 2, 3, 8);
   BoxTreeSettings s;

@@ -372,6 +372,8 @@ TEST(SearchTree, FaultNamesWhatDoesNotFit) {
 // A build cut short by its time limit: the nodes not yet built become region leaves, so the tree
 // still answers as the complete one and the sequential search do, with a larger worst case; a
 // generous limit changes nothing.
+// Cut short, the nodes left are region leaves, indexed by box subtrees: the same answers, a worst case
+// between the whole tree's and the sequential search's.
 TEST(SearchTree, ATimeLimitLeavesRegionLeavesWithTheSameAnswers) {
   const Case& c = fj3();
   for (bool clamps : {true, false}) {
@@ -390,7 +392,9 @@ TEST(SearchTree, ATimeLimitLeavesRegionLeavesWithTheSameAnswers) {
     EXPECT_EQ(rc.lattice_leaves, 0);  // the lattice pass is skipped
     EXPECT_EQ(rr.nodes, rf.nodes);
     EXPECT_EQ(rr.leaves, rf.leaves);
+    EXPECT_GT(rc.boxed_leaves, 0);
     EXPECT_GT(cut.tree_cost().max_halfspace_tests, full.tree_cost().max_halfspace_tests);
+    EXPECT_LT(cut.tree_cost().max_halfspace_tests, cut.sequential_cost().max_halfspace_tests);
     expect_same_answers(c, cut, full, clamps ? 7 : 8);
   }
 }

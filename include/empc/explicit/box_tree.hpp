@@ -31,4 +31,13 @@ struct BoxTreeSettings {
 SearchTree build_box_tree(const ExplicitController& law, const BoxTreeSettings& settings = {},
                           TreeReport* report = nullptr);
 
+/// Replaces every region leaf of `tree` (a tree of `law`) that lists more than settings.leaf_regions
+/// regions by a box tree over those regions, built as build_box_tree builds one over all of them. Each new
+/// leaf lists the regions in the old leaf's order whose box meets its cell, so the tree answers as before
+/// (the first listed region that holds the parameter), with fewer tests where the boxes separate the
+/// regions. What a hyperplane tree cut short by its time limit falls back to (TreeSettings::time_limit).
+/// Adds the boxes' LPs to *lps when given; returns the number of leaves replaced.
+long index_region_leaves(SearchTree& tree, const ExplicitController& law, const BoxTreeSettings& settings = {},
+                         long* lps = nullptr);
+
 }  // namespace empc::explicit_

@@ -113,9 +113,10 @@ struct TreeSettings {
   /// 2^-depth over the leaves made, which is 1 for the whole tree (every node has two children).
   std::function<void(long nodes, long leaves, long pending, double seconds, double done)> progress;
   /// Seconds the build may take (0: no limit). Once they have passed, every node not yet built becomes
-  /// a region leaf (its regions tried in turn: the answers stay exact, the worst case grows) and the
-  /// lattice pass is skipped, so the build ends within about the time of listing the remaining regions.
-  /// The preparation (a few LPs per region) is not interrupted. TreeReport::timed_out tells.
+  /// a region leaf (its regions tried in turn: the answers stay exact, the worst case grows), each of
+  /// more than 8 regions then indexed by a box subtree over them (index_region_leaves, box_tree.hpp: 2p
+  /// LPs for each region they list, after the limit), and the lattice pass is skipped. The preparation
+  /// (a few LPs per region) is not interrupted. TreeReport::timed_out tells.
   double time_limit = 0.0;
   /// Threads that settle a split's sides by LP (0: one per hardware thread); the tree does not depend
   /// on their number.
@@ -161,9 +162,12 @@ struct TreeReport {
   long check_splits = 0;           ///< nodes that split a law leaf's checks (TreeSettings::max_path_tests)
   long lattice_leaves = 0;         ///< lattice leaves (TreeSettings::max_lattice_laws)
   long lattice_nodes_removed = 0;  ///< internal nodes they replace
+  long boxed_leaves = 0;           ///< region leaves left by the time limit that got a box subtree
   int depth = 0;
   double seconds = 0.0;
-  bool timed_out = false;  ///< TreeSettings::time_limit was reached: the nodes left became region leaves
+  /// TreeSettings::time_limit was reached: the nodes left became region leaves, those of more than a few
+  /// regions indexed by a box subtree (boxed_leaves)
+  bool timed_out = false;
 };
 
 /// Builds the binary search tree of `law` (Tondel, Johansen and Bemporad 2003; leaves hold one law
