@@ -22,7 +22,9 @@ inline std::uint64_t mix64(std::uint64_t x) {  // the splitmix64 finaliser
 
 class ActiveSetPool {
 public:
-  explicit ActiveSetPool(Index m) : words_(static_cast<std::size_t>((m + 63) / 64)), index_(1024, -1) {}
+  // (one word at least: a problem without constraints has the empty set, which is stored too)
+  explicit ActiveSetPool(Index m)
+      : words_(std::max<std::size_t>(1, static_cast<std::size_t>((m + 63) / 64))), index_(1024, -1) {}
   std::size_t words() const { return words_; }
   /// Adds the mask (words() words) unless present; returns its id and whether it was new.
   std::pair<int, bool> insert(const std::uint64_t* key) {

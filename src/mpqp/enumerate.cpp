@@ -80,7 +80,7 @@ public:
     }
     // Unit rows of M = A L^-T (L L' = H): the metric in which the solver tests linear independence.
     const Eigen::LLT<Matrix> llt(qp.H);
-    Mhat_ = llt.matrixL().solve(qp.A.transpose()).transpose();
+    Mhat_ = m > 0 ? Matrix(llt.matrixL().solve(qp.A.transpose()).transpose()) : Matrix(0, qp.n());
     for (Index i = 0; i < m; ++i)
       if (norm_(i) > 0) Mhat_.row(i).normalize();
     (void)n;

@@ -113,7 +113,8 @@ Normalised normalise(const mpc::ParametricQp& qp) {
   // Least-distance form: H = L L', M = A L^{-T}, d(theta) = b + B theta + A H^{-1} (f + F theta).
   const Eigen::LLT<Matrix> llt(qp.H);
   const Matrix L = llt.matrixL();
-  const Matrix Mt = L.triangularView<Eigen::Lower>().solve(qp.A.transpose());  // n x m
+  // n x m (no constraints: no columns, and no solve, which Eigen does not define for them)
+  const Matrix Mt = m > 0 ? Matrix(L.triangularView<Eigen::Lower>().solve(qp.A.transpose())) : Matrix(N.n, 0);
   N.M = Mt.transpose();
   const Vector Hf = llt.solve(qp.f);
   const Matrix HF = llt.solve(qp.F);

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "empc/core/error.hpp"
+#include "empc/mpqp/enumerate.hpp"
 #include "empc/mpqp/mpqp_solver.hpp"
 #include "empc/qp/qp_solver.hpp"
 #include "support/random_mpqp.hpp"
@@ -98,6 +99,9 @@ TEST(Scaling, AProblemWithoutConstraintsIsOneRegionWithTheUnconstrainedLaw) {
   ASSERT_EQ(sol.regions.size(), 1U);
   EXPECT_NEAR(sol.regions[0].K(0, 0), -0.5, 1e-15);
   EXPECT_NEAR(sol.regions[0].K(1, 0), 0.0, 1e-15);
+  const Enumeration en = enumerate_regions(qp);  // the reference agrees
+  EXPECT_TRUE(en.complete);
+  EXPECT_EQ(en.regions.size(), 1U);
 }
 
 TEST(Scaling, AnHessianTooIllConditionedForTheAccuracyIsRefused) {
