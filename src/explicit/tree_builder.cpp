@@ -62,7 +62,7 @@ std::vector<Part> Builder::root_parts() const {
   for (int r = 0; r < law_.n_regions(); ++r) {
     const auto& rd = regions_[static_cast<std::size_t>(r)];
     if (rd.points.empty()) continue;  // no interior (cannot hold a parameter robustly)
-    parts.push_back({r, false, rd.points, {}, Matrix(), Vector()});
+    parts.push_back({r, false, rd.points, {}, {}, Matrix(), Vector()});
   }
   return parts;
 }
@@ -115,9 +115,9 @@ int Builder::law_leaf_or_check_split(std::vector<Part>& parts, int rep, int dept
       depth < s_.max_depth) {
     const int pl = check_split_plane(checks);
     if (pl >= 0) {
-      std::vector<std::vector<Classified>> sides = exact_sides(parts, {pl});
+      const std::vector<Classified> sides = exact_sides(parts, pl);
       if (timed_out_) return region_leaf(parts);
-      return split(parts, pl, sides.front(), depth, 0, n);
+      return split(parts, pl, sides, depth, 0, n);
     }
   }
   return law_leaf(rep, checks);
@@ -163,23 +163,53 @@ Score Builder::score(const std::vector<Part>& parts, SideOf&& side_of) {
           static_cast<double>(lt + lf) + s_.balance * static_cast<double>(std::max(lt, lf)), stall};
 }
 
+int Builder::sure_side(const Part& part, int pl) const {
+  if (const int k = known_side(part, pl)) return k;
+  double lo = 0, hi = 0;
+  witness_range(part, planes_[static_cast<std::size_t>(pl)], lo, hi);
+  return (lo < -s_.tolerance ? side_true : 0) | (hi > s_.tolerance ? side_false : 0);
+}
+
+template <class SideOf>
+Score Builder::tally(const std::vector<Part>& parts, SideOf&& side_of) {
+  ++stamp_;
+  long lt = 0, lf = 0, nt = 0, nf = 0;
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    const int side = side_of(k);
+    const auto law = static_cast<std::size_t>(regions_[static_cast<std::size_t>(parts[k].region)].law);
+    const bool counted = !soft(parts[k]);
+    if (side & side_true) {
+      ++nt;
+      if (counted && law_stamp_true_[law] != stamp_) law_stamp_true_[law] = stamp_, ++lt;
+    }
+    if (side & side_false) {
+      ++nf;
+      if (counted && law_stamp_false_[law] != stamp_) law_stamp_false_[law] = stamp_, ++lf;
+    }
+  }
+  return {true, std::max(lt, lf), std::max(nt, nf),
+          static_cast<double>(lt + lf) + s_.balance * static_cast<double>(std::max(lt, lf)), false};
+}
+
 Split Builder::best_split(std::vector<Part>& parts) {
   Split best;
   allow_stall_ = boundary_mode_ || static_cast<long>(parts.size()) <= s_.max_leaf_regions;
   for (int round = 0; round < 2 && (best.plane < 0 || best.score.stall); ++round) {
     const std::vector<int> cands = candidate_planes(parts, round);
-    const std::vector<std::pair<Score, int>> list = shortlist(parts, cands);
-    std::vector<int> planes;
-    for (const auto& [est, pl] : list) planes.push_back(pl);
-    std::vector<std::vector<Classified>> sides = exact_sides(parts, planes);
-    if (timed_out_) return best;
-    for (std::size_t i = 0; i < planes.size(); ++i) {
-      std::vector<Classified>& cls = sides[i];
+    // Settled in the shortlist's order, each plane only while its bound can beat the best so far
+    // (tally of the sides known for sure, exact_sides): the same choice as settling them all, since
+    // a later plane replaces the best only when strictly better.
+    for (const auto& [est, pl] : shortlist(parts, cands)) {
+      const bool cut = best.plane >= 0 && !best.score.stall;
+      if (cut && !(tally(parts, [&](std::size_t k) { return sure_side(parts[k], pl); }) < best.score)) continue;
+      std::vector<Classified> cls = exact_sides(parts, pl, cut ? &best.score : nullptr);
+      if (timed_out_) return best;
+      if (cls.empty()) continue;  // given up: cannot beat the best
       const Score sc = score(parts, [&](std::size_t k) { return cls[k].side; });
       if (!sc.splits) continue;
       if (best.plane < 0 || sc < best.score) {
         best.score = sc;
-        best.plane = planes[i];
+        best.plane = pl;
         best.sides = std::move(cls);
       }
     }
@@ -224,21 +254,36 @@ std::vector<std::pair<Score, int>> Builder::shortlist(const std::vector<Part>& p
   return scored;
 }
 
-std::vector<std::vector<Classified>> Builder::exact_sides(std::vector<Part>& parts, const std::vector<int>& planes) {
-  std::vector<std::vector<Classified>> cls(planes.size(), std::vector<Classified>(parts.size()));
+std::vector<Classified> Builder::exact_sides(std::vector<Part>& parts, int pl, const Score* cutoff) {
+  std::vector<Classified> cls(parts.size());
   std::vector<long> lps(static_cast<std::size_t>(workers_), 0);
   std::atomic<bool> stop{false};
-  // One item per part, all the planes in turn (a part's LP matrix is built once, by one thread).
-  pool_->run(parts.size(), [&](int worker, std::size_t k) {
-    if (stop.load(std::memory_order_relaxed)) return;
-    // Worker 0 is this thread: it alone looks at the clock; cut short, the caller checks timed_out_.
-    if (worker == 0 && k % 16 == 15 && out_of_time()) {
-      stop.store(true, std::memory_order_relaxed);
-      return;
+  // With a cutoff, the parts go in chunks, and after each the bound of the rest (their sides known
+  // for sure) with the settled ones: once it cannot beat the cutoff, the plane is given up.
+  std::vector<int> sure;
+  if (cutoff)
+    for (const auto& part : parts) sure.push_back(sure_side(part, pl));
+  const std::size_t chunk = cutoff ? kBoundChunk : parts.size();
+  for (std::size_t begin = 0; begin < parts.size(); begin += chunk) {
+    const std::size_t end = std::min(parts.size(), begin + chunk);
+    // One item per part (a part's LP matrix is built once, by one thread).
+    pool_->run(end - begin, [&](int worker, std::size_t i) {
+      const std::size_t k = begin + i;
+      if (stop.load(std::memory_order_relaxed)) return;
+      // Worker 0 is this thread: it alone looks at the clock; cut short, the caller checks timed_out_.
+      if (worker == 0 && k % 16 == 15 && out_of_time()) {
+        stop.store(true, std::memory_order_relaxed);
+        return;
+      }
+      cls[k] = exact_side(parts[k], pl, lps[static_cast<std::size_t>(worker)]);
+    });
+    if (stop.load() || end == parts.size() || !cutoff) continue;
+    const Score lb = tally(parts, [&](std::size_t k) { return k < end ? cls[k].side : sure[k]; });
+    if (!(lb < *cutoff)) {
+      cls.clear();
+      break;
     }
-    for (std::size_t i = 0; i < planes.size(); ++i)
-      cls[i][k] = exact_side(parts[k], planes[i], lps[static_cast<std::size_t>(worker)]);
-  });
+  }
   for (long n : lps) lps_ += n;
   return cls;
 }
@@ -247,12 +292,11 @@ std::vector<std::vector<Classified>> Builder::exact_sides(std::vector<Part>& par
 
 int Builder::split(std::vector<Part>& parts, int pl, const std::vector<Classified>& sides, int depth, int child_stalls,
                    long max_checks) {
-  const Plane& plane = planes_[static_cast<std::size_t>(pl)];
   std::vector<Part> in_true, in_false;
   for (std::size_t k = 0; k < parts.size(); ++k)
     for (int side : {side_true, side_false})
       if (sides[k].side & side)
-        (side == side_true ? in_true : in_false).push_back(child_part(parts[k], plane, sides[k], side));
+        (side == side_true ? in_true : in_false).push_back(child_part(parts[k], pl, sides[k], side));
   // Free the parent's matrices before descending (they are rebuilt with the longer path).
   for (auto& part : parts) {
     part.A.resize(0, 0);
@@ -278,10 +322,13 @@ int Builder::split(std::vector<Part>& parts, int pl, const std::vector<Classifie
   return node;
 }
 
-Part Builder::child_part(Part& part, const Plane& plane, const Classified& c, int side) {
+Part Builder::child_part(Part& part, int pl, const Classified& c, int side) {
+  const Plane& plane = planes_[static_cast<std::size_t>(pl)];
   Part child;
   child.region = part.region;
   child.settled = part.settled;
+  child.cuts = part.cuts;
+  if (c.side == side_both) child.cuts.emplace_back(pl, side == side_true ? 1 : -1);
   const double* x = part.points.data();
   for (std::size_t i = 0; i < part.points.size(); i += static_cast<std::size_t>(p_), x += p_) {
     double v = -plane.b;

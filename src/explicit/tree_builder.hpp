@@ -47,7 +47,8 @@ struct Plane {
 struct RegionData {
   std::vector<int> plane;         // per row: plane id
   std::vector<signed char> sign;  // per row: +1 the row is a'x <= b, -1 it is a'x >= b
-  std::vector<char> boundary;     // per row: on the boundary of the union of the regions
+  std::vector<char> boundary;     // per row: on the boundary of the union of the regions (1), or
+                                  // kept as such because an LP could not tell (2)
   std::vector<char> law_change;   // per row: 0 same law across, 1 a change next to a saturated region,
                                   // 2 a change between unsaturated laws (or an unknown neighbour)
   int law = 0;
@@ -64,7 +65,10 @@ struct Part {
   // Planes the part lies on one side of, settled by LP here or in an ancestor's cell (the part is a
   // subset of its ancestors' parts, so their one-sided answers hold for it): plane id and side.
   std::vector<std::pair<int, int>> settled;
-  Matrix A;  // R's rows and the cell's rows (built on first use)
+  // The cell's planes that cut R's part (it lay on both sides when its ancestor was split by them),
+  // with their signs as on path_: the part lies within the half-spaces of the path's other planes.
+  std::vector<std::pair<int, int>> cuts;
+  Matrix A;  // R's rows and the rows of `cuts` (built on first use)
   Vector b;
 };
 
@@ -120,6 +124,7 @@ public:
 
 private:
   static constexpr int kMaxStalls = 8;
+  static constexpr std::size_t kBoundChunk = 16;
 
   // ---- The algorithm (tree_builder.cpp).
   std::vector<Part> root_parts() const;
@@ -143,16 +148,24 @@ private:
   std::vector<int> candidate_planes(const std::vector<Part>& parts, int round);
   /// The best estimated candidates (at most TreeSettings::shortlist), best first.
   std::vector<std::pair<Score, int>> shortlist(const std::vector<Part>& parts, const std::vector<int>& cands);
-  /// The parts' sides of each of `planes` by LP ([plane][part]), the parts shared among the pool's
-  /// threads; cut short (timed_out_ set) when the time limit passes.
-  std::vector<std::vector<Classified>> exact_sides(std::vector<Part>& parts, const std::vector<int>& planes);
+  /// The parts' sides of plane `pl` by LP, the parts shared among the pool's threads; cut short
+  /// (timed_out_ set) when the time limit passes. With `cutoff`, given up (empty) as soon as the
+  /// plane's score cannot be below it, judged after every kBoundChunk parts.
+  std::vector<Classified> exact_sides(std::vector<Part>& parts, int pl, const Score* cutoff = nullptr);
+  /// The sides of a part known for sure before any LP (known_side, and the witnesses strictly on
+  /// either side): its exact side holds them and may add the other.
+  int sure_side(const Part& part, int pl) const;
+  /// A split's score without the tests of score(): with sure sides, a lower bound on the exact score
+  /// (the cost, worst laws and worst parts only grow when a part gains a side).
+  template <class SideOf>
+  Score tally(const std::vector<Part>& parts, SideOf&& side_of);
   template <class SideOf>
   Score score(const std::vector<Part>& parts, SideOf&& side_of);
   /// Splits the node by plane `pl` (the parts' sides in `sides`) and builds both children.
   int split(std::vector<Part>& parts, int pl, const std::vector<Classified>& sides, int depth, int child_stalls,
             long max_checks);
   /// Part `part`'s part on side `side` of `plane`, with its witnesses there.
-  Part child_part(Part& part, const Plane& plane, const Classified& c, int side);
+  Part child_part(Part& part, int pl, const Classified& c, int side);
   /// The tree's index of plane `pl`, numbered on first use.
   int plane_id(int pl);
   void store_hyperplanes();
@@ -167,6 +180,7 @@ private:
   void add_witnesses(int r, long& lps);
   void find_saturated();
   void find_boundary_rows();
+  void find_feasible_rows();
   void mark_law_changes();
   bool on_mirror(const Vector& a, double b) const;
   bool covered(const Vector& x, int except) const;
@@ -182,11 +196,13 @@ private:
   // ---- Leaves (tree_leaf_checks.cpp).
   /// A saturated part that the node's law may reproduce (left to the clamp).
   bool soft(const Part& part) const { return !part.hard && regions_[static_cast<std::size_t>(part.region)].limit >= 0; }
-  bool dominates(int lr, Part& part);
+  /// Thread-safe for distinct parts; counts its LPs in `lps`.
+  bool dominates(int lr, Part& part, long& lps) const;
   int leaf_law_for(std::vector<Part>& parts);
   int push_leaf(std::vector<int> regions, int law_region, std::vector<int> checks);
   int region_leaf(const std::vector<Part>& parts);
   std::vector<CheckRow> leaf_checks(std::vector<Part>& parts);
+  std::pair<Matrix, Vector> feasible_cell(const std::vector<std::pair<int, double>>& rows) const;
   int law_leaf(int rep, const std::vector<CheckRow>& rows);
   void prune_checks(const std::vector<Part>& parts, std::vector<CheckRow>& checks);
   int check_split_plane(const std::vector<CheckRow>& checks);
@@ -197,6 +213,11 @@ private:
   bool boundary_mode_ = false;
   std::vector<RegionData> regions_;
   std::vector<Plane> planes_;
+  // Per plane, the sides of its boundary rows whose half-spaces hold on every region
+  // (find_feasible_rows): bit 1 a'x <= b, bit 2 a'x >= b. Relaxed by kFeasibleSlack, they and the
+  // cell's rows bound the union of a leaf's parts.
+  static constexpr double kFeasibleSlack = 1e-9;
+  std::vector<unsigned char> feasible_;
   std::vector<Limit> limits_;
   long n_laws_ = 0;
   std::vector<int> used_, used_order_, weight_;

@@ -21,7 +21,7 @@ namespace empc::explicit_::detail {
 // ---- The law of a law leaf.
 
 // Whether the law of region `lr` gives part's clamped output on all of the part: beyond its limit.
-bool Builder::dominates(int lr, Part& part) {
+bool Builder::dominates(int lr, Part& part, long& lps) const {
   const auto& rd = regions_[static_cast<std::size_t>(part.region)];
   const Limit& lim = limits_[static_cast<std::size_t>(rd.limit)];
   const auto w = static_cast<std::size_t>(p_ + 1);
@@ -40,8 +40,10 @@ bool Builder::dominates(int lr, Part& part) {
   }
   ensure_matrix(part);
   const Vector start = Eigen::Map<const Vector>(part.points.data(), p_);
-  const qp::LpResult lp = qp::solve_lp(d, part.A, part.b, start);
-  ++lps_;
+  qp::LpSettings ls;
+  ls.objective_limit = -tol - d0 - tol;  // a point below -tol answers no
+  const qp::LpResult lp = qp::solve_lp(d, part.A, part.b, start, ls);
+  ++lps;
   return lp.status == qp::LpStatus::optimal && lp.objective + d0 >= -tol;
 }
 
@@ -61,18 +63,28 @@ int Builder::leaf_law_for(std::vector<Part>& parts) {
       if (law_stamp_true_[law] != stamp_) law_stamp_true_[law] = stamp_, cands.push_back(part.region);
     }
   }
+  std::vector<char> fails(parts.size());
+  std::vector<long> lps(static_cast<std::size_t>(workers_), 0);
   for (int c : cands) {
     const int law = regions_[static_cast<std::size_t>(c)].law;
+    // The parts of other laws, each settled by one thread (its LP matrix is its own).
+    pool_->run(parts.size(), [&](int worker, std::size_t k) {
+      Part& part = parts[k];
+      fails[k] = regions_[static_cast<std::size_t>(part.region)].law != law &&
+                 (!soft(part) || !dominates(c, part, lps[static_cast<std::size_t>(worker)]));
+    });
     bool ok = true;
-    for (auto& part : parts) {
-      if (regions_[static_cast<std::size_t>(part.region)].law == law) continue;
-      if (!soft(part) || !dominates(c, part)) {
-        ok = false;
-        if (cands.size() == 1 && soft(part)) part.hard = true;
-      }
+    for (std::size_t k = 0; k < parts.size(); ++k) {
+      if (!fails[k]) continue;
+      ok = false;
+      if (cands.size() == 1 && soft(parts[k])) parts[k].hard = true;
     }
-    if (ok) return c;
+    if (ok) {
+      for (long n : lps) lps_ += n;
+      return c;
+    }
   }
+  for (long n : lps) lps_ += n;
   if (cands.size() > 1)
     for (auto& part : parts) part.hard = true;
   return -1;
@@ -103,44 +115,118 @@ int Builder::law_leaf(int rep, const std::vector<CheckRow>& rows) {
 
 // ---- A law leaf's checks.
 
-// Boundary rows whose facet the leaf's parts reach, less those the cell and the others imply.
+// Boundary rows whose facet the leaf's parts reach, less those the cell and the others imply. A row
+// is reached when the maximum over a part that has it of sg a'x is within tol of sg b: a witness
+// shows it, else an LP over the part, unless one LP over the cell and the feasible half-spaces (in
+// which the union of the parts lies) shows that no part reaches it. The rows are settled in
+// parallel, each by one thread trying its parts in order; the checks come in the order of the
+// first part and row that reaches them, as a scan of the parts would find them.
 std::vector<CheckRow> Builder::leaf_checks(std::vector<Part>& parts) {
-  std::vector<CheckRow> checks;
-  for (auto& part : parts) {
-    const auto& rd = regions_[static_cast<std::size_t>(part.region)];
+  struct Row {
+    int plane = 0;
+    double sg = 1;
+    std::vector<std::pair<int, int>> at;  // (part, row of its region) that have it, in scan order
+    std::pair<int, int> first{-1, -1};    // the first that reaches it
+    Vector point;
+  };
+  std::vector<Row> rows;
+  std::vector<std::pair<int, double>> feasible;  // the feasible half-spaces among them
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    const auto& rd = regions_[static_cast<std::size_t>(parts[k].region)];
     for (std::size_t i = 0; i < rd.plane.size(); ++i) {
       if (!rd.boundary[i]) continue;
       const int pl = rd.plane[i];
       const double sg = rd.sign[i];
-      if (std::any_of(checks.begin(), checks.end(), [&](const CheckRow& c) { return c.plane == pl && c.sg == sg; }))
-        continue;
-      const Plane& plane = planes_[static_cast<std::size_t>(pl)];
-      // Row: sg a'x <= sg b. Reached when max over the part of sg a'x is within tol of sg b.
-      const double tol = 1e-9 * (1.0 + std::abs(plane.b));
+      auto it = std::find_if(rows.begin(), rows.end(), [&](const Row& r) { return r.plane == pl && r.sg == sg; });
+      if (it == rows.end()) {
+        rows.push_back({pl, sg, {}, {-1, -1}, Vector()});
+        it = rows.end() - 1;
+        if (rd.boundary[i] == 1 && (feasible_[static_cast<std::size_t>(pl)] & (sg > 0 ? 1 : 2)))
+          feasible.emplace_back(pl, sg);
+      }
+      it->at.emplace_back(static_cast<int>(k), static_cast<int>(i));
+    }
+  }
+  if (rows.empty()) return {};
+  for (auto& part : parts) ensure_matrix(part);  // before the threads share the parts
+  const auto [cell_A, cell_b] = feasible_cell(feasible);
+  const Vector start = Eigen::Map<const Vector>(parts.front().points.data(), p_);
+  std::vector<long> lps(static_cast<std::size_t>(workers_), 0);
+  pool_->run(rows.size(), [&](int worker, std::size_t r) {
+    Row& row = rows[r];
+    const Plane& plane = planes_[static_cast<std::size_t>(row.plane)];
+    const double sg = row.sg, tol = 1e-9 * (1.0 + std::abs(plane.b));
+    long& n = lps[static_cast<std::size_t>(worker)];
+    bool filtered = false;
+    for (const auto& [k, i] : row.at) {
+      const Part& part = parts[static_cast<std::size_t>(k)];
       double best = -INFINITY;
       const double* arg = part.points.data();
       const double* x = part.points.data();
-      for (std::size_t k = 0; k < part.points.size(); k += static_cast<std::size_t>(p_), x += p_) {
+      for (std::size_t j = 0; j < part.points.size(); j += static_cast<std::size_t>(p_), x += p_) {
         double v = -plane.b;
-        for (Index j = 0; j < p_; ++j) v += plane.a(j) * x[j];
+        for (Index l = 0; l < p_; ++l) v += plane.a(l) * x[l];
         if (sg * v > best) best = sg * v, arg = x;
       }
       if (best >= -tol) {
-        checks.push_back({pl, sg, Eigen::Map<const Vector>(arg, p_)});
-        continue;
+        row.first = {k, i};
+        row.point = Eigen::Map<const Vector>(arg, p_);
+        return;
       }
-      ensure_matrix(part);
-      const Vector start = Eigen::Map<const Vector>(part.points.data(), p_);
-      const qp::LpResult lp = qp::solve_lp(Vector(-sg * plane.a), part.A, part.b, start);
-      ++lps_;
-      if (lp.status != qp::LpStatus::optimal)
-        checks.push_back({pl, sg, start});  // cannot tell: checking it is always safe
-      else if (-lp.objective >= sg * plane.b - tol)
-        checks.push_back({pl, sg, lp.x});
+      if (!filtered) {
+        filtered = true;
+        qp::LpSettings ls;
+        ls.objective_limit = -(sg * plane.b - tol);
+        const qp::LpResult lp = qp::solve_lp(Vector(-sg * plane.a), cell_A, cell_b, start, ls);
+        ++n;
+        if (lp.status == qp::LpStatus::optimal && -lp.objective < sg * plane.b - tol) return;  // no part reaches it
+      }
+      const Vector from = Eigen::Map<const Vector>(part.points.data(), p_);
+      qp::LpSettings ls;
+      ls.objective_limit = -(sg * plane.b - tol);  // a point within tol of the facet answers yes
+      const qp::LpResult lp = qp::solve_lp(Vector(-sg * plane.a), part.A, part.b, from, ls);
+      ++n;
+      if (lp.status == qp::LpStatus::objective_limit || lp.status == qp::LpStatus::optimal) {
+        if (lp.status == qp::LpStatus::optimal && -lp.objective < sg * plane.b - tol) continue;
+        row.first = {k, i};
+        row.point = lp.x;
+        return;
+      }
+      row.first = {k, i};  // cannot tell: checking it is always safe
+      row.point = from;
+      return;
     }
-  }
+  });
+  for (long n : lps) lps_ += n;
+  std::vector<const Row*> reached;
+  for (const Row& row : rows)
+    if (row.first.first >= 0) reached.push_back(&row);
+  std::sort(reached.begin(), reached.end(), [](const Row* a, const Row* b) { return a->first < b->first; });
+  std::vector<CheckRow> checks;
+  for (const Row* row : reached) checks.push_back({row->plane, row->sg, row->point});
   if (s_.prune_checks) prune_checks(parts, checks);
   return checks;
+}
+
+// The rows of the cell (each relaxed by the tolerance) and of the feasible half-spaces `rows`
+// (relaxed by kFeasibleSlack): a polyhedron that holds every part of the node.
+std::pair<Matrix, Vector> Builder::feasible_cell(const std::vector<std::pair<int, double>>& rows) const {
+  const auto cells = static_cast<Index>(path_.size()), nr = static_cast<Index>(rows.size());
+  Matrix A(cells + nr, p_);
+  Vector b(cells + nr);
+  for (Index k = 0; k < cells; ++k) {
+    const auto [q, s] = path_[static_cast<std::size_t>(k)];
+    const Plane& plane = planes_[static_cast<std::size_t>(q)];
+    A.row(k) = s * plane.a.transpose();
+    b(k) = s * plane.b + s_.tolerance;
+  }
+  for (Index k = 0; k < nr; ++k) {
+    const auto [q, s] = rows[static_cast<std::size_t>(k)];
+    const Plane& plane = planes_[static_cast<std::size_t>(q)];
+    A.row(cells + k) = s * plane.a.transpose();
+    b(cells + k) = s * plane.b + kFeasibleSlack * (1.0 + std::abs(plane.b));
+  }
+  return {std::move(A), std::move(b)};
 }
 
 // Drops the checks that the cell and the other checks imply (one LP each: the maximum of the row

@@ -30,6 +30,7 @@ void Builder::prepare() {
   find_saturated();
   n_planes_ = static_cast<long>(planes_.size());
   find_boundary_rows();
+  find_feasible_rows();
   mark_law_changes();
 }
 
@@ -192,7 +193,7 @@ void Builder::find_boundary_rows() {
       const qp::LpResult lp = qp::solve_lp(c, A, b);
       ++lps_;
       if (lp.status != qp::LpStatus::optimal) {
-        rd.boundary[static_cast<std::size_t>(i)] = 1;  // cannot tell: checking it is always safe
+        rd.boundary[static_cast<std::size_t>(i)] = 2;  // cannot tell: checking it is always safe
         continue;
       }
       const double t = lp.x(p_);
@@ -213,6 +214,40 @@ void Builder::find_boundary_rows() {
       rd.boundary[static_cast<std::size_t>(i)] = inside ? 0 : 1;
     }
   }
+}
+
+// The half-spaces of the boundary rows found geometrically (not those kept because an LP could not
+// tell): when the law is complete, its regions cover the feasible set, a convex set, so each such
+// plane supports it and every region lies in the half-space. Checked on the regions' witnesses (a
+// half-space that one of them violates is left out).
+void Builder::find_feasible_rows() {
+  std::set<std::pair<int, int>> seen;
+  std::vector<std::pair<int, int>> cands;
+  for (const auto& rd : regions_)
+    for (std::size_t i = 0; i < rd.boundary.size(); ++i)
+      if (rd.boundary[i] == 1 && seen.insert({rd.plane[i], rd.sign[i]}).second)
+        cands.emplace_back(rd.plane[i], rd.sign[i]);
+  std::vector<char> valid(cands.size(), 1);
+  pool_->run(cands.size(), [&](int, std::size_t h) {
+    const auto [pl, sg] = cands[h];
+    const Plane& plane = planes_[static_cast<std::size_t>(pl)];
+    const Vector a = sg * plane.a;
+    const double b = sg * plane.b, slack = kFeasibleSlack * (1.0 + std::abs(b));
+    for (const auto& rd : regions_) {
+      double hi = -b;
+      for (Index j = 0; j < p_; ++j) hi += a(j) * (a(j) > 0 ? rd.hi(j) : rd.lo(j));
+      if (hi <= slack) continue;  // false for an unbounded box
+      const double* x = rd.points.data();
+      for (std::size_t k = 0; k < rd.points.size(); k += static_cast<std::size_t>(p_), x += p_)
+        if (a.dot(Eigen::Map<const Vector>(x, p_)) - b > slack) {
+          valid[h] = 0;
+          return;
+        }
+    }
+  });
+  feasible_.assign(planes_.size(), 0);
+  for (std::size_t h = 0; h < cands.size(); ++h)
+    if (valid[h]) feasible_[static_cast<std::size_t>(cands[h].first)] |= cands[h].second > 0 ? 1 : 2;
 }
 
 // Rows across which the law changes: 1 next to a saturated region, 2 between unsaturated laws or

@@ -10,18 +10,18 @@
 
 namespace empc::explicit_::detail {
 
-// The part's rows: its region's and the cell's (the planes on the path), built on first use.
+// The part's rows: its region's and those of the cell's planes that cut it, built on first use.
 void Builder::ensure_matrix(Part& part) const {
   if (part.A.rows() > 0) return;
   const PwaRegion reg = law_.region(part.region);
   const Index rows = reg.E.rows();
-  const auto cells = static_cast<Index>(path_.size());
+  const auto cells = static_cast<Index>(part.cuts.size());
   part.A.resize(rows + cells, p_);
   part.b.resize(rows + cells);
   part.A.topRows(rows) = reg.E;
   part.b.head(rows) = reg.e;
   for (Index k = 0; k < cells; ++k) {
-    const auto [pl, sg] = path_[static_cast<std::size_t>(k)];
+    const auto [pl, sg] = part.cuts[static_cast<std::size_t>(k)];
     const Plane& plane = planes_[static_cast<std::size_t>(pl)];
     part.A.row(rows + k) = sg * plane.a.transpose();
     part.b(rows + k) = sg * plane.b;

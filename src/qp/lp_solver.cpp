@@ -39,6 +39,7 @@ std::string_view to_string(LpStatus status) {
     case LpStatus::unbounded: return "unbounded";
     case LpStatus::iteration_limit: return "iteration limit";
     case LpStatus::numerical_error: return "numerical error";
+    case LpStatus::objective_limit: return "objective limit reached";
   }
   return "unknown";
 }
@@ -56,7 +57,8 @@ struct Simplex {
   const double* bh = nullptr;
   const double* c = nullptr;
   const LpSettings* settings = nullptr;
-  int stop_row = -1;  // Phase I: stop once this row enters the basis
+  int stop_row = -1;                                            // Phase I: stop once this row enters the basis
+  double stop_cost = -std::numeric_limits<double>::infinity();  // stop once c'x <= this
   double cost_tol = 0.0;
 
   std::vector<int> basis;    // nv entries: row index >= 0, or -(l + 1) for the unit row e_l
@@ -83,6 +85,7 @@ struct Simplex {
     iterations = 0;
     since_refactor = 0;
     stop_row = -1;
+    stop_cost = -std::numeric_limits<double>::infinity();
   }
   double a(int i, int k) const { return P[static_cast<size_t>(k) * static_cast<size_t>(ld) + static_cast<size_t>(i)]; }
   const double* col(int k) const { return P + static_cast<size_t>(k) * static_cast<size_t>(ld); }
@@ -289,6 +292,11 @@ struct Simplex {
         if (!refactor()) return LpStatus::numerical_error;
         return LpStatus::optimal;
       }
+      if (stop_cost > -std::numeric_limits<double>::infinity() && step > 0) {
+        double cx = 0.0;
+        for (int k = 0; k < nv; ++k) cx += c[k] * x[static_cast<size_t>(k)];
+        if (cx <= stop_cost) return LpStatus::objective_limit;
+      }
     }
   }
 };
@@ -413,6 +421,7 @@ LpStatus solve_table(Workspace& w, const LpSettings& settings, const double* x_s
     if (!s2.refactor()) return LpStatus::numerical_error;
   }
   ran_phase2 = true;
+  s2.stop_cost = settings.objective_limit;
   const LpStatus st = s2.run();
   iterations = s2.iterations;
   return st;
@@ -428,6 +437,7 @@ void check_lp(const Vector& c, const Matrix& A, const Vector& b, const LpSetting
   if (!A.allFinite()) check_finite(A, "A");
   if (!b.allFinite()) check_finite(b, "b");
   if (settings.max_iterations < 0) throw Error("settings.max_iterations: must be >= 0");
+  if (std::isnan(settings.objective_limit)) throw Error("settings.objective_limit: must not be NaN");
 }
 
 LpResult solve_lp_impl(const Vector& c, const Matrix& A, const Vector& b, const Vector* x_start,
@@ -488,6 +498,8 @@ LpResult solve_lp_impl(const Vector& c, const Matrix& A, const Vector& b, const 
   const Simplex& s2 = w.s2;
   for (int k = 0; k < nn; ++k) res.x(k) = s2.x[static_cast<size_t>(k)];
   res.objective = c.dot(res.x);
+  if (st == LpStatus::objective_limit && !(res.objective <= settings.objective_limit))
+    res.status = LpStatus::numerical_error;  // the product-form x drifted: not a proven point
   if (st != LpStatus::optimal) return res;
   for (int j = 0; j < nn; ++j) {
     const int r = s2.basis[static_cast<size_t>(j)];

@@ -301,32 +301,32 @@ TEST(SearchTree, TreesOfFixedLawsArePinned) {
   regions.leaf_check = LeafCheck::regions;
   const Case r = random_case(3, 2, 12, 3);
   EXPECT_EQ(pinned_tree(c.law, {}),
-            "nodes 2266 leaves 1528 (law 452 region 0 outside 1 lattice 1075) lattice_removed 6259"
-            " hoisted 740 removed 5233 pruned 1519 splits 0 depth 38 lps 516178 laws 115 saturated 0 planes 1114 "
-            "change_planes 676 hyperplanes 645 checks 4930 fingerprint 47d818587fcb110f");
+            "nodes 2299 leaves 1553 (law 468 region 0 outside 1 lattice 1084) lattice_removed 6256"
+            " hoisted 748 removed 5296 pruned 1524 splits 0 depth 38 lps 422845 laws 115 saturated 0 planes 1114 "
+            "change_planes 676 hyperplanes 645 checks 4931 fingerprint 0db4d1e5c9d7f2bc");
   EXPECT_EQ(pinned_tree(limited, {}),
             "nodes 901 leaves 472 (law 60 region 0 outside 1 lattice 411) lattice_removed 1731"
-            " hoisted 431 removed 2748 pruned 453 splits 0 depth 30 lps 315037 laws 115 saturated 168 planes 1114 "
+            " hoisted 431 removed 2748 pruned 453 splits 0 depth 30 lps 232848 laws 115 saturated 168 planes 1114 "
             "change_planes 676 hyperplanes 422 checks 2816 fingerprint 5356900c23d70cc8");
   EXPECT_EQ(pinned_tree(limited, flat),
             "nodes 2201 leaves 2202 (law 2202 region 0 outside 0 lattice 0) lattice_removed 0"
-            " hoisted 0 removed 0 pruned 0 splits 0 depth 24 lps 278569 laws 115 saturated 168 planes 1114 "
+            " hoisted 0 removed 0 pruned 0 splits 0 depth 24 lps 196380 laws 115 saturated 168 planes 1114 "
             "change_planes 676 hyperplanes 501 checks 16914 fingerprint a47e7eebd34d5f65");
   EXPECT_EQ(pinned_tree(limited, split),
             "nodes 3344 leaves 2209 (law 2208 region 0 outside 1 lattice 0) lattice_removed 0"
-            " hoisted 1137 removed 9868 pruned 496 splits 6 depth 30 lps 297163 laws 115 saturated 168 planes 1114 "
+            " hoisted 1137 removed 9868 pruned 496 splits 6 depth 30 lps 214613 laws 115 saturated 168 planes 1114 "
             "change_planes 676 hyperplanes 556 checks 6663 fingerprint 61a31f548bf41395");
   EXPECT_EQ(pinned_tree(symmetric_half(limited), {}),
             "nodes 469 leaves 261 (law 37 region 0 outside 1 lattice 223) lattice_removed 867"
-            " hoisted 210 removed 1382 pruned 445 splits 0 depth 27 lps 152636 laws 80 saturated 116 planes 727 "
+            " hoisted 210 removed 1382 pruned 445 splits 0 depth 27 lps 113438 laws 80 saturated 116 planes 727 "
             "change_planes 428 hyperplanes 281 checks 1606 fingerprint 5312ebcee7c0db98");
   EXPECT_EQ(pinned_tree(r.law, regions),
             "nodes 191 leaves 192 (law 0 region 192 outside 0 lattice 0) lattice_removed 0"
-            " hoisted 0 removed 0 pruned 0 splits 0 depth 10 lps 2020 laws 40 saturated 0 planes 112 change_planes 112 "
+            " hoisted 0 removed 0 pruned 0 splits 0 depth 10 lps 1501 laws 40 saturated 0 planes 112 change_planes 112 "
             "hyperplanes 84 checks 0 fingerprint 48f61b8245120b93");
   EXPECT_EQ(pinned_tree(r.law, {}),
             "nodes 200 leaves 193 (law 192 region 0 outside 1 lattice 0) lattice_removed 0"
-            " hoisted 9 removed 45 pruned 3 splits 0 depth 10 lps 2631 laws 40 saturated 0 planes 112 change_planes 84 "
+            " hoisted 9 removed 45 pruned 3 splits 0 depth 10 lps 2174 laws 40 saturated 0 planes 112 change_planes 84 "
             "hyperplanes 116 checks 190 fingerprint 8626ca5cbd49de21");
 }
 

@@ -437,4 +437,48 @@ TEST(LpSolver, FeasibleStartPointSkipsPhaseOne) {
   EXPECT_THROW(empc::qp::solve_lp(Vector::Ones(2), Matrix::Identity(2, 2), Vector::Ones(2), bad), empc::Error);
 }
 
+// An objective limit stops the simplex at the first feasible point at or below it; a limit below the
+// optimum changes nothing. Checked against the brute-force optimum on random bounded LPs.
+TEST(LpSolver, AnObjectiveLimitStopsAtAFeasiblePointBelowIt) {
+  Rng rng(11);
+  int stopped = 0, optimal = 0;
+  for (int rep = 0; rep < 300; ++rep) {
+    const int n = 2 + rep % 4;
+    const int m = 2 * n + static_cast<int>(rng() % 6);
+    const Matrix A = empc::testing::random_gaussian(rng, m, n);
+    Vector b = Vector::Constant(m, 1.0);  // the origin is interior
+    Vector y = Vector::Zero(m);
+    for (int i = 0; i < m; ++i) y(i) = empc::testing::uniform(rng, 0.1, 1.0);
+    const Vector c = -A.transpose() * y;  // bounded below on the set
+    const auto best = brute_force(c, A, b);
+    ASSERT_TRUE(best.has_value());
+    const Vector start = Vector::Zero(n);
+    // Halfway between the start's cost (0) and the optimum: reachable, so the solve stops there.
+    empc::qp::LpSettings s;
+    s.objective_limit = 0.5 * *best;
+    const LpResult r = empc::qp::solve_lp(c, A, b, start, s);
+    if (r.status == LpStatus::objective_limit) {
+      ++stopped;
+      EXPECT_LE(r.objective, s.objective_limit);
+      EXPECT_GE(r.objective, *best - 1e-9 * (1.0 + std::abs(*best)));
+      EXPECT_NEAR(r.objective, c.dot(r.x), 1e-12 * (1.0 + std::abs(r.objective)));
+      EXPECT_LE((A * r.x - b).maxCoeff(), 1e-9 * (1.0 + r.x.norm())) << "rep " << rep;
+    } else {
+      ++optimal;  // the optimum itself was the first point below the limit
+      expect_certificate(c, A, b, r);
+      EXPECT_NEAR(r.objective, *best, 1e-8 * (1.0 + std::abs(*best)));
+    }
+    // Below the optimum: never reached, the usual optimum.
+    s.objective_limit = *best - 1.0;
+    const LpResult full = empc::qp::solve_lp(c, A, b, start, s);
+    expect_certificate(c, A, b, full);
+    EXPECT_NEAR(full.objective, *best, 1e-8 * (1.0 + std::abs(*best))) << "rep " << rep;
+  }
+  EXPECT_GT(stopped, 100);
+  EXPECT_EQ(empc::qp::to_string(LpStatus::objective_limit), "objective limit reached");
+  empc::qp::LpSettings nan;
+  nan.objective_limit = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(empc::qp::solve_lp(Vector::Ones(2), Matrix::Identity(2, 2), Vector::Ones(2), nan), empc::Error);
+}
+
 }  // namespace

@@ -2,6 +2,7 @@
 // Small dense linear programs  minimize c'x  subject to  A x <= b  (x free), as the mpQP solver
 // needs them: feasibility, Chebyshev balls, redundancy tests. Dense, deterministic, with an
 // anti-cycling rule so degenerate vertices cannot make it loop.
+#include <limits>
 #include <string_view>
 #include <vector>
 
@@ -16,6 +17,8 @@ enum class LpStatus : int {
   unbounded = -2,
   iteration_limit = -3,
   numerical_error = -4,
+  /// Stopped at a feasible x with c'x <= LpSettings::objective_limit (not necessarily optimal).
+  objective_limit = 2,
 };
 std::string_view to_string(LpStatus status);
 
@@ -24,6 +27,9 @@ struct LpSettings {
   double feasibility_tolerance = 1e-9;  ///< a row counts as violated above this
   double optimality_tolerance = 1e-9;   ///< reduced-cost tolerance
   double pivot_tolerance = 1e-11;
+  /// Stop as soon as a feasible x reaches c'x <= this (status objective_limit): for questions such as
+  /// "does the set reach beyond a plane?", which the first such point answers.
+  double objective_limit = -std::numeric_limits<double>::infinity();
 };
 
 struct LpResult {
