@@ -137,30 +137,42 @@ long Builder::count_laws(const std::vector<Part>& parts) {
 // ---- The choice of the split: candidates, estimated scores, the shortlist settled exactly.
 
 template <class SideOf>
-Score Builder::score(const std::vector<Part>& parts, SideOf&& side_of) {
+Builder::SideCounts Builder::count_sides(const std::vector<Part>& parts, SideOf&& side_of) {
   ++stamp_;
-  long lt = 0, lf = 0, nt = 0, nf = 0;
+  SideCounts c;
   for (std::size_t k = 0; k < parts.size(); ++k) {
     const int side = side_of(k);
     const auto law = static_cast<std::size_t>(regions_[static_cast<std::size_t>(parts[k].region)].law);
     const bool counted = !soft(parts[k]);
     if (side & side_true) {
-      ++nt;
-      if (counted && law_stamp_true_[law] != stamp_) law_stamp_true_[law] = stamp_, ++lt;
+      ++c.parts_true;
+      if (counted && law_stamp_true_[law] != stamp_) law_stamp_true_[law] = stamp_, ++c.laws_true;
     }
     if (side & side_false) {
-      ++nf;
-      if (counted && law_stamp_false_[law] != stamp_) law_stamp_false_[law] = stamp_, ++lf;
+      ++c.parts_false;
+      if (counted && law_stamp_false_[law] != stamp_) law_stamp_false_[law] = stamp_, ++c.laws_false;
     }
   }
+  return c;
+}
+
+Score Builder::cost(const SideCounts& c, bool stall) const {
+  const long worst = std::max(c.laws_true, c.laws_false);
+  return {true, worst, std::max(c.parts_true, c.parts_false),
+          static_cast<double>(c.laws_true + c.laws_false) + s_.balance * static_cast<double>(worst), stall};
+}
+
+template <class SideOf>
+Score Builder::score(const std::vector<Part>& parts, SideOf&& side_of) {
+  const SideCounts c = count_sides(parts, side_of);
   // No split, or no progress: one side keeps every part and every law (the same node again).
   const auto n = static_cast<long>(parts.size());
-  const bool stall = std::max(nt, nf) >= n && std::max(lt, lf) >= n_laws_node_;
+  const bool stall = std::max(c.parts_true, c.parts_false) >= n && std::max(c.laws_true, c.laws_false) >= n_laws_node_;
   // Both children keeping every part is no progress on either side (and, taken repeatedly, would
   // double the subtree each time): never a split.
-  if (nt == 0 || nf == 0 || (stall && !allow_stall_) || std::min(nt, nf) >= n) return {};
-  return {true, std::max(lt, lf), std::max(nt, nf),
-          static_cast<double>(lt + lf) + s_.balance * static_cast<double>(std::max(lt, lf)), stall};
+  if (c.parts_true == 0 || c.parts_false == 0 || (stall && !allow_stall_) || std::min(c.parts_true, c.parts_false) >= n)
+    return {};
+  return cost(c, stall);
 }
 
 int Builder::sure_side(const Part& part, int pl) const {
@@ -170,38 +182,19 @@ int Builder::sure_side(const Part& part, int pl) const {
   return (lo < -s_.tolerance ? side_true : 0) | (hi > s_.tolerance ? side_false : 0);
 }
 
-template <class SideOf>
-Score Builder::tally(const std::vector<Part>& parts, SideOf&& side_of) {
-  ++stamp_;
-  long lt = 0, lf = 0, nt = 0, nf = 0;
-  for (std::size_t k = 0; k < parts.size(); ++k) {
-    const int side = side_of(k);
-    const auto law = static_cast<std::size_t>(regions_[static_cast<std::size_t>(parts[k].region)].law);
-    const bool counted = !soft(parts[k]);
-    if (side & side_true) {
-      ++nt;
-      if (counted && law_stamp_true_[law] != stamp_) law_stamp_true_[law] = stamp_, ++lt;
-    }
-    if (side & side_false) {
-      ++nf;
-      if (counted && law_stamp_false_[law] != stamp_) law_stamp_false_[law] = stamp_, ++lf;
-    }
-  }
-  return {true, std::max(lt, lf), std::max(nt, nf),
-          static_cast<double>(lt + lf) + s_.balance * static_cast<double>(std::max(lt, lf)), false};
-}
-
 Split Builder::best_split(std::vector<Part>& parts) {
   Split best;
   allow_stall_ = boundary_mode_ || static_cast<long>(parts.size()) <= s_.max_leaf_regions;
   for (int round = 0; round < 2 && (best.plane < 0 || best.score.stall); ++round) {
     const std::vector<int> cands = candidate_planes(parts, round);
     // Settled in the shortlist's order, each plane only while its bound can beat the best so far
-    // (tally of the sides known for sure, exact_sides): the same choice as settling them all, since
+    // (the cost of the sides known for sure, exact_sides): the same choice as settling them all, since
     // a later plane replaces the best only when strictly better.
     for (const auto& [est, pl] : shortlist(parts, cands)) {
       const bool cut = best.plane >= 0 && !best.score.stall;
-      if (cut && !(tally(parts, [&](std::size_t k) { return sure_side(parts[k], pl); }) < best.score)) continue;
+      if (cut &&
+          !(cost(count_sides(parts, [&](std::size_t k) { return sure_side(parts[k], pl); }), false) < best.score))
+        continue;
       std::vector<Classified> cls = exact_sides(parts, pl, cut ? &best.score : nullptr);
       if (timed_out_) return best;
       if (cls.empty()) continue;  // given up: cannot beat the best
@@ -278,7 +271,7 @@ std::vector<Classified> Builder::exact_sides(std::vector<Part>& parts, int pl, c
       cls[k] = exact_side(parts[k], pl, lps[static_cast<std::size_t>(worker)]);
     });
     if (stop.load() || end == parts.size() || !cutoff) continue;
-    const Score lb = tally(parts, [&](std::size_t k) { return k < end ? cls[k].side : sure[k]; });
+    const Score lb = cost(count_sides(parts, [&](std::size_t k) { return k < end ? cls[k].side : sure[k]; }), false);
     if (!(lb < *cutoff)) {
       cls.clear();
       break;

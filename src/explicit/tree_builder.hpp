@@ -155,10 +155,15 @@ private:
   /// The sides of a part known for sure before any LP (known_side, and the witnesses strictly on
   /// either side): its exact side holds them and may add the other.
   int sure_side(const Part& part, int pl) const;
-  /// A split's score without the tests of score(): with sure sides, a lower bound on the exact score
-  /// (the cost, worst laws and worst parts only grow when a part gains a side).
+  /// Parts and distinct (counted) laws on either side of a split, the sides given by `side_of`.
+  struct SideCounts {
+    long laws_true = 0, laws_false = 0, parts_true = 0, parts_false = 0;
+  };
   template <class SideOf>
-  Score tally(const std::vector<Part>& parts, SideOf&& side_of);
+  SideCounts count_sides(const std::vector<Part>& parts, SideOf&& side_of);
+  /// The score of such counts. With the sides known for sure, a lower bound on the exact score (its
+  /// cost, worst laws and worst parts only grow when a part gains a side).
+  Score cost(const SideCounts& c, bool stall) const;
   template <class SideOf>
   Score score(const std::vector<Part>& parts, SideOf&& side_of);
   /// Splits the node by plane `pl` (the parts' sides in `sides`) and builds both children.
@@ -187,6 +192,8 @@ private:
 
   // ---- The side of a part (tree_sides.cpp).
   void ensure_matrix(Part& part) const;
+  /// Row k of (A, b): the half-space sg a'x <= sg b + slack of plane pl.
+  void put_row(Matrix& A, Vector& b, Index k, int pl, double sg, double slack) const;
   int known_side(const Part& part, int pl) const;
   void witness_range(const Part& part, const Plane& plane, double& lo, double& hi) const;
   int estimated_side(const Part& part, int pl) const;

@@ -215,16 +215,12 @@ std::pair<Matrix, Vector> Builder::feasible_cell(const std::vector<std::pair<int
   Matrix A(cells + nr, p_);
   Vector b(cells + nr);
   for (Index k = 0; k < cells; ++k) {
-    const auto [q, s] = path_[static_cast<std::size_t>(k)];
-    const Plane& plane = planes_[static_cast<std::size_t>(q)];
-    A.row(k) = s * plane.a.transpose();
-    b(k) = s * plane.b + s_.tolerance;
+    const auto [q, sg] = path_[static_cast<std::size_t>(k)];
+    put_row(A, b, k, q, sg, s_.tolerance);
   }
   for (Index k = 0; k < nr; ++k) {
-    const auto [q, s] = rows[static_cast<std::size_t>(k)];
-    const Plane& plane = planes_[static_cast<std::size_t>(q)];
-    A.row(cells + k) = s * plane.a.transpose();
-    b(cells + k) = s * plane.b + kFeasibleSlack * (1.0 + std::abs(plane.b));
+    const auto [q, sg] = rows[static_cast<std::size_t>(k)];
+    put_row(A, b, cells + k, q, sg, kFeasibleSlack * (1.0 + std::abs(planes_[static_cast<std::size_t>(q)].b)));
   }
   return {std::move(A), std::move(b)};
 }
@@ -241,9 +237,7 @@ void Builder::prune_checks(const std::vector<Part>& parts, std::vector<CheckRow>
   Vector b(cells + n);
   for (Index k = 0; k < cells; ++k) {
     const auto [pl, sg] = path_[static_cast<std::size_t>(k)];
-    const Plane& plane = planes_[static_cast<std::size_t>(pl)];
-    A.row(k) = sg * plane.a.transpose();
-    b(k) = sg * plane.b;
+    put_row(A, b, k, pl, sg, 0.0);
   }
   // The checks with the leaf tolerance on them, as the leaf tests them (the planes have unit
   // normals): a dropped check then holds within the tolerance wherever the kept ones do, so the

@@ -22,10 +22,14 @@ void Builder::ensure_matrix(Part& part) const {
   part.b.head(rows) = reg.e;
   for (Index k = 0; k < cells; ++k) {
     const auto [pl, sg] = part.cuts[static_cast<std::size_t>(k)];
-    const Plane& plane = planes_[static_cast<std::size_t>(pl)];
-    part.A.row(rows + k) = sg * plane.a.transpose();
-    part.b(rows + k) = sg * plane.b;
+    put_row(part.A, part.b, rows + k, pl, sg, 0.0);
   }
+}
+
+void Builder::put_row(Matrix& A, Vector& b, Index k, int pl, double sg, double slack) const {
+  const Plane& plane = planes_[static_cast<std::size_t>(pl)];
+  A.row(k) = sg * plane.a.transpose();
+  b(k) = sg * plane.b + slack;
 }
 
 // Side known without LP or witnesses: a row of the region on the plane, or the box. 0: unknown.
