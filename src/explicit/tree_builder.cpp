@@ -190,7 +190,8 @@ Split Builder::best_split(std::vector<Part>& parts) {
     // Settled in the shortlist's order, each plane only while its bound can beat the best so far
     // (the cost of the sides known for sure, exact_sides): the same choice as settling them all, since
     // a later plane replaces the best only when strictly better.
-    for (const auto& [est, pl] : shortlist(parts, cands)) {
+    for (const auto& entry : shortlist(parts, cands)) {
+      const int pl = entry.second;
       const bool cut = best.plane >= 0 && !best.score.stall;
       if (cut &&
           !(cost(count_sides(parts, [&](std::size_t k) { return sure_side(parts[k], pl); }), false) < best.score))

@@ -148,8 +148,10 @@ std::vector<CheckRow> Builder::leaf_checks(std::vector<Part>& parts) {
     }
   }
   if (rows.empty()) return {};
-  for (auto& part : parts) ensure_matrix(part);  // before the threads share the parts
-  const auto [cell_A, cell_b] = feasible_cell(feasible);
+  for (auto& part : parts) ensure_matrix(part);                    // before the threads share the parts
+  const std::pair<Matrix, Vector> cell = feasible_cell(feasible);  // (not a structured binding: captured below)
+  const Matrix& cell_A = cell.first;
+  const Vector& cell_b = cell.second;
   const Vector start = Eigen::Map<const Vector>(parts.front().points.data(), p_);
   std::vector<long> lps(static_cast<std::size_t>(workers_), 0);
   pool_->run(rows.size(), [&](int worker, std::size_t r) {
