@@ -90,11 +90,15 @@ int run_verify(const VerifyOptions& o) {
   vs.centres = o.centres;
   vs.threads = o.threads;
   mpqp::Enumeration en;
+  mpqp::ActiveSetComparison sets;
   if (o.enumerate) {
     mpqp::EnumerationSettings es;
     es.time_limit = o.enumerate_limit;
     en = mpqp::enumerate_regions(qp, es);
     for (const auto& r : en.regions) vs.points.push_back(r.center);
+    std::vector<std::vector<int>> active;
+    for (const auto& r : sol.regions) active.push_back(r.active_set);
+    sets = mpqp::compare_active_sets(active, en);
   }
   bool shown = false;
   vs.progress = [&](long done, long total, double s) {
@@ -137,6 +141,9 @@ int run_verify(const VerifyOptions& o) {
       j["enumeration"] = {{"complete", en.complete},
                           {"regions", en.regions.size()},
                           {"sets_examined", en.sets_examined},
+                          {"active_sets_in_both", sets.both},
+                          {"active_sets_only_in_solution", sets.only_solution},
+                          {"active_sets_only_in_enumeration", sets.only_enumeration},
                           {"seconds", en.seconds}};
     std::cout << j.dump(2) << "\n";
   } else {
@@ -148,6 +155,12 @@ int run_verify(const VerifyOptions& o) {
       fmt::print("{}  (the Chebyshev centres of the {} regions of an exhaustive enumeration, {}, {:.1f} s)\n",
                  counts_line("points", rep.points), en.regions.size(), en.complete ? "complete" : "INCOMPLETE",
                  en.seconds);
+    if (o.enumerate)
+      fmt::print("  active sets: {} in both, {} only in the solution, {} only in the enumeration{}\n", sets.both,
+                 sets.only_solution, sets.only_enumeration,
+                 sets.only_solution + sets.only_enumeration == 0 ? ""
+                 : en.complete                                   ? " (the points above check the enumeration's regions)"
+                                                                 : " (the enumeration stopped early)");
     if (rep.vacuous)
       fmt::print(
           "  nothing was checked: no parameter was strictly feasible, and {} lay within {:.0e} of the "

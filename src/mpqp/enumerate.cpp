@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <set>
 
 #include "empc/mpqp/feasible_extent.hpp"
 #include "empc/qp/lp_solver.hpp"
@@ -266,6 +267,15 @@ Enumeration enumerate_regions(const mpc::ParametricQp& problem, const Enumeratio
   const mpc::ParametricQp scaled = mpc::with_unit_rows(problem);
   Enumerator e(scaled, settings);
   return e.run();
+}
+
+ActiveSetComparison compare_active_sets(const std::vector<std::vector<int>>& solution_sets, const Enumeration& en) {
+  std::set<std::vector<int>> sol(solution_sets.begin(), solution_sets.end()), ref;
+  for (const auto& r : en.regions) ref.insert(r.active_set);
+  ActiveSetComparison c;
+  for (const auto& a : sol) (ref.count(a) ? c.both : c.only_solution) += 1;
+  for (const auto& a : ref) c.only_enumeration += sol.count(a) ? 0 : 1;
+  return c;
 }
 
 }  // namespace empc::mpqp

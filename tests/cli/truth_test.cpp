@@ -79,6 +79,22 @@ TEST(Truth, ASolutionForAnotherProblemIsRefused) {
   }
 }
 
+// verify --enumerate says how the solution's active sets compare with the enumeration's.
+TEST(Truth, VerifyWithTheEnumerationComparesTheActiveSets) {
+  const auto sol = scratch_dir() / "di_enum.solution";
+  ASSERT_EQ(run_cli({"solve", kDoubleIntegrator, "-o", sol.string()}).status, 0);
+  CliResult r = run_cli({"verify", sol.string(), "--enumerate", "--samples", "200", "--json"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = parse_json(r);
+  const auto& en = j["enumeration"];
+  EXPECT_TRUE(en["complete"].get<bool>());
+  EXPECT_EQ(en["active_sets_in_both"].get<long>(), j["regions"].get<long>());
+  EXPECT_EQ(en["active_sets_only_in_solution"].get<long>(), 0);
+  EXPECT_EQ(en["active_sets_only_in_enumeration"].get<long>(), 0);
+  r = run_cli({"verify", sol.string(), "--enumerate", "--samples", "200"});
+  EXPECT_NE(r.out.find("only in the enumeration\n"), std::string::npos) << r.out;
+}
+
 TEST(Truth, CertifyLocatesWhereFeasibilityIsLost) {
   CliResult r = run_cli({"certify", kDoubleIntegrator, "--json"});
   ASSERT_EQ(r.status, 1) << r.err;

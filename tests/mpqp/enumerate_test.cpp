@@ -185,6 +185,25 @@ TEST(Enumerate, SolverFindsEveryRegionOfRandomAndFlexibleJointProblems) {
   }
 }
 
+// The comparison `empc verify --enumerate` prints: each distinct set once, on either side.
+TEST(Enumerate, ActiveSetsAreComparedSetBySet) {
+  Enumeration en;
+  for (const std::vector<int>& a : std::vector<std::vector<int>>{{0}, {2}, {0}})
+    en.regions.push_back({a, Vector(), 0.0});
+  const ActiveSetComparison c = compare_active_sets({{0}, {1}, {0, 1}, {1}}, en);
+  EXPECT_EQ(c.both, 1);
+  EXPECT_EQ(c.only_solution, 2);
+  EXPECT_EQ(c.only_enumeration, 1);
+  // A solver's solution against its enumeration (FJ-2: no degeneracy): the same sets.
+  const auto qp = mpc::condense(mpc::flexible_joint_benchmark(2)).qp;
+  const ExplicitSolution sol = solve_mpqp(qp);
+  std::vector<std::vector<int>> sets;
+  for (const auto& r : sol.regions) sets.push_back(r.active_set);
+  const ActiveSetComparison same = compare_active_sets(sets, enumerate_regions(qp));
+  EXPECT_EQ(same.both, static_cast<long>(sol.regions.size()));
+  EXPECT_EQ(same.only_solution + same.only_enumeration, 0);
+}
+
 // The offset-free flexible joint (the input disturbance d a seventh parameter): the same regions as the
 // enumeration.
 TEST(Enumerate, SolverFindsEveryRegionOfTheOffsetFreeFlexibleJoint) {

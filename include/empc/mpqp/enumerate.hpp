@@ -40,4 +40,12 @@ struct Enumeration {
 /// Throws empc::Error on an invalid problem (ParametricQp::validate).
 Enumeration enumerate_regions(const mpc::ParametricQp& problem, const EnumerationSettings& settings = {});
 
+/// The active sets of a solution's regions against an enumeration's: in both, in the solution alone,
+/// in the enumeration alone (each distinct set counted once). Sets may differ legitimately for regions
+/// near the full-dimensionality tolerance, where the two decide by different computations.
+struct ActiveSetComparison {
+  long both = 0, only_solution = 0, only_enumeration = 0;
+};
+ActiveSetComparison compare_active_sets(const std::vector<std::vector<int>>& solution_sets, const Enumeration& en);
+
 }  // namespace empc::mpqp
