@@ -151,16 +151,16 @@ int run_verify(const VerifyOptions& o) {
                mpqp::to_string(sol.status));
     fmt::print("{}", counts_line("samples", rep.samples));
     if (o.centres) fmt::print("{}", counts_line("centres", rep.centres));
-    if (o.enumerate)
+    if (o.enumerate) {
       fmt::print("{}  (the Chebyshev centres of the {} regions of an exhaustive enumeration, {}, {:.1f} s)\n",
                  counts_line("points", rep.points), en.regions.size(), en.complete ? "complete" : "INCOMPLETE",
                  en.seconds);
-    if (o.enumerate)
       fmt::print("  active sets: {} in both, {} only in the solution, {} only in the enumeration{}\n", sets.both,
                  sets.only_solution, sets.only_enumeration,
                  sets.only_solution + sets.only_enumeration == 0 ? ""
                  : en.complete                                   ? " (the points above check the enumeration's regions)"
                                                                  : " (the enumeration stopped early)");
+    }
     if (rep.vacuous)
       fmt::print(
           "  nothing was checked: no parameter was strictly feasible, and {} lay within {:.0e} of the "

@@ -188,14 +188,11 @@ Split Builder::best_split(std::vector<Part>& parts) {
   for (int round = 0; round < 2 && (best.plane < 0 || best.score.stall); ++round) {
     const std::vector<int> cands = candidate_planes(parts, round);
     // Settled in the shortlist's order, each plane only while its bound can beat the best so far
-    // (the cost of the sides known for sure, exact_sides): the same choice as settling them all, since
-    // a later plane replaces the best only when strictly better.
+    // (exact_sides): the same choice as settling them all, since a later plane replaces the best only
+    // when strictly better.
     for (const auto& entry : shortlist(parts, cands)) {
       const int pl = entry.second;
       const bool cut = best.plane >= 0 && !best.score.stall;
-      if (cut &&
-          !(cost(count_sides(parts, [&](std::size_t k) { return sure_side(parts[k], pl); }), false) < best.score))
-        continue;
       std::vector<Classified> cls = exact_sides(parts, pl, cut ? &best.score : nullptr);
       if (timed_out_) return best;
       if (cls.empty()) continue;  // given up: cannot beat the best
@@ -252,13 +249,20 @@ std::vector<Classified> Builder::exact_sides(std::vector<Part>& parts, int pl, c
   std::vector<Classified> cls(parts.size());
   std::vector<long> lps(static_cast<std::size_t>(workers_), 0);
   std::atomic<bool> stop{false};
-  // With a cutoff, the parts go in chunks, and after each the bound of the rest (their sides known
-  // for sure) with the settled ones: once it cannot beat the cutoff, the plane is given up.
+  // With a cutoff, the parts go in chunks. Before each, the bound of the sides settled so far and of
+  // the rest's sides known for sure: once it cannot beat the cutoff, the plane is given up.
   std::vector<int> sure;
   if (cutoff)
     for (const auto& part : parts) sure.push_back(sure_side(part, pl));
   const std::size_t chunk = cutoff ? kBoundChunk : parts.size();
   for (std::size_t begin = 0; begin < parts.size(); begin += chunk) {
+    if (cutoff) {
+      const auto side = [&](std::size_t k) { return k < begin ? cls[k].side : sure[k]; };
+      if (!(cost(count_sides(parts, side), false) < *cutoff)) {
+        cls.clear();
+        break;
+      }
+    }
     const std::size_t end = std::min(parts.size(), begin + chunk);
     // One item per part (a part's LP matrix is built once, by one thread).
     pool_->run(end - begin, [&](int worker, std::size_t i) {
@@ -271,12 +275,7 @@ std::vector<Classified> Builder::exact_sides(std::vector<Part>& parts, int pl, c
       }
       cls[k] = exact_side(parts[k], pl, lps[static_cast<std::size_t>(worker)]);
     });
-    if (stop.load() || end == parts.size() || !cutoff) continue;
-    const Score lb = cost(count_sides(parts, [&](std::size_t k) { return k < end ? cls[k].side : sure[k]; }), false);
-    if (!(lb < *cutoff)) {
-      cls.clear();
-      break;
-    }
+    if (stop.load()) break;
   }
   for (long n : lps) lps_ += n;
   return cls;

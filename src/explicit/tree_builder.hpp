@@ -150,7 +150,7 @@ private:
   std::vector<std::pair<Score, int>> shortlist(const std::vector<Part>& parts, const std::vector<int>& cands);
   /// The parts' sides of plane `pl` by LP, the parts shared among the pool's threads; cut short
   /// (timed_out_ set) when the time limit passes. With `cutoff`, given up (empty) as soon as the
-  /// plane's score cannot be below it, judged after every kBoundChunk parts.
+  /// plane's score cannot be below it, judged before the first LP and after every kBoundChunk parts.
   std::vector<Classified> exact_sides(std::vector<Part>& parts, int pl, const Score* cutoff = nullptr);
   /// The sides of a part known for sure before any LP (known_side, and the witnesses strictly on
   /// either side): its exact side holds them and may add the other.

@@ -41,7 +41,7 @@ bool Builder::dominates(int lr, Part& part, long& lps) const {
   ensure_matrix(part);
   const Vector start = Eigen::Map<const Vector>(part.points.data(), p_);
   qp::LpSettings ls;
-  ls.objective_limit = -tol - d0 - tol;  // a point below -tol answers no
+  ls.objective_limit = -(d0 + 2 * tol);  // a point below -tol answers no
   const qp::LpResult lp = qp::solve_lp(d, part.A, part.b, start, ls);
   ++lps;
   return lp.status == qp::LpStatus::optimal && lp.objective + d0 >= -tol;
@@ -65,6 +65,7 @@ int Builder::leaf_law_for(std::vector<Part>& parts) {
   }
   std::vector<char> fails(parts.size());
   std::vector<long> lps(static_cast<std::size_t>(workers_), 0);
+  int found = -1;
   for (int c : cands) {
     const int law = regions_[static_cast<std::size_t>(c)].law;
     // The parts of other laws, each settled by one thread (its LP matrix is its own).
@@ -80,14 +81,14 @@ int Builder::leaf_law_for(std::vector<Part>& parts) {
       if (cands.size() == 1 && soft(parts[k])) parts[k].hard = true;
     }
     if (ok) {
-      for (long n : lps) lps_ += n;
-      return c;
+      found = c;
+      break;
     }
   }
   for (long n : lps) lps_ += n;
-  if (cands.size() > 1)
+  if (found < 0 && cands.size() > 1)
     for (auto& part : parts) part.hard = true;
-  return -1;
+  return found;
 }
 
 // ---- The leaves.
@@ -159,6 +160,9 @@ std::vector<CheckRow> Builder::leaf_checks(std::vector<Part>& parts) {
     const Plane& plane = planes_[static_cast<std::size_t>(row.plane)];
     const double sg = row.sg, tol = 1e-9 * (1.0 + std::abs(plane.b));
     long& n = lps[static_cast<std::size_t>(worker)];
+    const Vector c = -sg * plane.a;
+    qp::LpSettings ls;
+    ls.objective_limit = -(sg * plane.b - tol);  // a point within tol of the facet answers yes
     bool filtered = false;
     for (const auto& [k, i] : row.at) {
       const Part& part = parts[static_cast<std::size_t>(k)];
@@ -177,25 +181,18 @@ std::vector<CheckRow> Builder::leaf_checks(std::vector<Part>& parts) {
       }
       if (!filtered) {
         filtered = true;
-        qp::LpSettings ls;
-        ls.objective_limit = -(sg * plane.b - tol);
-        const qp::LpResult lp = qp::solve_lp(Vector(-sg * plane.a), cell_A, cell_b, start, ls);
+        const qp::LpResult lp = qp::solve_lp(c, cell_A, cell_b, start, ls);
         ++n;
         if (lp.status == qp::LpStatus::optimal && -lp.objective < sg * plane.b - tol) return;  // no part reaches it
       }
       const Vector from = Eigen::Map<const Vector>(part.points.data(), p_);
-      qp::LpSettings ls;
-      ls.objective_limit = -(sg * plane.b - tol);  // a point within tol of the facet answers yes
-      const qp::LpResult lp = qp::solve_lp(Vector(-sg * plane.a), part.A, part.b, from, ls);
+      const qp::LpResult lp = qp::solve_lp(c, part.A, part.b, from, ls);
       ++n;
-      if (lp.status == qp::LpStatus::objective_limit || lp.status == qp::LpStatus::optimal) {
-        if (lp.status == qp::LpStatus::optimal && -lp.objective < sg * plane.b - tol) continue;
-        row.first = {k, i};
-        row.point = lp.x;
-        return;
-      }
-      row.first = {k, i};  // cannot tell: checking it is always safe
-      row.point = from;
+      if (lp.status == qp::LpStatus::optimal && -lp.objective < sg * plane.b - tol) continue;  // this part does not
+      row.first = {k, i};
+      // Reached, or the LP cannot tell: checking it is always safe.
+      const bool answered = lp.status == qp::LpStatus::optimal || lp.status == qp::LpStatus::objective_limit;
+      row.point = answered ? lp.x : from;
       return;
     }
   });
