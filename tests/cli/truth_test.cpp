@@ -79,11 +79,13 @@ TEST(Truth, ASolutionForAnotherProblemIsRefused) {
   }
 }
 
-// verify --enumerate says how the solution's active sets compare with the enumeration's.
+// verify --enumerate says how the solution's active sets compare with the enumeration's. Horizon 4 (115
+// regions) keeps the enumeration well inside its time limit under the sanitizers too.
 TEST(Truth, VerifyWithTheEnumerationComparesTheActiveSets) {
   const auto sol = scratch_dir() / "di_enum.solution";
-  ASSERT_EQ(run_cli({"solve", kDoubleIntegrator, "-o", sol.string()}).status, 0);
-  CliResult r = run_cli({"verify", sol.string(), "--enumerate", "--samples", "200", "--json"});
+  const std::string horizon = "mpc.horizon=4";
+  ASSERT_EQ(run_cli({"solve", kDoubleIntegrator, "--set", horizon, "-o", sol.string()}).status, 0);
+  CliResult r = run_cli({"verify", sol.string(), "--set", horizon, "--enumerate", "--samples", "200", "--json"});
   ASSERT_EQ(r.status, 0) << r.err;
   const auto j = parse_json(r);
   const auto& en = j["enumeration"];
@@ -91,7 +93,7 @@ TEST(Truth, VerifyWithTheEnumerationComparesTheActiveSets) {
   EXPECT_EQ(en["active_sets_in_both"].get<long>(), j["regions"].get<long>());
   EXPECT_EQ(en["active_sets_only_in_solution"].get<long>(), 0);
   EXPECT_EQ(en["active_sets_only_in_enumeration"].get<long>(), 0);
-  r = run_cli({"verify", sol.string(), "--enumerate", "--samples", "200"});
+  r = run_cli({"verify", sol.string(), "--set", horizon, "--enumerate", "--samples", "200"});
   EXPECT_NE(r.out.find("only in the enumeration\n"), std::string::npos) << r.out;
 }
 
