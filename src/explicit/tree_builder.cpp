@@ -62,7 +62,7 @@ std::vector<Part> Builder::root_parts() const {
   for (int r = 0; r < law_.n_regions(); ++r) {
     const auto& rd = regions_[static_cast<std::size_t>(r)];
     if (rd.points.empty()) continue;  // no interior (cannot hold a parameter robustly)
-    parts.push_back({r, false, rd.points, {}, {}, Matrix(), Vector()});
+    parts.push_back({r, false, rd.points, {}, {}, {}});
   }
   return parts;
 }
@@ -290,11 +290,8 @@ int Builder::split(std::vector<Part>& parts, int pl, const std::vector<Classifie
     for (int side : {side_true, side_false})
       if (sides[k].side & side)
         (side == side_true ? in_true : in_false).push_back(child_part(parts[k], pl, sides[k], side));
-  // Free the parent's matrices before descending (they are rebuilt with the longer path).
-  for (auto& part : parts) {
-    part.A.resize(0, 0);
-    part.b.resize(0);
-  }
+  // Free the parent's tables before descending (children that a plane cut build their own).
+  for (auto& part : parts) part.lp = {};
   const int node = static_cast<int>(tree_.node_hyperplane.size());
   tree_.node_hyperplane.push_back(plane_id(pl));
   tree_.node_true.push_back(0);
@@ -321,7 +318,10 @@ Part Builder::child_part(Part& part, int pl, const Classified& c, int side) {
   child.region = part.region;
   child.settled = part.settled;
   child.cuts = part.cuts;
-  if (c.side == side_both) child.cuts.emplace_back(pl, side == side_true ? 1 : -1);
+  if (c.side == side_both)
+    child.cuts.emplace_back(pl, side == side_true ? 1 : -1);
+  else
+    child.lp = part.lp;  // the same polytope
   const double* x = part.points.data();
   for (std::size_t i = 0; i < part.points.size(); i += static_cast<std::size_t>(p_), x += p_) {
     double v = -plane.b;
@@ -332,9 +332,7 @@ Part Builder::child_part(Part& part, int pl, const Classified& c, int side) {
   child.points.insert(child.points.end(), extra.begin(), extra.end());
   if (child.points.empty()) {
     // No witness on this side yet (the part was put there conservatively): find one.
-    ensure_matrix(part);
-    const Vector start = Eigen::Map<const Vector>(part.points.data(), p_);
-    const qp::LpResult lp = qp::solve_lp(side == side_true ? plane.a : Vector(-plane.a), part.A, part.b, start);
+    const qp::LpResult& lp = solve_part(part, side == side_true ? plane.a : Vector(-plane.a));
     ++lps_;
     if (lp.status == qp::LpStatus::optimal)
       child.points.assign(lp.x.data(), lp.x.data() + p_);

@@ -32,6 +32,7 @@
 
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/search_tree.hpp"
+#include "empc/qp/lp_solver.hpp"
 #include "mpqp/work_pool.hpp"
 
 namespace empc::explicit_::detail {
@@ -68,8 +69,9 @@ struct Part {
   // The cell's planes that cut R's part (it lay on both sides when its ancestor was split by them),
   // with their signs as on path_: the part lies within the half-spaces of the path's other planes.
   std::vector<std::pair<int, int>> cuts;
-  Matrix A;  // R's rows and the rows of `cuts` (built on first use)
-  Vector b;
+  // R's rows and the rows of `cuts`, scaled for the LP solver (built on first use; a child that no
+  // plane cut shares its parent's).
+  qp::LpTable lp;
 };
 
 /// A part's side of a plane, settled exactly.
@@ -192,6 +194,9 @@ private:
 
   // ---- The side of a part (tree_sides.cpp).
   void ensure_matrix(Part& part) const;
+  /// min c'x over the part (R n C), started from its first witness. Thread-safe for distinct parts:
+  /// the result is the calling thread's and holds until its next call.
+  const qp::LpResult& solve_part(Part& part, const Vector& c, const qp::LpSettings& ls = {}) const;
   /// Row k of (A, b): the half-space sg a'x <= sg b + slack of plane pl.
   void put_row(Matrix& A, Vector& b, Index k, int pl, double sg, double slack) const;
   int known_side(const Part& part, int pl) const;

@@ -38,11 +38,9 @@ bool Builder::dominates(int lr, Part& part, long& lps) const {
     for (Index j = 0; j < p_; ++j) v += d(j) * x[j];
     if (v < -tol) return false;
   }
-  ensure_matrix(part);
-  const Vector start = Eigen::Map<const Vector>(part.points.data(), p_);
   qp::LpSettings ls;
   ls.objective_limit = -(d0 + 2 * tol);  // a point below -tol answers no
-  const qp::LpResult lp = qp::solve_lp(d, part.A, part.b, start, ls);
+  const qp::LpResult& lp = solve_part(part, d, ls);
   ++lps;
   return lp.status == qp::LpStatus::optimal && lp.objective + d0 >= -tol;
 }
@@ -165,7 +163,7 @@ std::vector<CheckRow> Builder::leaf_checks(std::vector<Part>& parts) {
     ls.objective_limit = -(sg * plane.b - tol);  // a point within tol of the facet answers yes
     bool filtered = false;
     for (const auto& [k, i] : row.at) {
-      const Part& part = parts[static_cast<std::size_t>(k)];
+      Part& part = parts[static_cast<std::size_t>(k)];
       double best = -INFINITY;
       const double* arg = part.points.data();
       const double* x = part.points.data();
@@ -185,14 +183,13 @@ std::vector<CheckRow> Builder::leaf_checks(std::vector<Part>& parts) {
         ++n;
         if (lp.status == qp::LpStatus::optimal && -lp.objective < sg * plane.b - tol) return;  // no part reaches it
       }
-      const Vector from = Eigen::Map<const Vector>(part.points.data(), p_);
-      const qp::LpResult lp = qp::solve_lp(c, part.A, part.b, from, ls);
+      const qp::LpResult& lp = solve_part(part, c, ls);
       ++n;
       if (lp.status == qp::LpStatus::optimal && -lp.objective < sg * plane.b - tol) continue;  // this part does not
       row.first = {k, i};
       // Reached, or the LP cannot tell: checking it is always safe.
       const bool answered = lp.status == qp::LpStatus::optimal || lp.status == qp::LpStatus::objective_limit;
-      row.point = answered ? lp.x : from;
+      row.point = answered ? lp.x : Vector(Eigen::Map<const Vector>(part.points.data(), p_));
       return;
     }
   });

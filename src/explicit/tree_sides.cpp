@@ -12,18 +12,28 @@ namespace empc::explicit_::detail {
 
 // The part's rows: its region's and those of the cell's planes that cut it, built on first use.
 void Builder::ensure_matrix(Part& part) const {
-  if (part.A.rows() > 0) return;
+  if (!part.lp.empty()) return;
   const PwaRegion reg = law_.region(part.region);
   const Index rows = reg.E.rows();
   const auto cells = static_cast<Index>(part.cuts.size());
-  part.A.resize(rows + cells, p_);
-  part.b.resize(rows + cells);
-  part.A.topRows(rows) = reg.E;
-  part.b.head(rows) = reg.e;
+  thread_local Matrix A;
+  thread_local Vector b;
+  A.resize(rows + cells, p_);
+  b.resize(rows + cells);
+  A.topRows(rows) = reg.E;
+  b.head(rows) = reg.e;
   for (Index k = 0; k < cells; ++k) {
     const auto [pl, sg] = part.cuts[static_cast<std::size_t>(k)];
-    put_row(part.A, part.b, rows + k, pl, sg, 0.0);
+    put_row(A, b, rows + k, pl, sg, 0.0);
   }
+  part.lp = qp::LpTable(A, b);
+}
+
+const qp::LpResult& Builder::solve_part(Part& part, const Vector& c, const qp::LpSettings& ls) const {
+  ensure_matrix(part);
+  thread_local qp::LpResult res;
+  qp::solve_lp(part.lp, c, Eigen::Map<const Vector>(part.points.data(), p_), res, ls);
+  return res;
 }
 
 void Builder::put_row(Matrix& A, Vector& b, Index k, int pl, double sg, double slack) const {
@@ -99,10 +109,10 @@ Classified Builder::exact_side(Part& part, int pl, long& lps) const {
     out.side = side_false;
     return out;
   }
-  ensure_matrix(part);
-  const Vector start = Eigen::Map<const Vector>(part.points.data(), p_);
   if (!reaches_false && settled != side_true) {  // does the part cross into a'x > b?
-    const qp::LpResult lp = qp::solve_lp(-plane.a, part.A, part.b, start);
+    thread_local Vector minus_a;
+    minus_a = -plane.a;
+    const qp::LpResult& lp = solve_part(part, minus_a);
     ++lps;
     if (lp.status != qp::LpStatus::optimal) {
       reaches_false = true;  // cannot tell: both sides is always safe
@@ -112,7 +122,7 @@ Classified Builder::exact_side(Part& part, int pl, long& lps) const {
     }
   }
   if (!reaches_true && settled != side_false) {
-    const qp::LpResult lp = qp::solve_lp(plane.a, part.A, part.b, start);
+    const qp::LpResult& lp = solve_part(part, plane.a);
     ++lps;
     if (lp.status != qp::LpStatus::optimal) {
       reaches_true = true;

@@ -481,4 +481,58 @@ TEST(LpSolver, AnObjectiveLimitStopsAtAFeasiblePointBelowIt) {
   EXPECT_THROW(empc::qp::solve_lp(Vector::Ones(2), Matrix::Identity(2, 2), Vector::Ones(2), nan), empc::Error);
 }
 
+// A table scaled once answers every cost and start as the one-off solve of its A and b does, bit
+// for bit, into one reused result (whose sizes change between tables); zero rows and infeasible
+// tables included. Bad sizes and an empty table are errors.
+TEST(LpTable, ManySolvesOfOneTableEqualTheOneOffSolves) {
+  Rng rng(23);
+  LpResult out;
+  int optimal = 0, infeasible = 0;
+  for (int rep = 0; rep < 200; ++rep) {
+    const int n = 1 + rep % 6;
+    const int m = n + 1 + static_cast<int>(rng() % 12);
+    Matrix A = empc::testing::random_gaussian(rng, m, n);
+    if (rep % 7 == 3) A.row(m / 2).setZero();
+    Vector b = Vector::Constant(m, 1.0) + 0.5 * empc::testing::random_gaussian(rng, m, 1);
+    if (rep % 11 == 5) b(0) = -50.0 * A.row(0).norm();  // usually infeasible with its opposite row
+    if (rep % 11 == 5 && m > 1) {
+      A.row(1) = -A.row(0);
+      b(1) = -50.0 * A.row(0).norm();
+    }
+    const empc::qp::LpTable table(A, b);
+    ASSERT_EQ(table.rows(), m);
+    ASSERT_EQ(table.cols(), n);
+    for (int k = 0; k < 5; ++k) {
+      const Vector c = empc::testing::random_gaussian(rng, n, 1);
+      const Vector start = 0.1 * empc::testing::random_gaussian(rng, n, 1);
+      empc::qp::LpSettings s;
+      if (k == 4) s.objective_limit = -0.1;
+      const LpResult ref = empc::qp::solve_lp(c, A, b, start, s);
+      ASSERT_EQ(empc::qp::solve_lp(table, c, start, out, s), ref.status) << "rep " << rep << " k " << k;
+      EXPECT_EQ(out.status, ref.status);
+      EXPECT_EQ(out.x, ref.x) << "rep " << rep << " k " << k;
+      EXPECT_EQ(out.dual, ref.dual);
+      EXPECT_EQ(out.basis, ref.basis);
+      EXPECT_EQ(out.iterations, ref.iterations);
+      if (ref.status == LpStatus::optimal || ref.status == LpStatus::objective_limit) {
+        EXPECT_EQ(out.objective, ref.objective);
+      }
+      optimal += ref.status == LpStatus::optimal;
+      infeasible += ref.status == LpStatus::infeasible;
+    }
+  }
+  EXPECT_GT(optimal, 300);
+  EXPECT_GT(infeasible, 10);
+  const empc::qp::LpTable box(Matrix::Identity(2, 2), Vector::Ones(2));
+  EXPECT_THROW(empc::qp::solve_lp(box, Vector::Ones(3), Vector::Zero(2), out), empc::Error);
+  EXPECT_THROW(empc::qp::solve_lp(box, Vector::Ones(2), Vector::Zero(3), out), empc::Error);
+  Vector nan = Vector::Ones(2);
+  nan(0) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(empc::qp::solve_lp(box, nan, Vector::Zero(2), out), empc::Error);
+  EXPECT_THROW(empc::qp::solve_lp(empc::qp::LpTable(), Vector::Ones(2), Vector::Zero(2), out), empc::Error);
+  EXPECT_THROW(empc::qp::LpTable(Matrix::Identity(2, 2), Vector::Ones(3)), empc::Error);
+  EXPECT_THROW(empc::qp::LpTable(Matrix(2, 0), Vector::Ones(2)), empc::Error);
+  EXPECT_THROW(empc::qp::LpTable(Matrix::Identity(2, 2), nan), empc::Error);
+}
+
 }  // namespace

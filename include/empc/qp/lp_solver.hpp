@@ -3,6 +3,7 @@
 // needs them: feasibility, Chebyshev balls, redundancy tests. Dense, deterministic, with an
 // anti-cycling rule so degenerate vertices cannot make it loop.
 #include <limits>
+#include <memory>
 #include <string_view>
 #include <vector>
 
@@ -49,6 +50,32 @@ LpResult solve_lp(const Vector& c, const Matrix& A, const Vector& b, const LpSet
 /// proceeds as without it. Throws empc::Error when x_start has the wrong size or is not finite.
 LpResult solve_lp(const Vector& c, const Matrix& A, const Vector& b, const Vector& x_start,
                   const LpSettings& settings = {});
+
+namespace detail {
+struct Table;
+}
+
+/// The constraints A x <= b of an LP, checked and scaled once, for many solves that differ in cost or
+/// start (the search tree's builder asks many questions of one polytope). Copies share the table.
+class LpTable {
+public:
+  LpTable() = default;
+  /// Throws empc::Error on non-finite data, a size mismatch or no columns.
+  LpTable(const Matrix& A, const Vector& b);
+  bool empty() const { return table_ == nullptr; }
+  Index rows() const;  ///< of A
+  Index cols() const;
+  const detail::Table& data() const { return *table_; }
+
+private:
+  std::shared_ptr<const detail::Table> table_;
+};
+
+/// solve_lp(c, A, b, x_start, settings) of the table's A and b, with the same result, written into
+/// `out`, whose buffers are reused (no allocation once they have their sizes). Returns out.status.
+/// Throws empc::Error on an empty table, or a cost or start of the wrong size or not finite.
+LpStatus solve_lp(const LpTable& table, const Eigen::Ref<const Vector>& c, const Eigen::Ref<const Vector>& x_start,
+                  LpResult& out, const LpSettings& settings = {});
 
 struct ChebyshevBall {
   LpStatus status = LpStatus::numerical_error;

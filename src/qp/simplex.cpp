@@ -1,0 +1,122 @@
+// The simplex's tables, workspace and two-phase solve (simplex.hpp).
+#include "qp/simplex.hpp"
+
+namespace empc::qp::detail {
+
+Workspace& workspace() {
+  thread_local Workspace w;
+  return w;
+}
+
+void scale_rows(const Matrix& A, const Vector& b, Table& t) {
+  const int nn = static_cast<int>(A.cols()), mm = static_cast<int>(A.rows());
+  t.reset(nn, mm);
+  double max_norm = 0.0;
+  for (int i = 0; i < mm; ++i) max_norm = std::max(max_norm, A.row(i).squaredNorm());
+  max_norm = std::sqrt(max_norm);
+  for (int i = 0; i < mm; ++i) {
+    const double nrm = A.row(i).norm();
+    if (nrm == 0.0 || nrm <= 1e-13 * max_norm) {
+      t.zero_row_b = std::min(t.zero_row_b, b(i));
+      continue;
+    }
+    const int r = t.rows++;
+    const double inv = 1.0 / nrm;
+    t.scale[static_cast<size_t>(r)] = inv;
+    t.orig[static_cast<size_t>(r)] = i;
+    for (int k = 0; k < nn; ++k) t.at(r, k) = A(i, k) * inv;
+    t.bh[static_cast<size_t>(r)] = b(i) * inv;
+  }
+  t.finish();
+}
+
+LpStatus solve_table(const Table& t, Workspace& w, const LpSettings& settings, const double* x_start, double cost_scale,
+                     int& iterations, bool& ran_phase2, std::vector<double>& x_out) {
+  const int nn = t.nn, mm = t.rows;
+  const double feas_tol = settings.feasibility_tolerance;
+  ran_phase2 = false;
+  iterations = 0;
+  w.x0.assign(static_cast<size_t>(nn), 0.0);
+  w.start_basis.resize(static_cast<size_t>(nn));
+  for (int l = 0; l < nn; ++l) w.start_basis[static_cast<size_t>(l)] = -(l + 1);
+  bool need_phase1 = false;
+  if (x_start) {
+    for (int k = 0; k < nn; ++k) w.x0[static_cast<size_t>(k)] = x_start[k];
+  } else {
+    for (int i = 0; i < mm; ++i)
+      if (t.bh[static_cast<size_t>(i)] < -feas_tol) need_phase1 = true;
+  }
+  if (need_phase1) {
+    // Phase I from x = 0, t = max violation, with the most violated row and unit rows as basis.
+    Simplex& s = w.s1;
+    s.P = t.P.data();
+    s.ld = t.ld;
+    s.bh = t.bh.data();
+    s.settings = &settings;
+    s.init(nn + 1, mm + 1);
+    w.c.assign(static_cast<size_t>(nn + 1), 0.0);
+    w.c[static_cast<size_t>(nn)] = 1.0;
+    s.c = w.c.data();
+    s.cost_tol = settings.optimality_tolerance;
+    s.stop_row = mm;
+    int worst = -1;
+    double tv = 0.0;
+    for (int i = 0; i < mm; ++i)
+      if (-t.bh[static_cast<size_t>(i)] > tv) {
+        tv = -t.bh[static_cast<size_t>(i)];
+        worst = i;
+      }
+    for (int l = 0; l < nn; ++l) s.basis[static_cast<size_t>(l)] = -(l + 1);
+    s.basis[static_cast<size_t>(nn)] = worst;
+    s.in_basis[static_cast<size_t>(worst)] = 1;
+    if (!s.refactor()) return LpStatus::numerical_error;
+    const LpStatus st = s.run();
+    iterations = s.iterations;
+    if (st != LpStatus::optimal) return st == LpStatus::unbounded ? LpStatus::numerical_error : st;
+    if (s.x[static_cast<size_t>(nn)] > feas_tol) {
+      x_out.assign(s.x.begin(), s.x.begin() + nn);
+      return LpStatus::infeasible;
+    }
+    for (int k = 0; k < nn; ++k) w.x0[static_cast<size_t>(k)] = s.x[static_cast<size_t>(k)];
+    if (s.in_basis[static_cast<size_t>(mm)]) {
+      int l = 0;
+      for (int j = 0; j < nn + 1; ++j)
+        if (s.basis[static_cast<size_t>(j)] != mm)
+          w.start_basis[static_cast<size_t>(l++)] = s.basis[static_cast<size_t>(j)];
+    }
+  }
+
+  // Phase II (the cost is w.c[0..nn), set by the caller before; Phase I used w.c, so restore).
+  Simplex& s2 = w.s2;
+  s2.P = t.P.data();
+  s2.ld = t.ld;
+  s2.bh = t.bh.data();
+  s2.settings = &settings;
+  s2.init(nn, mm);
+  s2.c = x_out.data();  // the caller passes the cost in x_out (size nn)
+  s2.cost_tol = settings.optimality_tolerance * std::max(1.0, cost_scale);
+  s2.iterations = iterations;
+  for (int k = 0; k < nn; ++k) s2.x[static_cast<size_t>(k)] = w.x0[static_cast<size_t>(k)];
+  for (int j = 0; j < nn; ++j) {
+    const int r = w.start_basis[static_cast<size_t>(j)];
+    s2.basis[static_cast<size_t>(j)] = r;
+    if (r >= 0) s2.in_basis[static_cast<size_t>(r)] = 1;
+  }
+  if (!s2.refactor()) {
+    // Should not happen (the Phase I basis minus the t bound is nonsingular); restart from unit rows.
+    for (int j = 0; j < nn; ++j) {
+      const int r = s2.basis[static_cast<size_t>(j)];
+      if (r >= 0) s2.in_basis[static_cast<size_t>(r)] = 0;
+      s2.basis[static_cast<size_t>(j)] = -(j + 1);
+    }
+    for (int k = 0; k < nn; ++k) s2.x[static_cast<size_t>(k)] = w.x0[static_cast<size_t>(k)];
+    if (!s2.refactor()) return LpStatus::numerical_error;
+  }
+  ran_phase2 = true;
+  s2.stop_cost = settings.objective_limit;
+  const LpStatus st = s2.run();
+  iterations = s2.iterations;
+  return st;
+}
+
+}  // namespace empc::qp::detail
