@@ -21,7 +21,7 @@ Builder::Builder(const ExplicitController& law, const TreeSettings& s) : law_(la
 SearchTree Builder::run(TreeReport* report) {
   start_ = std::chrono::steady_clock::now();
   workers_ = mpqp::thread_count(s_.threads);
-  pool_ = std::make_unique<mpqp::WorkPool>(workers_);
+  pool_ = std::make_shared<mpqp::WorkPool>(workers_);
   prepare();
   tree_.p = p_;
   // Per plane: its index in the tree, on the current path, its weight as a candidate; per law: stamps.
@@ -31,8 +31,12 @@ SearchTree Builder::run(TreeReport* report) {
   law_stamp_false_.assign(static_cast<std::size_t>(n_laws_), 0);
   weight_.assign(planes_.size(), 0);
   std::vector<Part> parts = root_parts();
-  const int root = build(parts, 0);
-  if (root < 0) tree_.single_leaf = -(root + 1);
+  root_parts_ = parts.size();
+  tree_ = {};
+  tree_.p = p_;
+  const int top = build(parts, 0);
+  run_tasks();
+  tree_ = assemble_from(top);
   store_hyperplanes();
   // Cut short by the time limit: the region leaves of the nodes left get box subtrees (box_tree.hpp).
   if (timed_out_) {
@@ -68,6 +72,8 @@ std::vector<Part> Builder::root_parts() const {
 }
 
 int Builder::build(std::vector<Part>& parts, int depth, int stalls, long max_checks) {
+  if (defer_ && depth > 0 && !parts.empty() && parts.size() * kTaskShare <= root_parts_)
+    return defer(parts, depth, stalls, max_checks);
   report_progress();
   const int node = out_of_time() ? region_leaf(parts) : build_node(parts, depth, stalls, max_checks);
   if (node < 0) done_ += std::ldexp(1.0, -depth);
@@ -293,7 +299,7 @@ int Builder::split(std::vector<Part>& parts, int pl, const std::vector<Classifie
   // Free the parent's tables before descending (children that a plane cut build their own).
   for (auto& part : parts) part.lp = {};
   const int node = static_cast<int>(tree_.node_hyperplane.size());
-  tree_.node_hyperplane.push_back(plane_id(pl));
+  tree_.node_hyperplane.push_back(pl);  // numbered by assemble()
   tree_.node_true.push_back(0);
   tree_.node_false.push_back(0);
   on_path_[static_cast<std::size_t>(pl)] = 1;

@@ -16,6 +16,8 @@
 // The builder's steps, each in a file named after it:
 //   tree_builder.cpp      the algorithm: run, the recursive build (a leaf, or the best split and both
 //                         children), the choice of the split (candidates, estimates, exact scores)
+//   tree_tasks.cpp        the subtrees built in parallel below the top of the tree, and the
+//                         assembly of the finished tree in depth-first order
 //   tree_prepare.cpp      preparation: the regions' planes, laws, boxes and witnesses, the saturated
 //                         regions, the boundary rows and the rows across which the law changes
 //   tree_sides.cpp        the side of a part with respect to a plane: known, estimated, exact
@@ -127,6 +129,42 @@ public:
 private:
   static constexpr int kMaxStalls = 8;
   static constexpr std::size_t kBoundChunk = 16;
+  // A node below the root with at most 1/kTaskShare of the root's parts is built as a task of its
+  // own (tree_tasks.cpp), whatever the number of threads.
+  static constexpr std::size_t kTaskShare = 4;
+
+  // ---- Subtrees as tasks (tree_tasks.cpp). While the tree is built, its nodes and checks hold the
+  // builder's plane numbers (planes_); assemble() numbers the tree's hyperplanes by first use.
+  /// A subtree left for later: the arguments of build() and the path to it.
+  struct Task {
+    std::vector<Part> parts;
+    int depth = 0, stalls = 0;
+    long max_checks = 0;
+    std::vector<std::pair<int, int>> path;
+  };
+  /// A task's subtree: its tree (root `root`), the planes it made (numbered from `base` on) and its
+  /// counts.
+  struct Fragment {
+    SearchTree tree;
+    int root = 0;
+    int base = 0;
+    std::vector<Plane> planes;
+    std::vector<int> number;  // per made plane: its number in planes_ once assembled (-1: not yet)
+    long lps = 0, pruned = 0, check_splits = 0;
+    double done = 0.0;
+    bool timed_out = false;
+  };
+  /// A leaf that stands for the task of build()'s arguments.
+  int defer(std::vector<Part>& parts, int depth, int stalls, long max_checks);
+  /// Builds the tasks (in parallel, the largest first) into fragments_.
+  void run_tasks();
+  /// This builder as a worker's: one thread, no tasks, no progress.
+  void make_worker();
+  Fragment run_task(Task& task);
+  /// The finished tree: tree_ with its task leaves replaced by their subtrees, in depth-first order.
+  SearchTree assemble_from(int top);
+  int emit(const SearchTree& t, int code, Fragment* f, SearchTree& out);
+  int global_plane(int pl, Fragment* f);
 
   // ---- The algorithm (tree_builder.cpp).
   std::vector<Part> root_parts() const;
@@ -249,8 +287,13 @@ private:
   long lattice_leaves_ = 0, lattice_removed_ = 0;
   long boxed_leaves_ = 0;  // region leaves given box subtrees after the time limit
   SearchTree tree_;
-  std::unique_ptr<mpqp::WorkPool> pool_;
+  std::shared_ptr<mpqp::WorkPool> pool_;  // shared by copies only until make_worker()
   int workers_ = 1;
+  bool defer_ = true;
+  std::size_t root_parts_ = 0;
+  std::vector<Task> tasks_;
+  std::vector<int> leaf_task_;  // per leaf of tree_: the task it stands for, or -1
+  std::vector<Fragment> fragments_;
 };
 
 }  // namespace empc::explicit_::detail

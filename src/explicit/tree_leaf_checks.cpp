@@ -95,6 +95,7 @@ int Builder::push_leaf(std::vector<int> regions, int law_region, std::vector<int
   tree_.leaf_regions.push_back(std::move(regions));
   tree_.leaf_law.push_back(law_region);
   tree_.leaf_checks.push_back(std::move(checks));
+  leaf_task_.push_back(-1);
   return -static_cast<int>(tree_.leaf_regions.size());
 }
 
@@ -107,8 +108,8 @@ int Builder::region_leaf(const std::vector<Part>& parts) {
 
 int Builder::law_leaf(int rep, const std::vector<CheckRow>& rows) {
   std::vector<int> checks;
-  for (const CheckRow& c : rows) checks.push_back(2 * plane_id(c.plane) + (c.sg > 0 ? 0 : 1));
-  std::sort(checks.begin(), checks.end());
+  // The builder's plane numbers, in the rows' order: assemble() numbers and sorts them.
+  for (const CheckRow& c : rows) checks.push_back(2 * c.plane + (c.sg > 0 ? 0 : 1));
   return push_leaf({}, rep, std::move(checks));
 }
 

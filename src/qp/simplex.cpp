@@ -8,6 +8,32 @@ Workspace& workspace() {
   return w;
 }
 
+bool refactor_fixed(Simplex& s) {
+  switch (s.nv) {
+    case 2: return s.refactor<2>();
+    case 3: return s.refactor<3>();
+    case 4: return s.refactor<4>();
+    case 5: return s.refactor<5>();
+    case 6: return s.refactor<6>();
+    case 7: return s.refactor<7>();
+    case 8: return s.refactor<8>();
+    default: return s.refactor();
+  }
+}
+
+LpStatus run_fixed(Simplex& s) {
+  switch (s.nv) {
+    case 2: return s.run<2>();
+    case 3: return s.run<3>();
+    case 4: return s.run<4>();
+    case 5: return s.run<5>();
+    case 6: return s.run<6>();
+    case 7: return s.run<7>();
+    case 8: return s.run<8>();
+    default: return s.run();
+  }
+}
+
 void scale_rows(const Matrix& A, const Vector& b, Table& t) {
   const int nn = static_cast<int>(A.cols()), mm = static_cast<int>(A.rows());
   t.reset(nn, mm);
@@ -69,8 +95,8 @@ LpStatus solve_table(const Table& t, Workspace& w, const LpSettings& settings, c
     for (int l = 0; l < nn; ++l) s.basis[static_cast<size_t>(l)] = -(l + 1);
     s.basis[static_cast<size_t>(nn)] = worst;
     s.in_basis[static_cast<size_t>(worst)] = 1;
-    if (!s.refactor()) return LpStatus::numerical_error;
-    const LpStatus st = s.run();
+    if (!refactor_fixed(s)) return LpStatus::numerical_error;
+    const LpStatus st = run_fixed(s);
     iterations = s.iterations;
     if (st != LpStatus::optimal) return st == LpStatus::unbounded ? LpStatus::numerical_error : st;
     if (s.x[static_cast<size_t>(nn)] > feas_tol) {
@@ -102,7 +128,7 @@ LpStatus solve_table(const Table& t, Workspace& w, const LpSettings& settings, c
     s2.basis[static_cast<size_t>(j)] = r;
     if (r >= 0) s2.in_basis[static_cast<size_t>(r)] = 1;
   }
-  if (!s2.refactor()) {
+  if (!refactor_fixed(s2)) {
     // Should not happen (the Phase I basis minus the t bound is nonsingular); restart from unit rows.
     for (int j = 0; j < nn; ++j) {
       const int r = s2.basis[static_cast<size_t>(j)];
@@ -110,11 +136,11 @@ LpStatus solve_table(const Table& t, Workspace& w, const LpSettings& settings, c
       s2.basis[static_cast<size_t>(j)] = -(j + 1);
     }
     for (int k = 0; k < nn; ++k) s2.x[static_cast<size_t>(k)] = w.x0[static_cast<size_t>(k)];
-    if (!s2.refactor()) return LpStatus::numerical_error;
+    if (!refactor_fixed(s2)) return LpStatus::numerical_error;
   }
   ran_phase2 = true;
   s2.stop_cost = settings.objective_limit;
-  const LpStatus st = s2.run();
+  const LpStatus st = run_fixed(s2);
   iterations = s2.iterations;
   return st;
 }

@@ -75,8 +75,13 @@ struct Simplex {
   double a(int i, int k) const { return P[static_cast<size_t>(k) * static_cast<size_t>(ld) + static_cast<size_t>(i)]; }
   const double* col(int k) const { return P + static_cast<size_t>(k) * static_cast<size_t>(ld); }
 
+  // Each kernel below is compiled for a fixed number of columns NV (2..8: the loops over columns
+  // unrolled, the same operations in the same order) and for any (NV = 0).
+
   // out = P v (the first nv columns), contiguous column axpys.
+  template <int NV = 0>
   void times(const double* v, double* out) const {
+    const int nv = NV > 0 ? NV : this->nv;
     const double* c0 = col(0);
     const double v0 = v[0];
     for (int i = 0; i < nrows; ++i) out[i] = c0[i] * v0;
@@ -88,15 +93,18 @@ struct Simplex {
     }
   }
 
+  template <int NV = 0>
   void compute_slacks() {
     double* s = slack.data();
-    times(x.data(), s);
+    times<NV>(x.data(), s);
     for (int i = 0; i < nrows; ++i) s[i] = bh[i] - s[i];
   }
 
   // Rebuilds B^{-1} from the basis and x from B x = rhs (rhs of a unit row: the current coordinate).
+  template <int NV = 0>
   bool refactor() {
-    if (unit_basis()) return unit_refactor();
+    const int nv = NV > 0 ? NV : this->nv;
+    if (unit_basis<NV>()) return unit_refactor<NV>();
     // Gauss-Jordan with partial pivoting on [B | I] (nv is tiny).
     const int w = 2 * nv;
     std::fill(gj.begin(), gj.end(), 0.0);
@@ -147,7 +155,7 @@ struct Simplex {
       x[static_cast<size_t>(k)] = v;
       finite = finite && std::isfinite(v);
     }
-    compute_slacks();
+    compute_slacks<NV>();
     for (int j = 0; j < nv; ++j) {
       const int r = basis[static_cast<size_t>(j)];
       if (r >= 0) slack[static_cast<size_t>(r)] = 0.0;
@@ -157,45 +165,53 @@ struct Simplex {
   }
 
   // The basis of the start: unit row e_j in place j for every j, so B = I.
+  template <int NV = 0>
   bool unit_basis() const {
+    const int nv = NV > 0 ? NV : this->nv;
     for (int j = 0; j < nv; ++j)
       if (basis[static_cast<size_t>(j)] != -(j + 1)) return false;
     return true;
   }
   // refactor() of the unit basis: B^{-1} = I and x as it is (Gauss-Jordan gives exactly these).
+  template <int NV = 0>
   bool unit_refactor() {
+    const int nv = NV > 0 ? NV : this->nv;
     std::fill(Binv.begin(), Binv.end(), 0.0);
     bool finite = true;
     for (int j = 0; j < nv; ++j) {
       Binv[static_cast<size_t>(j * nv + j)] = 1.0;
       finite = finite && std::isfinite(x[static_cast<size_t>(j)]);
     }
-    compute_slacks();
+    compute_slacks<NV>();
     since_refactor = 0;
     return finite;
   }
 
+  template <int NV = 0>
   double multiplier(int j) const {  // y_j = -(B^{-1} e_j)' c
+    const int nv = NV > 0 ? NV : this->nv;
     const double* wj = &Binv[static_cast<size_t>(j * nv)];
     double s = 0.0;
     for (int k = 0; k < nv; ++k) s += wj[k] * c[k];
     return -s;
   }
 
+  template <int NV = 0>
   LpStatus run() {
+    const int nv = NV > 0 ? NV : this->nv;
     const double feas_tol = settings->feasibility_tolerance;
     bool bland = false;
     int degenerate = 0;
     const double inf = std::numeric_limits<double>::infinity();
     while (true) {
-      if (since_refactor >= kRefactorEvery && !refactor()) return LpStatus::numerical_error;
+      if (since_refactor >= kRefactorEvery && !refactor<NV>()) return LpStatus::numerical_error;
       // Pricing: artificial rows with y != 0 first, then constraint rows with y < 0.
       int leave = -1;
       double best = 0.0, y_leave = 0.0;
       bool leave_artificial = false;
       for (int j = 0; j < nv; ++j) {
         const int r = basis[static_cast<size_t>(j)];
-        const double y = multiplier(j);
+        const double y = multiplier<NV>(j);
         if (r < 0) {
           if (std::abs(y) > cost_tol && (!leave_artificial || std::abs(y) > best)) {
             leave = j;
@@ -214,7 +230,7 @@ struct Simplex {
       }
       if (leave < 0) {
         if (since_refactor > 0) {  // confirm with a fresh factorisation
-          if (!refactor()) return LpStatus::numerical_error;
+          if (!refactor<NV>()) return LpStatus::numerical_error;
           continue;
         }
         return LpStatus::optimal;
@@ -233,7 +249,7 @@ struct Simplex {
       double* al = alpha.data();
       const double* sl = slack.data();
       const char* inb = in_basis.data();
-      times(d.data(), al);
+      times<NV>(d.data(), al);
       double tmax = inf;
       if (bland) {
         for (int i = 0; i < nrows; ++i)
@@ -294,7 +310,7 @@ struct Simplex {
         degenerate = 0;
       }
       if (enter == stop_row) {
-        if (!refactor()) return LpStatus::numerical_error;
+        if (!refactor<NV>()) return LpStatus::numerical_error;
         return LpStatus::optimal;
       }
       if (stop_cost > -std::numeric_limits<double>::infinity() && step > 0) {
@@ -305,6 +321,10 @@ struct Simplex {
     }
   }
 };
+
+/// s.refactor() and s.run() with the kernels of s.nv columns.
+bool refactor_fixed(Simplex& s);
+LpStatus run_fixed(Simplex& s);
 
 // The scaled problem: the column-major table of the kept (nonzero) rows, ld = max rows + 1: columns
 // 0..nn-1 the scaled rows, column nn the Phase I column (-1; the final row [0, -1] is t >= 0).
