@@ -49,8 +49,8 @@ SearchTree Builder::run(TreeReport* report) {
   if (boundary_mode_ && !timed_out_) {
     std::vector<int> law_of_region(regions_.size());
     for (std::size_t r = 0; r < regions_.size(); ++r) law_of_region[r] = regions_[r].law;
-    const LatticeCounts lattice =
-        make_lattice_leaves(tree_, law_, law_of_region, limits_, s_.max_lattice_laws, s_.lattice_path_tests);
+    const LatticeCounts lattice = make_lattice_leaves(tree_, law_, law_of_region, limits_, s_.max_lattice_laws,
+                                                      s_.lattice_path_tests, pool_.get());
     lattice_leaves_ = lattice.leaves;
     lattice_removed_ = lattice.nodes_removed;
     lps_ += lattice.lps;

@@ -37,11 +37,13 @@ public:
         cell_b_(leaves_),
         info_(nodes_) {}
 
-  SearchTree run(LatticeCounts& counts) {
+  SearchTree run(LatticeCounts& counts, mpqp::WorkPool* pool) {
     find_parents();
     depth_ = t_.node_depths();
     worst_ = worst_path();
-    for (std::size_t i = nodes_; i-- > 0;) subtree(i);
+    for (std::size_t i = nodes_; i-- > 0;) below(i);
+    settle_upper(pool);
+    for (std::size_t i = nodes_; i-- > 0;) form(i);
     out_.p = t_.p;
     out_.hyperplanes = t_.hyperplanes;
     out_.offsets = t_.offsets;
@@ -132,6 +134,14 @@ private:
     const auto key = std::make_tuple(c, j, want_min);
     if (const auto it = memo_.find(key); it != memo_.end()) return it->second;
     if (cell_A_[c].rows() == 0) cell_rows(c);
+    const bool ok = solve_dominated(c, j, want_min);
+    ++counts_.lps;
+    memo_.emplace(key, ok);
+    return ok;
+  }
+
+  // The LP of dominated() (leaf c's cell built); thread-safe.
+  bool solve_dominated(std::size_t c, int j, bool want_min) const {
     const double* Lc = coeffs(t_.leaf_law[c]);
     const double* Lj = coeffs(rep_.at(j));
     // Rows g'x + t <= h of "f(x) >= t" for f = a'x + a0: -a'x + t <= a0.
@@ -165,11 +175,38 @@ private:
     Vector obj = Vector::Zero(p_ + 1);
     obj(p_) = -1.0;
     const qp::LpResult lp = qp::solve_lp(obj, A, b);
-    ++counts_.lps;
-    const bool ok =
-        lp.status == qp::LpStatus::infeasible || (lp.status == qp::LpStatus::optimal && -lp.objective <= kLatticeTol);
-    memo_.emplace(key, ok);
-    return ok;
+    return lp.status == qp::LpStatus::infeasible ||
+           (lp.status == qp::LpStatus::optimal && -lp.objective <= kLatticeTol);
+  }
+
+  // The upper relations (dominated(c, j, true)) that minimal_terms() asks, solved on all threads: of
+  // each leaf, those with every other law of its highest usable ancestor, whose laws include those
+  // of every usable node above the leaf.
+  void settle_upper(mpqp::WorkPool* pool) {
+    std::vector<std::tuple<std::size_t, int, bool>> keys;
+    for (std::size_t i = 0; i < nodes_; ++i) {
+      const Info& in = info_[i];
+      const int parent = parent_of_node_[i];
+      if (!in.usable || (parent >= 0 && info_[static_cast<std::size_t>(parent / 2)].usable)) continue;
+      for (int c : in.leaves) {
+        const auto cu = static_cast<std::size_t>(c);
+        const int own = law_of(t_.leaf_law[cu]);
+        if (cell_A_[cu].rows() == 0) cell_rows(cu);
+        for (int j : in.laws)
+          if (j != own) keys.emplace_back(cu, j, true);
+      }
+    }
+    std::vector<char> ok(keys.size(), 0);
+    const auto solve = [&](int, std::size_t k) {
+      const auto& [c, j, want_min] = keys[k];
+      ok[k] = solve_dominated(c, j, want_min) ? 1 : 0;
+    };
+    if (pool)
+      pool->run(keys.size(), solve);
+    else
+      for (std::size_t k = 0; k < keys.size(); ++k) solve(0, k);
+    for (std::size_t k = 0; k < keys.size(); ++k) memo_.emplace(keys[k], ok[k] != 0);
+    counts_.lps += static_cast<long>(keys.size());
   }
 
   // ---- Bottom-up: what lies below each node.
@@ -198,8 +235,8 @@ private:
     return in;
   }
 
-  // Node i's Info from its children's.
-  void subtree(std::size_t i) {
+  // Node i's laws and leaves from its children's.
+  void below(std::size_t i) {
     Info a = child_info(t_.node_true[i]);
     Info b = child_info(t_.node_false[i]);
     Info& in = info_[i];
@@ -215,6 +252,12 @@ private:
     }
     in.leaves = std::move(a.leaves);
     in.leaves.insert(in.leaves.end(), b.leaves.begin(), b.leaves.end());
+  }
+
+  // Node i's lattice form, its laws and leaves known.
+  void form(std::size_t i) {
+    Info& in = info_[i];
+    if (!in.usable) return;
     in.terms = minimal_terms(in);
     in.valid = static_cast<int>(in.terms.size()) <= kMaxLatticeTerms && form_holds(in);
     if (in.valid) in.checks = static_cast<long>(union_checks(in.leaves).size());
@@ -392,10 +435,10 @@ private:
 
 LatticeCounts make_lattice_leaves(SearchTree& tree, const ExplicitController& law,
                                   const std::vector<int>& law_of_region, const std::vector<Limit>& limits, int max_laws,
-                                  int path_tests) {
+                                  int path_tests, mpqp::WorkPool* pool) {
   LatticeCounts counts;
   if (max_laws < 2 || law.n_output() != 1 || tree.n_nodes() == 0) return counts;
-  SearchTree out = LatticePass(tree, law, law_of_region, limits, max_laws, path_tests).run(counts);
+  SearchTree out = LatticePass(tree, law, law_of_region, limits, max_laws, path_tests).run(counts, pool);
   tree = std::move(out);
   return counts;
 }

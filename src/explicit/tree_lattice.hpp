@@ -23,7 +23,8 @@ struct LatticeCounts {
 /// `limits` are the law's output limits (clamps and OutputLimit), which the clamped output obeys.
 /// Leaves are renumbered, hyperplanes that no node tests and no leaf checks any more are dropped; with
 /// no lattice leaf made, leaf_lattice and leaf_lattice_terms stay empty. Does nothing for max_laws < 2,
-/// a law of several outputs or a tree without internal node.
+/// a law of several outputs or a tree without internal node. The LPs run on `pool`'s threads (when
+/// given) where they can; the result does not depend on their number.
 ///
 /// With one output u, clamps lo(theta) <= u <= hi(theta) (lo the largest lower limit, hi the
 /// smallest upper one) and g_j = clamp(L_j): on a subtree whose law leaves c (law L_c, cell C_c,
@@ -38,6 +39,6 @@ struct LatticeCounts {
 /// a facet of the convex feasible set, valid for all of the cell.
 LatticeCounts make_lattice_leaves(SearchTree& tree, const ExplicitController& law,
                                   const std::vector<int>& law_of_region, const std::vector<Limit>& limits, int max_laws,
-                                  int path_tests);
+                                  int path_tests, mpqp::WorkPool* pool = nullptr);
 
 }  // namespace empc::explicit_::detail
