@@ -68,16 +68,18 @@ void solve_scaled(const detail::Table& t, const Eigen::Ref<const Vector>& c, con
     res.status = LpStatus::infeasible;
     return;
   }
-  bool start_ok = false;
-  if (x_start) {
-    start_ok = true;
-    for (int i = 0; i < t.rows && start_ok; ++i) {
-      double s = t.bh[static_cast<size_t>(i)];
-      for (int k = 0; k < nn; ++k) s -= t.at(i, k) * x_start[k];
-      if (s < -feas_tol) start_ok = false;
-    }
-  }
   detail::Workspace& w = detail::workspace();
+  bool start_ok = false;
+  if (x_start) {  // the slacks b - A x_start, column by column (each row's sum in the same order)
+    std::vector<double>& sl = w.start_slack;
+    sl.assign(t.bh.begin(), t.bh.begin() + t.rows);
+    for (int k = 0; k < nn; ++k) {
+      const double* col = t.P.data() + static_cast<size_t>(k) * static_cast<size_t>(t.ld);
+      const double xk = x_start[k];
+      for (int i = 0; i < t.rows; ++i) sl[static_cast<size_t>(i)] -= col[i] * xk;
+    }
+    start_ok = std::all_of(sl.begin(), sl.end(), [&](double v) { return v >= -feas_tol; });
+  }
   thread_local std::vector<double> cost;
   cost.assign(c.data(), c.data() + nn);
   int iterations = 0;

@@ -364,7 +364,7 @@ void scale_rows(const Matrix& A, const Vector& b, Table& t);
 // Work arrays, reused across calls (one per thread), and the table of a one-off solve.
 struct Workspace {
   Table table;
-  std::vector<double> c, x0;
+  std::vector<double> c, x0, start_slack;
   std::vector<int> start_basis;
   Simplex s1, s2;
 };
