@@ -118,8 +118,9 @@ struct TreeSettings {
   /// LPs for each region they list, after the limit), and the lattice pass is skipped. The preparation
   /// (a few LPs per region) is not interrupted. TreeReport::timed_out tells.
   double time_limit = 0.0;
-  /// Threads that settle a split's sides by LP (0: one per hardware thread); the tree does not depend
-  /// on their number.
+  /// Threads that build the tree (0: one per hardware thread): subtrees below the top as tasks, one
+  /// per thread, and in the top a node's LPs shared among them; the tree does not depend on their
+  /// number (docs/explicit.md, "Threads").
   int threads = 0;
   double tolerance = 1e-9;  ///< a region counts as on one side when it crosses the hyperplane by less
   LeafCheck leaf_check = LeafCheck::automatic;
