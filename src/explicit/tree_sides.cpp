@@ -13,15 +13,19 @@ namespace empc::explicit_::detail {
 // The part's rows: its region's and those of the cell's planes that cut it, built on first use.
 void Builder::ensure_matrix(Part& part) const {
   if (!part.lp.empty()) return;
-  const PwaRegion reg = law_.region(part.region);
-  const Index rows = reg.E.rows();
+  const Index rows = law_.region_rows(part.region);
+  const auto first = static_cast<std::size_t>(law_.start_table()[static_cast<std::size_t>(part.region)]);
+  const double* E = law_.E_table().data() + first * static_cast<std::size_t>(p_);  // row-major
+  const double* e = law_.e_table().data() + first;
   const auto cells = static_cast<Index>(part.cuts.size());
   thread_local Matrix A;
   thread_local Vector b;
   A.resize(rows + cells, p_);
   b.resize(rows + cells);
-  A.topRows(rows) = reg.E;
-  b.head(rows) = reg.e;
+  for (Index i = 0; i < rows; ++i) {
+    for (Index j = 0; j < p_; ++j) A(i, j) = E[i * p_ + j];
+    b(i) = e[i];
+  }
   for (Index k = 0; k < cells; ++k) {
     const auto [pl, sg] = part.cuts[static_cast<std::size_t>(k)];
     put_row(A, b, rows + k, pl, sg, 0.0);

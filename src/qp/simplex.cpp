@@ -37,11 +37,18 @@ LpStatus run_fixed(Simplex& s) {
 void scale_rows(const Matrix& A, const Vector& b, Table& t) {
   const int nn = static_cast<int>(A.cols()), mm = static_cast<int>(A.rows());
   t.reset(nn, mm);
+  // The rows' squared norms, column by column (each row's sum in the order k = 0, 1, ...).
+  thread_local std::vector<double> sq;
+  sq.assign(static_cast<size_t>(mm), 0.0);
+  for (int k = 0; k < nn; ++k) {
+    const double* col = A.data() + static_cast<size_t>(k) * static_cast<size_t>(mm);
+    for (int i = 0; i < mm; ++i) sq[static_cast<size_t>(i)] += col[i] * col[i];
+  }
   double max_norm = 0.0;
-  for (int i = 0; i < mm; ++i) max_norm = std::max(max_norm, A.row(i).squaredNorm());
+  for (int i = 0; i < mm; ++i) max_norm = std::max(max_norm, sq[static_cast<size_t>(i)]);
   max_norm = std::sqrt(max_norm);
   for (int i = 0; i < mm; ++i) {
-    const double nrm = A.row(i).norm();
+    const double nrm = std::sqrt(sq[static_cast<size_t>(i)]);
     if (nrm == 0.0 || nrm <= 1e-13 * max_norm) {
       t.zero_row_b = std::min(t.zero_row_b, b(i));
       continue;
