@@ -56,16 +56,18 @@ struct Simplex {
   void init(int nv_, int nrows_) {
     nv = nv_;
     nrows = nrows_;
+    // The caller sets the basis; refactor() writes B^{-1}, the slacks and its own scratch before any
+    // use, the pivots write theirs: only x (Phase I starts at the origin) and in_basis start zeroed.
     basis.assign(static_cast<size_t>(nv), 0);
-    Binv.assign(static_cast<size_t>(nv * nv), 0.0);
+    Binv.resize(static_cast<size_t>(nv * nv));
     x.assign(static_cast<size_t>(nv), 0.0);
-    slack.assign(static_cast<size_t>(nrows), 0.0);
-    alpha.assign(static_cast<size_t>(nrows), 0.0);
-    d.assign(static_cast<size_t>(nv), 0.0);
-    rowwork.assign(static_cast<size_t>(nv), 0.0);
-    brow.assign(static_cast<size_t>(nv), 0.0);
-    gj.assign(static_cast<size_t>(2 * nv * nv), 0.0);
-    rhs.assign(static_cast<size_t>(nv), 0.0);
+    slack.resize(static_cast<size_t>(nrows));
+    alpha.resize(static_cast<size_t>(nrows));
+    d.resize(static_cast<size_t>(nv));
+    rowwork.resize(static_cast<size_t>(nv));
+    brow.resize(static_cast<size_t>(nv));
+    gj.resize(static_cast<size_t>(2 * nv * nv));
+    rhs.resize(static_cast<size_t>(nv));
     in_basis.assign(static_cast<size_t>(nrows), 0);
     iterations = 0;
     since_refactor = 0;
@@ -341,10 +343,11 @@ struct Table {
     m = max_rows;
     zero_row_b = std::numeric_limits<double>::infinity();
     ld = max_rows + 1;
-    P.assign(static_cast<size_t>(ld) * static_cast<size_t>(nn + 1), 0.0);
-    bh.assign(static_cast<size_t>(ld), 0.0);
-    scale.assign(static_cast<size_t>(ld), 0.0);
-    orig.assign(static_cast<size_t>(ld), -1);
+    // Only the kept rows and the row of t >= 0 are ever read, and scale_rows() and finish() write them.
+    P.resize(static_cast<size_t>(ld) * static_cast<size_t>(nn + 1));
+    bh.resize(static_cast<size_t>(ld));
+    scale.resize(static_cast<size_t>(ld));
+    orig.resize(static_cast<size_t>(ld));
   }
   double& at(int i, int k) { return P[static_cast<size_t>(k) * static_cast<size_t>(ld) + static_cast<size_t>(i)]; }
   double at(int i, int k) const { return P[static_cast<size_t>(k) * static_cast<size_t>(ld) + static_cast<size_t>(i)]; }
