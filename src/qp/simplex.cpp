@@ -1,6 +1,8 @@
 // The simplex's tables, workspace and two-phase solve (simplex.hpp).
 #include "qp/simplex.hpp"
 
+#include <type_traits>
+
 namespace empc::qp::detail {
 
 Workspace& workspace() {
@@ -8,30 +10,31 @@ Workspace& workspace() {
   return w;
 }
 
-bool refactor_fixed(Simplex& s) {
-  switch (s.nv) {
-    case 2: return s.refactor<2>();
-    case 3: return s.refactor<3>();
-    case 4: return s.refactor<4>();
-    case 5: return s.refactor<5>();
-    case 6: return s.refactor<6>();
-    case 7: return s.refactor<7>();
-    case 8: return s.refactor<8>();
-    default: return s.refactor();
+namespace {
+
+// f(std::integral_constant<int, nv>) for the kernels' fixed sizes 2..8, else f(... 0) (any size).
+template <class F>
+auto with_columns(int nv, F&& f) {
+  switch (nv) {
+    case 2: return f(std::integral_constant<int, 2>{});
+    case 3: return f(std::integral_constant<int, 3>{});
+    case 4: return f(std::integral_constant<int, 4>{});
+    case 5: return f(std::integral_constant<int, 5>{});
+    case 6: return f(std::integral_constant<int, 6>{});
+    case 7: return f(std::integral_constant<int, 7>{});
+    case 8: return f(std::integral_constant<int, 8>{});
+    default: return f(std::integral_constant<int, 0>{});
   }
 }
 
+}  // namespace
+
+bool refactor_fixed(Simplex& s) {
+  return with_columns(s.nv, [&](auto n) { return s.refactor<decltype(n)::value>(); });
+}
+
 LpStatus run_fixed(Simplex& s) {
-  switch (s.nv) {
-    case 2: return s.run<2>();
-    case 3: return s.run<3>();
-    case 4: return s.run<4>();
-    case 5: return s.run<5>();
-    case 6: return s.run<6>();
-    case 7: return s.run<7>();
-    case 8: return s.run<8>();
-    default: return s.run();
-  }
+  return with_columns(s.nv, [&](auto n) { return s.run<decltype(n)::value>(); });
 }
 
 void scale_rows(const Matrix& A, const Vector& b, Table& t) {
