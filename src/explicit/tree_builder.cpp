@@ -50,7 +50,7 @@ SearchTree Builder::run(TreeReport* report) {
     std::vector<int> law_of_region(regions_.size());
     for (std::size_t r = 0; r < regions_.size(); ++r) law_of_region[r] = regions_[r].law;
     const LatticeCounts lattice = make_lattice_leaves(tree_, law_, law_of_region, limits_, s_.max_lattice_laws,
-                                                      s_.lattice_path_tests, pool_.get());
+                                                      s_.lattice_path_tests, pool_.get(), &leaf_point_);
     lattice_leaves_ = lattice.leaves;
     lattice_removed_ = lattice.nodes_removed;
     lps_ += lattice.lps;
@@ -126,7 +126,7 @@ int Builder::law_leaf_or_check_split(std::vector<Part>& parts, int rep, int dept
       return split(parts, pl, sides, depth, 0, n);
     }
   }
-  return law_leaf(rep, checks);
+  return law_leaf(rep, checks, parts);
 }
 
 long Builder::count_laws(const std::vector<Part>& parts) {

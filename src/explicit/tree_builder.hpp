@@ -150,6 +150,7 @@ private:
     int base = 0;
     std::vector<Plane> planes;
     std::vector<int> number;  // per made plane: its number in planes_ once assembled (-1: not yet)
+    std::vector<double> leaf_point;
     long lps = 0, pruned = 0, check_splits = 0;
     double done = 0.0;
     bool timed_out = false;
@@ -249,11 +250,12 @@ private:
   /// Thread-safe for distinct parts; counts its LPs in `lps`.
   bool dominates(int lr, Part& part, long& lps) const;
   int leaf_law_for(std::vector<Part>& parts);
-  int push_leaf(std::vector<int> regions, int law_region, std::vector<int> checks);
+  /// A leaf of tree_, with `point` (p values: a point of its cell, or none) in leaf_point_.
+  int push_leaf(std::vector<int> regions, int law_region, std::vector<int> checks, const double* point = nullptr);
   int region_leaf(const std::vector<Part>& parts);
   std::vector<CheckRow> leaf_checks(std::vector<Part>& parts);
   std::pair<Matrix, Vector> feasible_cell(const std::vector<std::pair<int, double>>& rows) const;
-  int law_leaf(int rep, const std::vector<CheckRow>& rows);
+  int law_leaf(int rep, const std::vector<CheckRow>& rows, const std::vector<Part>& parts);
   void prune_checks(const std::vector<Part>& parts, std::vector<CheckRow>& checks);
   int check_split_plane(const std::vector<CheckRow>& checks);
 
@@ -292,8 +294,10 @@ private:
   bool defer_ = true;
   std::size_t root_parts_ = 0;
   std::vector<Task> tasks_;
-  std::vector<int> leaf_task_;  // per leaf of tree_: the task it stands for, or -1
+  std::vector<int> leaf_task_;      // per leaf of tree_: the task it stands for, or -1
+  std::vector<double> leaf_point_;  // per leaf of tree_: p values, a witness of its parts (NaN: none)
   std::vector<Fragment> fragments_;
+  const std::vector<double>* top_points_ = nullptr;  // leaf_point_ of the top, while assembling
 };
 
 }  // namespace empc::explicit_::detail

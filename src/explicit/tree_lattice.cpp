@@ -23,13 +23,14 @@ constexpr int kMaxLatticeTerms = 8;
 class LatticePass {
 public:
   LatticePass(const SearchTree& t, const ExplicitController& law, const std::vector<int>& law_of_region,
-              const std::vector<Limit>& limits, int max_laws, int path_tests)
+              const std::vector<Limit>& limits, int max_laws, int path_tests, const std::vector<double>* leaf_points)
       : t_(t),
         law_(law),
         law_id_(law_of_region),
         limits_(limits),
         max_laws_(max_laws),
         path_tests_(path_tests),
+        leaf_points_(leaf_points),
         p_(law.n_parameter()),
         nodes_(static_cast<std::size_t>(t.n_nodes())),
         leaves_(static_cast<std::size_t>(t.n_leaves())),
@@ -174,7 +175,21 @@ private:
     b(A.rows() - 1) = 1.0;
     Vector obj = Vector::Zero(p_ + 1);
     obj(p_) = -1.0;
-    const qp::LpResult lp = qp::solve_lp(obj, A, b);
+    // From the leaf's point x, with the largest t it allows (when x is in the cell, no Phase I).
+    const double* x = leaf_points_ ? leaf_points_->data() + c * static_cast<std::size_t>(p_) : nullptr;
+    bool start = x != nullptr;
+    for (Index k = 0; start && k < p_; ++k) start = std::isfinite(x[k]);
+    if (!start) {
+      const qp::LpResult lp = qp::solve_lp(obj, A, b);
+      return lp.status == qp::LpStatus::infeasible ||
+             (lp.status == qp::LpStatus::optimal && -lp.objective <= kLatticeTol);
+    }
+    Vector from(p_ + 1);
+    for (Index k = 0; k < p_; ++k) from(k) = x[k];
+    double t0 = 1.0;
+    for (Index r = base; r < A.rows(); ++r) t0 = std::min(t0, b(r) - A.row(r).head(p_).dot(from.head(p_)));
+    from(p_) = t0;
+    const qp::LpResult lp = qp::solve_lp(obj, A, b, from);
     return lp.status == qp::LpStatus::infeasible ||
            (lp.status == qp::LpStatus::optimal && -lp.objective <= kLatticeTol);
   }
@@ -415,6 +430,7 @@ private:
   const std::vector<int>& law_id_;
   const std::vector<Limit>& limits_;
   const int max_laws_, path_tests_;
+  const std::vector<double>* leaf_points_;
   const Index p_;
   const std::size_t nodes_, leaves_;
   std::vector<int> parent_of_node_, parent_of_leaf_;
@@ -435,10 +451,10 @@ private:
 
 LatticeCounts make_lattice_leaves(SearchTree& tree, const ExplicitController& law,
                                   const std::vector<int>& law_of_region, const std::vector<Limit>& limits, int max_laws,
-                                  int path_tests, mpqp::WorkPool* pool) {
+                                  int path_tests, mpqp::WorkPool* pool, const std::vector<double>* leaf_points) {
   LatticeCounts counts;
   if (max_laws < 2 || law.n_output() != 1 || tree.n_nodes() == 0) return counts;
-  SearchTree out = LatticePass(tree, law, law_of_region, limits, max_laws, path_tests).run(counts, pool);
+  SearchTree out = LatticePass(tree, law, law_of_region, limits, max_laws, path_tests, leaf_points).run(counts, pool);
   tree = std::move(out);
   return counts;
 }

@@ -24,7 +24,8 @@ struct LatticeCounts {
 /// Leaves are renumbered, hyperplanes that no node tests and no leaf checks any more are dropped; with
 /// no lattice leaf made, leaf_lattice and leaf_lattice_terms stay empty. Does nothing for max_laws < 2,
 /// a law of several outputs or a tree without internal node. The LPs run on `pool`'s threads (when
-/// given) where they can; the result does not depend on their number.
+/// given) where they can; the result does not depend on their number. `leaf_points` (p values a leaf,
+/// NaN for none) gives a point of each leaf's cell, where its LPs start.
 ///
 /// With one output u, clamps lo(theta) <= u <= hi(theta) (lo the largest lower limit, hi the
 /// smallest upper one) and g_j = clamp(L_j): on a subtree whose law leaves c (law L_c, cell C_c,
@@ -39,6 +40,7 @@ struct LatticeCounts {
 /// a facet of the convex feasible set, valid for all of the cell.
 LatticeCounts make_lattice_leaves(SearchTree& tree, const ExplicitController& law,
                                   const std::vector<int>& law_of_region, const std::vector<Limit>& limits, int max_laws,
-                                  int path_tests, mpqp::WorkPool* pool = nullptr);
+                                  int path_tests, mpqp::WorkPool* pool = nullptr,
+                                  const std::vector<double>* leaf_points = nullptr);
 
 }  // namespace empc::explicit_::detail

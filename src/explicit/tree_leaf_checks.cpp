@@ -91,11 +91,15 @@ int Builder::leaf_law_for(std::vector<Part>& parts) {
 
 // ---- The leaves.
 
-int Builder::push_leaf(std::vector<int> regions, int law_region, std::vector<int> checks) {
+int Builder::push_leaf(std::vector<int> regions, int law_region, std::vector<int> checks, const double* point) {
   tree_.leaf_regions.push_back(std::move(regions));
   tree_.leaf_law.push_back(law_region);
   tree_.leaf_checks.push_back(std::move(checks));
   leaf_task_.push_back(-1);
+  if (point)
+    leaf_point_.insert(leaf_point_.end(), point, point + p_);
+  else
+    leaf_point_.insert(leaf_point_.end(), static_cast<std::size_t>(p_), std::numeric_limits<double>::quiet_NaN());
   return -static_cast<int>(tree_.leaf_regions.size());
 }
 
@@ -106,11 +110,11 @@ int Builder::region_leaf(const std::vector<Part>& parts) {
   return push_leaf(std::move(regions), -1, {});
 }
 
-int Builder::law_leaf(int rep, const std::vector<CheckRow>& rows) {
+int Builder::law_leaf(int rep, const std::vector<CheckRow>& rows, const std::vector<Part>& parts) {
   std::vector<int> checks;
   // The builder's plane numbers, in the rows' order: assemble() numbers and sorts them.
   for (const CheckRow& c : rows) checks.push_back(2 * c.plane + (c.sg > 0 ? 0 : 1));
-  return push_leaf({}, rep, std::move(checks));
+  return push_leaf({}, rep, std::move(checks), parts.empty() ? nullptr : parts.front().points.data());
 }
 
 // ---- A law leaf's checks.

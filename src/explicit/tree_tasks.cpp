@@ -37,6 +37,7 @@ void Builder::make_worker() {
   tree_ = {};
   tree_.p = p_;
   leaf_task_.clear();
+  leaf_point_.clear();
   fragments_.clear();
   lps_ = pruned_ = check_splits_ = 0;
   done_ = 0.0;
@@ -52,9 +53,11 @@ Builder::Fragment Builder::run_task(Task& task) {
   path_.clear();
   task.parts = {};
   f.tree = std::move(tree_);
+  f.leaf_point = std::move(leaf_point_);
   tree_ = {};
   tree_.p = p_;
   leaf_task_.clear();
+  leaf_point_.clear();
   // The planes its check splits made: kept with the fragment, dropped from this worker's numbering.
   const auto base = static_cast<std::size_t>(f.base);
   f.planes.assign(planes_.begin() + f.base, planes_.end());
@@ -116,7 +119,11 @@ SearchTree Builder::assemble_from(int top) {
   SearchTree out;
   out.p = p_;
   const SearchTree top_tree = std::move(tree_);
+  const std::vector<double> top_points = std::move(leaf_point_);
+  leaf_point_.clear();  // refilled in the assembled tree's order
+  top_points_ = &top_points;
   const int root = emit(top_tree, top, nullptr, out);
+  top_points_ = nullptr;
   if (root < 0) out.single_leaf = -(root + 1);
   fragments_.clear();
   leaf_task_.clear();
@@ -159,6 +166,8 @@ int Builder::emit(const SearchTree& t, int code, Fragment* f, SearchTree& out) {
   std::vector<int> checks;
   for (int c : t.leaf_checks[l]) checks.push_back(2 * plane_id(global_plane(c >> 1, f)) + (c & 1));
   std::sort(checks.begin(), checks.end());
+  const double* point = (f ? f->leaf_point.data() : top_points_->data()) + l * static_cast<std::size_t>(p_);
+  leaf_point_.insert(leaf_point_.end(), point, point + p_);
   out.leaf_regions.push_back(t.leaf_regions[l]);
   out.leaf_law.push_back(t.leaf_law[l]);
   out.leaf_checks.push_back(std::move(checks));
