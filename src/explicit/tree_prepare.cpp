@@ -165,12 +165,14 @@ bool Builder::covered(const Vector& x, int except) const {
 }
 
 // Boundary rows (law leaves only): a region row whose neighbour is unknown and beyond whose facet
-// (just past an interior point of it) no region lies.
+// (just past an interior point of it) no region lies. The regions in parallel (each writes its own rows).
 void Builder::find_boundary_rows() {
-  for (int r = 0; r < law_.n_regions(); ++r) {
-    auto& rd = regions_[static_cast<std::size_t>(r)];
+  std::vector<long> lps(static_cast<std::size_t>(workers_), 0);
+  pool_->run(static_cast<std::size_t>(law_.n_regions()), [&](int worker, std::size_t ru) {
+    const int r = static_cast<int>(ru);
+    auto& rd = regions_[ru];
     rd.boundary.assign(rd.plane.size(), 0);
-    if (!boundary_mode_ || rd.points.empty()) continue;
+    if (!boundary_mode_ || rd.points.empty()) return;
     const PwaRegion reg = law_.region(r);
     const Index rows = reg.E.rows();
     for (Index i = 0; i < rows; ++i) {
@@ -191,7 +193,7 @@ void Builder::find_boundary_rows() {
       Vector c = Vector::Zero(p_ + 1);
       c(p_) = -1.0;
       const qp::LpResult lp = qp::solve_lp(c, A, b);
-      ++lps_;
+      ++lps[static_cast<std::size_t>(worker)];
       if (lp.status != qp::LpStatus::optimal) {
         rd.boundary[static_cast<std::size_t>(i)] = 2;  // cannot tell: checking it is always safe
         continue;
@@ -213,7 +215,8 @@ void Builder::find_boundary_rows() {
       }
       rd.boundary[static_cast<std::size_t>(i)] = inside ? 0 : 1;
     }
-  }
+  });
+  for (long n : lps) lps_ += n;
 }
 
 // The half-spaces of the boundary rows found geometrically (not those kept because an LP could not
