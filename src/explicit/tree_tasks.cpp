@@ -95,17 +95,26 @@ void Builder::run_tasks() {
   double done = done_;
   long nodes = static_cast<long>(tree_.n_nodes()), leaves = static_cast<long>(tree_.n_leaves());
   auto left = static_cast<long>(tasks.size());
-  pool_->run(order.size(), [&](int worker, std::size_t i) {
-    const std::size_t k = order[i];
-    Fragment f = workers[static_cast<std::size_t>(worker)]->run_task(tasks[k]);
-    std::lock_guard<std::mutex> lock(mutex);
-    done += f.done;
-    nodes += static_cast<long>(f.tree.n_nodes());
-    leaves += static_cast<long>(f.tree.n_leaves());
-    --left;
-    fragments_[k] = std::move(f);
-    if (worker == 0 && s_.progress) s_.progress(nodes, leaves, left, elapsed(), done);  // this thread only
-  });
+  // Worker 0 is this thread: its builder reports the finished tasks and its own task so far.
+  if (s_.progress)
+    workers.front()->s_.progress = [&](long n, long l, long, double t, double d) {
+      std::lock_guard<std::mutex> lock(mutex);
+      s_.progress(nodes + n, leaves + l, left, t, done + d);
+    };
+  pool_->run(
+      order.size(),
+      [&](int worker, std::size_t i) {
+        const std::size_t k = order[i];
+        Fragment f = workers[static_cast<std::size_t>(worker)]->run_task(tasks[k]);
+        std::lock_guard<std::mutex> lock(mutex);
+        done += f.done;
+        nodes += static_cast<long>(f.tree.n_nodes());
+        leaves += static_cast<long>(f.tree.n_leaves());
+        --left;
+        fragments_[k] = std::move(f);
+        if (worker == 0 && s_.progress) s_.progress(nodes, leaves, left, elapsed(), done);  // this thread only
+      },
+      2);
   for (const Fragment& f : fragments_) {
     lps_ += f.lps;
     pruned_ += f.pruned;

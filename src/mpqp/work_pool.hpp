@@ -39,15 +39,16 @@ public:
   WorkPool(const WorkPool&) = delete;
   WorkPool& operator=(const WorkPool&) = delete;
 
-  void run(std::size_t count, const std::function<void(int, std::size_t)>& fn) {
-    start(count, fn);
+  /// `parallel_from`: the smallest batch worth waking the threads for (a few long items are).
+  void run(std::size_t count, const std::function<void(int, std::size_t)>& fn, std::size_t parallel_from = 8) {
+    start(count, fn, parallel_from);
     finish();
   }
   /// Starts a batch on the pool's own threads and returns at once; the caller may do other work,
   /// then must call finish(), which takes part in the batch as worker 0 and waits for its end. `fn`
   /// must live until then. Small batches wait for finish() and run on the caller alone.
-  void start(std::size_t count, const std::function<void(int, std::size_t)>& fn) {
-    started_ = !threads_.empty() && count >= 8;
+  void start(std::size_t count, const std::function<void(int, std::size_t)>& fn, std::size_t parallel_from = 8) {
+    started_ = !threads_.empty() && count >= std::max<std::size_t>(parallel_from, 2);
     if (!started_) {
       fn_ = &fn;
       count_ = count;
