@@ -299,7 +299,7 @@ int Builder::split(std::vector<Part>& parts, int pl, const std::vector<Classifie
   // Free the parent's tables before descending (children that a plane cut build their own).
   for (auto& part : parts) part.lp = {};
   const int node = static_cast<int>(tree_.node_hyperplane.size());
-  tree_.node_hyperplane.push_back(pl);  // numbered by assemble()
+  tree_.node_hyperplane.push_back(pl);  // numbered by assemble_from()
   tree_.node_true.push_back(0);
   tree_.node_false.push_back(0);
   on_path_[static_cast<std::size_t>(pl)] = 1;

@@ -134,7 +134,7 @@ private:
   static constexpr std::size_t kTaskShare = 4;
 
   // ---- Subtrees as tasks (tree_tasks.cpp). While the tree is built, its nodes and checks hold the
-  // builder's plane numbers (planes_); assemble() numbers the tree's hyperplanes by first use.
+  // builder's plane numbers (planes_); assemble_from() numbers the tree's hyperplanes by first use.
   /// A subtree left for later: the arguments of build() and the path to it.
   struct Task {
     std::vector<Part> parts;

@@ -112,7 +112,7 @@ int Builder::region_leaf(const std::vector<Part>& parts) {
 
 int Builder::law_leaf(int rep, const std::vector<CheckRow>& rows, const std::vector<Part>& parts) {
   std::vector<int> checks;
-  // The builder's plane numbers, in the rows' order: assemble() numbers and sorts them.
+  // The builder's plane numbers, in the rows' order: assemble_from() numbers and sorts them.
   for (const CheckRow& c : rows) checks.push_back(2 * c.plane + (c.sg > 0 ? 0 : 1));
   return push_leaf({}, rep, std::move(checks), parts.empty() ? nullptr : parts.front().points.data());
 }
