@@ -12,23 +12,6 @@ namespace empc::qp {
 
 namespace {
 ChebyshevBall chebyshev_ball_from(const Matrix& A, const Vector& b, const Vector* x_start, double radius_cap,
-                                  const LpSettings& settings);
-}  // namespace
-
-ChebyshevBall chebyshev_ball(const Matrix& A, const Vector& b, double radius_cap, const LpSettings& settings) {
-  return chebyshev_ball_from(A, b, nullptr, radius_cap, settings);
-}
-
-ChebyshevBall chebyshev_ball(const Matrix& A, const Vector& b, const Vector& start, double radius_cap,
-                             const LpSettings& settings) {
-  if (start.size() != A.cols())
-    throw Error(fmt::format("start: expected a vector of size {} (the columns of A), got {}", A.cols(), start.size()));
-  if (!start.allFinite()) check_finite(start, "start");
-  return chebyshev_ball_from(A, b, &start, radius_cap, settings);
-}
-
-namespace {
-ChebyshevBall chebyshev_ball_from(const Matrix& A, const Vector& b, const Vector* x_start, double radius_cap,
                                   const LpSettings& settings) {
   const Index n = A.cols(), m = A.rows();
   if (n == 0) throw Error("A: expected at least one column");
@@ -46,12 +29,14 @@ ChebyshevBall chebyshev_ball_from(const Matrix& A, const Vector& b, const Vector
   detail::Workspace& w = detail::workspace();
   detail::Table& t = w.table;
   t.reset(nn, mm + 2);
+  thread_local std::vector<double> sq;
+  detail::row_squared_norms(A, sq);
   double max_norm = 1.0 / std::sqrt(2.0);  // the cap rows, relative to the factor sqrt 2 below
-  for (int i = 0; i < mm; ++i) max_norm = std::max(max_norm, A.row(i).squaredNorm());
+  for (int i = 0; i < mm; ++i) max_norm = std::max(max_norm, sq[static_cast<size_t>(i)]);
   max_norm = std::sqrt(max_norm);
   double r0 = radius_cap;
   for (int i = 0; i < mm; ++i) {
-    const double nrm = A.row(i).norm();
+    const double nrm = std::sqrt(sq[static_cast<size_t>(i)]);
     if (nrm == 0.0 || nrm <= 1e-13 * max_norm) {
       if (b(i) < -feas_tol) {
         ball.status = LpStatus::infeasible;
@@ -99,5 +84,17 @@ ChebyshevBall chebyshev_ball_from(const Matrix& A, const Vector& b, const Vector
   return ball;
 }
 }  // namespace
+
+ChebyshevBall chebyshev_ball(const Matrix& A, const Vector& b, double radius_cap, const LpSettings& settings) {
+  return chebyshev_ball_from(A, b, nullptr, radius_cap, settings);
+}
+
+ChebyshevBall chebyshev_ball(const Matrix& A, const Vector& b, const Vector& start, double radius_cap,
+                             const LpSettings& settings) {
+  if (start.size() != A.cols())
+    throw Error(fmt::format("start: expected a vector of size {} (the columns of A), got {}", A.cols(), start.size()));
+  if (!start.allFinite()) check_finite(start, "start");
+  return chebyshev_ball_from(A, b, &start, radius_cap, settings);
+}
 
 }  // namespace empc::qp

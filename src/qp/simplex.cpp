@@ -37,16 +37,20 @@ LpStatus run_fixed(Simplex& s) {
   return with_columns(s.nv, [&](auto n) { return s.run<decltype(n)::value>(); });
 }
 
+void row_squared_norms(const Matrix& A, std::vector<double>& sq) {
+  const auto mm = static_cast<size_t>(A.rows());
+  sq.assign(mm, 0.0);
+  for (Index k = 0; k < A.cols(); ++k) {
+    const double* col = A.data() + static_cast<size_t>(k) * mm;
+    for (size_t i = 0; i < mm; ++i) sq[i] += col[i] * col[i];
+  }
+}
+
 void scale_rows(const Matrix& A, const Vector& b, Table& t) {
   const int nn = static_cast<int>(A.cols()), mm = static_cast<int>(A.rows());
   t.reset(nn, mm);
-  // The rows' squared norms, column by column (each row's sum in the order k = 0, 1, ...).
   thread_local std::vector<double> sq;
-  sq.assign(static_cast<size_t>(mm), 0.0);
-  for (int k = 0; k < nn; ++k) {
-    const double* col = A.data() + static_cast<size_t>(k) * static_cast<size_t>(mm);
-    for (int i = 0; i < mm; ++i) sq[static_cast<size_t>(i)] += col[i] * col[i];
-  }
+  row_squared_norms(A, sq);
   double max_norm = 0.0;
   for (int i = 0; i < mm; ++i) max_norm = std::max(max_norm, sq[static_cast<size_t>(i)]);
   max_norm = std::sqrt(max_norm);

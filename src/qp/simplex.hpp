@@ -360,6 +360,10 @@ struct Table {
   }
 };
 
+/// The squared norms of A's rows in `sq`, summed column by column (contiguous; each row's sum in the
+/// order k = 0, 1, ..., as A.row(i).squaredNorm() sums it).
+void row_squared_norms(const Matrix& A, std::vector<double>& sq);
+
 /// Fills `t` with the rows of A x <= b scaled to unit norm; zero rows (relative to the largest) are
 /// dropped, the least of their b kept (below minus the tolerance, A x <= b is infeasible).
 void scale_rows(const Matrix& A, const Vector& b, Table& t);
