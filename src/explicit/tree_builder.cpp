@@ -66,7 +66,7 @@ std::vector<Part> Builder::root_parts() const {
   for (int r = 0; r < law_.n_regions(); ++r) {
     const auto& rd = regions_[static_cast<std::size_t>(r)];
     if (rd.points.empty()) continue;  // no interior (cannot hold a parameter robustly)
-    parts.push_back({r, false, rd.points, {}, {}, {}});
+    parts.push_back({r, false, rd.points, {}, {}, {}, {}});
   }
   return parts;
 }
@@ -203,11 +203,16 @@ Split Builder::best_split(std::vector<Part>& parts) {
       if (timed_out_) return best;
       if (cls.empty()) continue;  // given up: cannot beat the best
       const Score sc = score(parts, [&](std::size_t k) { return cls[k].side; });
-      if (!sc.splits) continue;
-      if (best.plane < 0 || sc < best.score) {
+      if (sc.splits && (best.plane < 0 || sc < best.score)) {
+        std::swap(best.sides, cls);
         best.score = sc;
         best.plane = pl;
-        best.sides = std::move(cls);
+      }
+      // Every LP's point is a witness of its part, whichever plane is chosen.
+      for (std::size_t k = 0; k < cls.size(); ++k) {
+        auto& pts = parts[k].points;
+        pts.insert(pts.end(), cls[k].extra_true.begin(), cls[k].extra_true.end());
+        pts.insert(pts.end(), cls[k].extra_false.begin(), cls[k].extra_false.end());
       }
     }
   }
@@ -324,6 +329,7 @@ Part Builder::child_part(Part& part, int pl, const Classified& c, int side) {
   child.region = part.region;
   child.settled = part.settled;
   child.cuts = part.cuts;
+  child.basis = part.basis;
   if (c.side == side_both)
     child.cuts.emplace_back(pl, side == side_true ? 1 : -1);
   else

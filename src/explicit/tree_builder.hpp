@@ -29,6 +29,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <utility>
 #include <vector>
 
@@ -71,6 +72,8 @@ struct Part {
   // The cell's planes that cut R's part (it lay on both sides when its ancestor was split by them),
   // with their signs as on path_: the part lies within the half-spaces of the path's other planes.
   std::vector<std::pair<int, int>> cuts;
+  // The rows (of the part's LP table) of the last optimal vertex found over it, the next LP's start.
+  std::vector<int> basis;
   // R's rows and the rows of `cuts`, scaled for the LP solver (built on first use; a child that no
   // plane cut shares its parent's).
   qp::LpTable lp;
@@ -233,6 +236,8 @@ private:
 
   // ---- The side of a part (tree_sides.cpp).
   void ensure_matrix(Part& part) const;
+  /// Region r's rows, scaled for the LP solver.
+  qp::LpTable region_table(int r) const;
   /// min c'x over the part (R n C), started from its first witness. Thread-safe for distinct parts:
   /// the result is the calling thread's and holds until its next call.
   const qp::LpResult& solve_part(Part& part, const Vector& c, const qp::LpSettings& ls = {}) const;
@@ -271,6 +276,13 @@ private:
   static constexpr double kFeasibleSlack = 1e-9;
   std::vector<unsigned char> feasible_;
   std::vector<Limit> limits_;
+  // Per saturated region: the laws (by id) tried against its limit on all of the region by
+  // dominates(), 1 dominates there, 0 not. Shared by the builder's copies (the tasks' workers).
+  struct DominanceCache {
+    std::mutex mutex;
+    std::vector<std::vector<std::pair<int, signed char>>> known;
+  };
+  std::shared_ptr<DominanceCache> dominance_;
   long n_laws_ = 0;
   std::vector<int> used_, used_order_, weight_;
   std::vector<char> on_path_;

@@ -12,6 +12,7 @@
 // (check_split_plane).
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 
 #include "empc/qp/lp_solver.hpp"
 #include "explicit/tree_builder.hpp"
@@ -21,6 +22,8 @@ namespace empc::explicit_::detail {
 // ---- The law of a law leaf.
 
 // Whether the law of region `lr` gives part's clamped output on all of the part: beyond its limit.
+// Settled on all of the part's region first, once per region and law (cached for every builder
+// copy): a law beyond the limit on the region is so on each part of it.
 bool Builder::dominates(int lr, Part& part, long& lps) const {
   const auto& rd = regions_[static_cast<std::size_t>(part.region)];
   const Limit& lim = limits_[static_cast<std::size_t>(rd.limit)];
@@ -40,6 +43,25 @@ bool Builder::dominates(int lr, Part& part, long& lps) const {
   }
   qp::LpSettings ls;
   ls.objective_limit = -(d0 + 2 * tol);  // a point below -tol answers no
+  const int law = regions_[static_cast<std::size_t>(lr)].law;
+  DominanceCache& cache = *dominance_;
+  auto& known = cache.known[static_cast<std::size_t>(part.region)];
+  signed char state = -1;
+  {
+    const std::lock_guard<std::mutex> lock(cache.mutex);
+    for (const auto& [l, st] : known)
+      if (l == law) state = st;
+  }
+  if (state < 0) {
+    thread_local qp::LpResult res;
+    qp::solve_lp(region_table(part.region), d, Eigen::Map<const Vector>(rd.points.data(), p_), res, ls);
+    ++lps;
+    state = res.status == qp::LpStatus::optimal && res.objective + d0 >= -tol ? 1 : 0;
+    const std::lock_guard<std::mutex> lock(cache.mutex);
+    known.emplace_back(law, state);
+  }
+  if (state == 1) return true;
+  if (part.cuts.empty()) return false;  // the part is the region
   const qp::LpResult& lp = solve_part(part, d, ls);
   ++lps;
   return lp.status == qp::LpStatus::optimal && lp.objective + d0 >= -tol;

@@ -124,6 +124,8 @@ void Builder::find_saturated() {
     limits_.push_back({Vector::Zero(p_), law_.output_min()(0), false});
   }
   for (const OutputLimit& lim : law_.output_limits()) limits_.push_back({lim.a, lim.b, lim.upper});
+  dominance_ = std::make_shared<DominanceCache>();
+  dominance_->known.resize(static_cast<std::size_t>(law_.n_regions()));
   const auto w = static_cast<std::size_t>(p_ + 1);
   for (int r = 0; r < law_.n_regions(); ++r) {
     const double* L = law_.law_table().data() + static_cast<std::size_t>(r) * w;

@@ -33,10 +33,29 @@ void Builder::ensure_matrix(Part& part) const {
   part.lp = qp::LpTable(A, b);
 }
 
+qp::LpTable Builder::region_table(int r) const {
+  const Index rows = law_.region_rows(r);
+  const auto first = static_cast<std::size_t>(law_.start_table()[static_cast<std::size_t>(r)]);
+  const double* E = law_.E_table().data() + first * static_cast<std::size_t>(p_);  // row-major
+  const double* e = law_.e_table().data() + first;
+  thread_local Matrix A;
+  thread_local Vector b;
+  A.resize(rows, p_);
+  b.resize(rows);
+  for (Index i = 0; i < rows; ++i) {
+    for (Index j = 0; j < p_; ++j) A(i, j) = E[i * p_ + j];
+    b(i) = e[i];
+  }
+  return qp::LpTable(A, b);
+}
+
 const qp::LpResult& Builder::solve_part(Part& part, const Vector& c, const qp::LpSettings& ls) const {
   ensure_matrix(part);
   thread_local qp::LpResult res;
-  qp::solve_lp(part.lp, c, Eigen::Map<const Vector>(part.points.data(), p_), res, ls);
+  // From the part's last optimal vertex when it is one of this part (a vertex of an ancestor's part may
+  // lie beyond the cut that made this one), else from its first witness.
+  qp::solve_lp(part.lp, c, Eigen::Map<const Vector>(part.points.data(), p_), part.basis, res, ls);
+  if (res.status == qp::LpStatus::optimal && res.basis.size() == static_cast<std::size_t>(p_)) part.basis = res.basis;
   return res;
 }
 

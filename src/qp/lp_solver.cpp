@@ -55,7 +55,7 @@ void check_start(const Eigen::Ref<const Vector>& x_start, Index n) {
 
 // The solve of a scaled table t (its columns: the size of c), the result in `res`.
 void solve_scaled(const detail::Table& t, const Eigen::Ref<const Vector>& c, const double* x_start,
-                  const LpSettings& settings, LpResult& res) {
+                  const LpSettings& settings, LpResult& res, const std::vector<int>* start_basis = nullptr) {
   const Index n = c.size(), m = t.m;
   res.x.setZero(n);
   res.dual.setZero(m);
@@ -69,8 +69,17 @@ void solve_scaled(const detail::Table& t, const Eigen::Ref<const Vector>& c, con
     return;
   }
   detail::Workspace& w = detail::workspace();
+  thread_local std::vector<double> cost;
+  cost.assign(c.data(), c.data() + nn);
+  int iterations = 0;
+  bool ran2 = false;
+  LpStatus st = LpStatus::numerical_error;
+  if (start_basis && static_cast<int>(start_basis->size()) == nn &&
+      detail::solve_table_from_basis(t, w, settings, start_basis->data(), c.cwiseAbs().maxCoeff(), iterations, cost,
+                                     st))
+    ran2 = true;
   bool start_ok = false;
-  if (x_start) {  // the slacks b - A x_start, column by column (each row's sum in the same order)
+  if (!ran2 && x_start) {  // the slacks b - A x_start, column by column (each row's sum in the same order)
     std::vector<double>& sl = w.start_slack;
     sl.assign(t.bh.begin(), t.bh.begin() + t.rows);
     for (int k = 0; k < nn; ++k) {
@@ -80,12 +89,9 @@ void solve_scaled(const detail::Table& t, const Eigen::Ref<const Vector>& c, con
     }
     start_ok = std::all_of(sl.begin(), sl.end(), [&](double v) { return v >= -feas_tol; });
   }
-  thread_local std::vector<double> cost;
-  cost.assign(c.data(), c.data() + nn);
-  int iterations = 0;
-  bool ran2 = false;
-  const LpStatus st = detail::solve_table(t, w, settings, start_ok ? x_start : nullptr, c.cwiseAbs().maxCoeff(),
-                                          iterations, ran2, cost);
+  if (!ran2)
+    st = detail::solve_table(t, w, settings, start_ok ? x_start : nullptr, c.cwiseAbs().maxCoeff(), iterations, ran2,
+                             cost);
   res.iterations = iterations;
   res.status = st;
   if (!ran2) {
@@ -157,6 +163,19 @@ LpStatus solve_lp(const LpTable& table, const Eigen::Ref<const Vector>& c, const
   check_settings(settings);
   check_start(x_start, c.size());
   solve_scaled(table.data(), c, x_start.data(), settings, out);
+  return out.status;
+}
+
+LpStatus solve_lp(const LpTable& table, const Eigen::Ref<const Vector>& c, const Eigen::Ref<const Vector>& x_start,
+                  const std::vector<int>& start_basis, LpResult& out, const LpSettings& settings) {
+  if (table.empty()) throw Error("table: empty (no constraints were given)");
+  if (c.size() != table.cols())
+    throw Error(
+        fmt::format("c: expected a vector of size {} (the columns of the table), got {}", table.cols(), c.size()));
+  check_cost(c, table.cols(), table.rows());
+  check_settings(settings);
+  check_start(x_start, c.size());
+  solve_scaled(table.data(), c, x_start.data(), settings, out, &start_basis);
   return out.status;
 }
 

@@ -159,4 +159,34 @@ LpStatus solve_table(const Table& t, Workspace& w, const LpSettings& settings, c
   return st;
 }
 
+bool solve_table_from_basis(const Table& t, Workspace& w, const LpSettings& settings, const int* basis,
+                            double cost_scale, int& iterations, std::vector<double>& cost, LpStatus& status) {
+  const int nn = t.nn, mm = t.rows;
+  Simplex& s2 = w.s2;
+  s2.P = t.P.data();
+  s2.ld = t.ld;
+  s2.bh = t.bh.data();
+  s2.settings = &settings;
+  s2.init(nn, mm);
+  for (int j = 0; j < nn; ++j) {
+    // basis[j]: a row of the caller's A; its row in the table (rows are kept in order).
+    const auto it = std::lower_bound(t.orig.begin(), t.orig.begin() + mm, basis[j]);
+    if (it == t.orig.begin() + mm || *it != basis[j]) return false;
+    const int r = static_cast<int>(it - t.orig.begin());
+    if (s2.in_basis[static_cast<size_t>(r)]) return false;
+    s2.basis[static_cast<size_t>(j)] = r;
+    s2.in_basis[static_cast<size_t>(r)] = 1;
+  }
+  if (!refactor_fixed(s2)) return false;
+  const double feas_tol = settings.feasibility_tolerance;
+  for (int i = 0; i < mm; ++i)
+    if (s2.slack[static_cast<size_t>(i)] < -feas_tol) return false;
+  s2.c = cost.data();
+  s2.cost_tol = settings.optimality_tolerance * std::max(1.0, cost_scale);
+  s2.stop_cost = settings.objective_limit;
+  status = run_fixed(s2);
+  iterations = s2.iterations;
+  return true;
+}
+
 }  // namespace empc::qp::detail

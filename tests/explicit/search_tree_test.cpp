@@ -301,33 +301,33 @@ TEST(SearchTree, TreesOfFixedLawsArePinned) {
   regions.leaf_check = LeafCheck::regions;
   const Case r = random_case(3, 2, 12, 3);
   EXPECT_EQ(pinned_tree(c.law, {}),
-            "nodes 2299 leaves 1553 (law 468 region 0 outside 1 lattice 1084) lattice_removed 6256"
-            " hoisted 748 removed 5296 pruned 1524 splits 0 depth 38 lps 422845 laws 115 saturated 0 planes 1114 "
-            "change_planes 676 hyperplanes 645 checks 4931 fingerprint 0db4d1e5c9d7f2bc");
+            "nodes 1831 leaves 1216 (law 253 region 0 outside 1 lattice 962) lattice_removed 6008 hoisted 617 "
+            "removed 4445 pruned 1333 splits 0 depth 37 lps 265398 laws 115 saturated 0 planes 1114 change_planes "
+            "676 hyperplanes 591 checks 5180 fingerprint 1b1b7676e4b66766");
   EXPECT_EQ(pinned_tree(limited, {}),
-            "nodes 901 leaves 472 (law 60 region 0 outside 1 lattice 411) lattice_removed 1731"
-            " hoisted 431 removed 2748 pruned 453 splits 0 depth 30 lps 232848 laws 115 saturated 168 planes 1114 "
-            "change_planes 676 hyperplanes 422 checks 2816 fingerprint 5356900c23d70cc8");
+            "nodes 867 leaves 439 (law 49 region 0 outside 1 lattice 389) lattice_removed 2086 hoisted 430 "
+            "removed 2801 pruned 573 splits 0 depth 25 lps 175655 laws 115 saturated 168 planes 1114 "
+            "change_planes 676 hyperplanes 393 checks 2841 fingerprint 7df6d3ff342ec346");
   EXPECT_EQ(pinned_tree(limited, flat),
-            "nodes 2201 leaves 2202 (law 2202 region 0 outside 0 lattice 0) lattice_removed 0"
-            " hoisted 0 removed 0 pruned 0 splits 0 depth 24 lps 196380 laws 115 saturated 168 planes 1114 "
-            "change_planes 676 hyperplanes 501 checks 16914 fingerprint a47e7eebd34d5f65");
+            "nodes 2523 leaves 2524 (law 2524 region 0 outside 0 lattice 0) lattice_removed 0 hoisted 0 removed 0 "
+            "pruned 0 splits 0 depth 17 lps 133586 laws 115 saturated 168 planes 1114 change_planes 676 "
+            "hyperplanes 494 checks 19491 fingerprint 2022d03b65ded4d9");
   EXPECT_EQ(pinned_tree(limited, split),
-            "nodes 3344 leaves 2209 (law 2208 region 0 outside 1 lattice 0) lattice_removed 0"
-            " hoisted 1137 removed 9868 pruned 496 splits 6 depth 30 lps 214613 laws 115 saturated 168 planes 1114 "
-            "change_planes 676 hyperplanes 556 checks 6663 fingerprint 61a31f548bf41395");
+            "nodes 3842 leaves 2529 (law 2528 region 0 outside 1 lattice 0) lattice_removed 0 hoisted 1315 "
+            "removed 11575 pruned 586 splits 4 depth 27 lps 153842 laws 115 saturated 168 planes 1114 "
+            "change_planes 676 hyperplanes 554 checks 7405 fingerprint 15151f93c41783e8");
   EXPECT_EQ(pinned_tree(symmetric_half(limited), {}),
-            "nodes 469 leaves 261 (law 37 region 0 outside 1 lattice 223) lattice_removed 867"
-            " hoisted 210 removed 1382 pruned 445 splits 0 depth 27 lps 113438 laws 80 saturated 116 planes 727 "
-            "change_planes 428 hyperplanes 281 checks 1606 fingerprint 5312ebcee7c0db98");
+            "nodes 643 leaves 326 (law 68 region 0 outside 1 lattice 257) lattice_removed 878 hoisted 319 removed "
+            "1956 pruned 256 splits 0 depth 25 lps 82517 laws 80 saturated 116 planes 727 change_planes 428 "
+            "hyperplanes 286 checks 1855 fingerprint 902a0ada5fccb53d");
   EXPECT_EQ(pinned_tree(r.law, regions),
-            "nodes 191 leaves 192 (law 0 region 192 outside 0 lattice 0) lattice_removed 0"
-            " hoisted 0 removed 0 pruned 0 splits 0 depth 10 lps 1501 laws 40 saturated 0 planes 112 change_planes 112 "
-            "hyperplanes 84 checks 0 fingerprint 48f61b8245120b93");
+            "nodes 189 leaves 190 (law 0 region 190 outside 0 lattice 0) lattice_removed 0 hoisted 0 removed 0 "
+            "pruned 0 splits 0 depth 11 lps 794 laws 40 saturated 0 planes 112 change_planes 112 hyperplanes 84 "
+            "checks 0 fingerprint a7187d4aae8fa689");
   EXPECT_EQ(pinned_tree(r.law, {}),
-            "nodes 200 leaves 193 (law 192 region 0 outside 1 lattice 0) lattice_removed 0"
-            " hoisted 9 removed 45 pruned 3 splits 0 depth 10 lps 2174 laws 40 saturated 0 planes 112 change_planes 84 "
-            "hyperplanes 116 checks 190 fingerprint 8626ca5cbd49de21");
+            "nodes 197 leaves 191 (law 190 region 0 outside 1 lattice 0) lattice_removed 0 hoisted 8 removed 41 "
+            "pruned 4 splits 0 depth 11 lps 1414 laws 40 saturated 0 planes 112 change_planes 84 hyperplanes 116 "
+            "checks 190 fingerprint f10d17ff3c9ff213");
 }
 
 // The threads that settle the splits' sides share the parts of a node: the tree is the same for any

@@ -535,4 +535,66 @@ TEST(LpTable, ManySolvesOfOneTableEqualTheOneOffSolves) {
   EXPECT_THROW(empc::qp::LpTable(Matrix::Identity(2, 2), nan), empc::Error);
 }
 
+// Started at the optimal vertex of an earlier cost over the same polytope, a solve reaches the same
+// optimum as from the interior point, in fewer pivots. A basis that cannot start it (wrong size,
+// repeated or unknown rows, singular, or a vertex outside the polytope: here a vertex of a larger
+// polytope that the new row cuts off) leaves the solve as it is without one, bit for bit.
+TEST(LpTable, StartsAtTheVertexOfAnEarlierSolve) {
+  Rng rng(29);
+  LpResult first, warm, cold;
+  long warm_pivots = 0, cold_pivots = 0;
+  int compared = 0, cut_off = 0;
+  for (int rep = 0; rep < 200; ++rep) {
+    const int n = 2 + rep % 6;
+    const int m = 2 * n + static_cast<int>(rng() % 10);
+    Matrix A(m + 1, n);
+    A.topRows(2 * n) << Matrix::Identity(n, n), -Matrix::Identity(n, n);  // a box keeps it bounded
+    A.middleRows(2 * n, m - 2 * n) = empc::testing::random_gaussian(rng, m - 2 * n, n);
+    Vector b = Vector::Ones(m + 1);
+    b.tail(m - 2 * n).array() += 0.5 * empc::testing::random_gaussian(rng, m - 2 * n, 1).array().abs();
+    const Matrix Am = A.topRows(m);
+    const Vector bm = b.head(m);
+    const empc::qp::LpTable table(Am, bm);
+    const Vector start = Vector::Zero(n);
+    const Vector c1 = empc::testing::random_gaussian(rng, n, 1), c2 = empc::testing::random_gaussian(rng, n, 1);
+    ASSERT_EQ(empc::qp::solve_lp(table, c1, start, first), LpStatus::optimal);
+    ASSERT_EQ(static_cast<int>(first.basis.size()), n);
+    ASSERT_EQ(empc::qp::solve_lp(table, c2, start, cold), LpStatus::optimal);
+    ASSERT_EQ(empc::qp::solve_lp(table, c2, start, first.basis, warm), LpStatus::optimal);
+    EXPECT_NEAR(warm.objective, cold.objective, 1e-9 * (1.0 + std::abs(cold.objective))) << "rep " << rep;
+    EXPECT_LE((Am * warm.x - bm).maxCoeff(), 1e-9);
+    warm_pivots += warm.iterations;
+    cold_pivots += cold.iterations;
+    ++compared;
+    // Bases that cannot start the solve: it runs as without one.
+    std::vector<int> repeated = first.basis;
+    repeated[1] = repeated[0];
+    std::vector<int> unknown = first.basis;
+    unknown[0] = m + 5;
+    std::vector<int> singular(static_cast<std::size_t>(n));
+    for (int k = 0; k < n; ++k) singular[static_cast<std::size_t>(k)] = k % 2 == 0 ? 0 : n;  // e_0 and -e_0
+    for (const std::vector<int>& bad :
+         {std::vector<int>(first.basis.begin(), first.basis.end() - 1), repeated, unknown, singular}) {
+      ASSERT_EQ(empc::qp::solve_lp(table, c2, start, bad, warm), cold.status);
+      EXPECT_EQ(warm.x, cold.x) << "rep " << rep;
+      EXPECT_EQ(warm.iterations, cold.iterations);
+    }
+    // The row c1'x >= c1'v / 2 cuts off the first vertex v (c1'v < 0: the origin is inside) and keeps
+    // the origin.
+    ASSERT_LT(first.objective, -1e-3);
+    A.row(m) = -c1.transpose();
+    b(m) = -0.5 * first.objective;
+    const empc::qp::LpTable cut(A, b);
+    LpResult cut_cold;
+    ASSERT_EQ(empc::qp::solve_lp(cut, c2, start, cut_cold), LpStatus::optimal);
+    ASSERT_EQ(empc::qp::solve_lp(cut, c2, start, first.basis, warm), LpStatus::optimal);
+    EXPECT_EQ(warm.x, cut_cold.x);
+    EXPECT_EQ(warm.iterations, cut_cold.iterations);
+    ++cut_off;
+  }
+  EXPECT_EQ(compared, 200);
+  EXPECT_EQ(cut_off, 200);
+  EXPECT_LT(warm_pivots, cold_pivots * 3 / 4);
+}
+
 }  // namespace

@@ -102,7 +102,7 @@ struct TreeSettings {
   int shortlist = 8;        ///< best estimated hyperplanes settled exactly (by LP) per node
   /// Split cost: laws in both children together + balance x laws in the larger child (0: least
   /// duplication, the smallest trees; larger: shallower trees).
-  double balance = 2.0;
+  double balance = 4.0;
   /// With region leaves (LeafCheck::regions): a node with at most this many region parts may end as
   /// a region leaf when no hyperplane makes progress (one child would keep all its parts and laws);
   /// larger nodes always split. With law leaves every node splits while a plane divides its parts at

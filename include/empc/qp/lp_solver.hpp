@@ -77,6 +77,12 @@ private:
 LpStatus solve_lp(const LpTable& table, const Eigen::Ref<const Vector>& c, const Eigen::Ref<const Vector>& x_start,
                   LpResult& out, const LpSettings& settings = {});
 
+/// The same, with Phase II started at the vertex of `start_basis` (rows of A, as in LpResult::basis of
+/// an earlier solve over the same table) when that vertex is feasible and its basis nonsingular; else
+/// as above, from x_start.
+LpStatus solve_lp(const LpTable& table, const Eigen::Ref<const Vector>& c, const Eigen::Ref<const Vector>& x_start,
+                  const std::vector<int>& start_basis, LpResult& out, const LpSettings& settings = {});
+
 struct ChebyshevBall {
   LpStatus status = LpStatus::numerical_error;
   Vector center;
