@@ -5,6 +5,7 @@
 #include <limits>
 #include <thread>
 
+#include "empc/core/error.hpp"
 #include "empc/qp/lp_solver.hpp"
 
 namespace empc::explicit_ {
@@ -47,6 +48,18 @@ BoxIndex::BoxIndex(const mpqp::ExplicitSolution& solution, const ExplicitControl
       }
     });
   for (auto& th : pool) th.join();
+  index();
+}
+
+BoxIndex::BoxIndex(const ExplicitController& law, std::vector<double> lo, std::vector<double> hi)
+    : law_(law), p_(law.n_parameter()), lo_(std::move(lo)), hi_(std::move(hi)) {
+  const auto size = static_cast<std::size_t>(law.n_regions()) * static_cast<std::size_t>(p_);
+  if (lo_.size() != size || hi_.size() != size) throw Error("BoxIndex: expected n_regions * p bounds");
+  index();
+}
+
+void BoxIndex::index() {
+  const std::size_t R = p_ > 0 ? lo_.size() / static_cast<std::size_t>(p_) : 0;
   order_.resize(R);
   for (std::size_t r = 0; r < R; ++r) order_[r] = static_cast<int>(r);
   if (R > 0) build(0, static_cast<int>(R));

@@ -36,6 +36,7 @@
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/search_tree.hpp"
 #include "empc/qp/lp_solver.hpp"
+#include "explicit/box_index.hpp"
 #include "mpqp/work_pool.hpp"
 
 namespace empc::explicit_::detail {
@@ -276,6 +277,7 @@ private:
   static constexpr double kFeasibleSlack = 1e-9;
   std::vector<unsigned char> feasible_;
   std::vector<Limit> limits_;
+  std::shared_ptr<const BoxIndex> boxes_;  // the regions' boxes (covered())
   // Per saturated region: the laws (by id) tried against its limit on all of the region by
   // dominates(), 1 dominates there, 0 not. Shared by the builder's copies (the tasks' workers).
   struct DominanceCache {

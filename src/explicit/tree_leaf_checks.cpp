@@ -174,10 +174,9 @@ std::vector<CheckRow> Builder::leaf_checks(std::vector<Part>& parts) {
     }
   }
   if (rows.empty()) return {};
-  for (auto& part : parts) ensure_matrix(part);                    // before the threads share the parts
-  const std::pair<Matrix, Vector> cell = feasible_cell(feasible);  // (not a structured binding: captured below)
-  const Matrix& cell_A = cell.first;
-  const Vector& cell_b = cell.second;
+  for (auto& part : parts) ensure_matrix(part);  // before the threads share the parts
+  const std::pair<Matrix, Vector> cell = feasible_cell(feasible);
+  const qp::LpTable cell_table(cell.first, cell.second);  // scaled once for every row's LP
   const Vector start = Eigen::Map<const Vector>(parts.front().points.data(), p_);
   std::vector<long> lps(static_cast<std::size_t>(workers_), 0);
   pool_->run(rows.size(), [&](int worker, std::size_t r) {
@@ -206,7 +205,8 @@ std::vector<CheckRow> Builder::leaf_checks(std::vector<Part>& parts) {
       }
       if (!filtered) {
         filtered = true;
-        const qp::LpResult lp = qp::solve_lp(c, cell_A, cell_b, start, ls);
+        thread_local qp::LpResult lp;
+        qp::solve_lp(cell_table, c, start, lp, ls);
         ++n;
         if (lp.status == qp::LpStatus::optimal && -lp.objective < sg * plane.b - tol) return;  // no part reaches it
       }

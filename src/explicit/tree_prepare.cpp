@@ -26,6 +26,12 @@ void Builder::prepare() {
     add_witnesses(static_cast<int>(r), lps[static_cast<std::size_t>(worker)]);
   });
   for (long n : lps) lps_ += n;
+  std::vector<double> lo, hi;
+  for (const auto& rd : regions_) {
+    lo.insert(lo.end(), rd.lo.data(), rd.lo.data() + p_);
+    hi.insert(hi.end(), rd.hi.data(), rd.hi.data() + p_);
+  }
+  boxes_ = std::make_shared<const BoxIndex>(law_, std::move(lo), std::move(hi));
   n_laws_ = static_cast<long>(law_rep.size());
   find_saturated();
   n_planes_ = static_cast<long>(planes_.size());
@@ -153,17 +159,10 @@ bool Builder::on_mirror(const Vector& a, double b) const {
   return (u - law_.mirror()).lpNorm<Eigen::Infinity>() <= 1e-9 || (u + law_.mirror()).lpNorm<Eigen::Infinity>() <= 1e-9;
 }
 
-// Whether a region other than `except` holds x (within the controller's tolerance), by box filter
-// and sequential check.
+// Whether a region other than `except` holds x (within the controller's tolerance): the regions
+// whose box (widened by 1e-7) holds x, found through the boxes' hierarchy.
 bool Builder::covered(const Vector& x, int except) const {
-  for (int r = 0; r < law_.n_regions(); ++r) {
-    if (r == except) continue;
-    const auto& rd = regions_[static_cast<std::size_t>(r)];
-    bool in_box = true;
-    for (Index j = 0; j < p_ && in_box; ++j) in_box = x(j) >= rd.lo(j) - 1e-7 && x(j) <= rd.hi(j) + 1e-7;
-    if (in_box && law_.contains_stored(r, x.data())) return true;
-  }
-  return false;
+  return boxes_->any(x.data(), 1e-7, [&](int r) { return r != except && law_.contains_stored(r, x.data()); });
 }
 
 // Boundary rows (law leaves only): a region row whose neighbour is unknown and beyond whose facet
