@@ -2,7 +2,7 @@
 # usage: bench/online_mpc_sizes.sh [BUILD_DIR]   (default: build; run from the project's root)
 # Flash and RAM on the Cortex-M4F of the generated float controllers of the flexible joint: the online
 # MPC (empc codegen --controller mpc) for FJ-5, FJ-10 and FJ-20, beside the explicit law (empc solve, then
-# empc codegen with its defaults) for FJ-5 and FJ-10 (about 80 s of the 2-core machine; EXPLICIT_FJ10=0
+# empc codegen with its defaults) for FJ-5 and FJ-10 (about 30 s of the 2-core machine; EXPLICIT_FJ10=0
 # skips it). Sizes are
 # arm-none-eabi-size -A of the object file (-Os); the stack bound is the sum of every function's frame
 # (-fstack-usage). Prints a Markdown table, then the measured iteration statements.

@@ -33,8 +33,9 @@ void tree_progress_line(long nodes, long leaves, long pending, double seconds, d
   // The leaves' share 2^-depth: an even tree's share of the work; the estimate is rough for an uneven one.
   const std::string eta =
       done > 0 && done < 1 ? fmt::format(", about {:.0f} s left", seconds * (1 - done) / done) : std::string();
-  std::fprintf(stderr, "%stree: %ld nodes, %ld leaves, %ld subtrees left, %.1f %% done%s, %.1f s%s", tty ? "\r" : "",
-               nodes, leaves, pending, 100 * done, eta.c_str(), seconds, tty ? "" : "\n");
+  std::fprintf(stderr, "%stree: %ld nodes, %ld leaves, %ld %s left, %.1f %% done%s, %.1f s%s", tty ? "\r" : "", nodes,
+               leaves, pending, pending == 1 ? "subtree" : "subtrees", 100 * done, eta.c_str(), seconds,
+               tty ? "" : "\n");
   std::fflush(stderr);
 }
 

@@ -50,8 +50,8 @@ TEST(BoxIndex, GivenBoxesAnswerAsAPassOverEveryBox) {
     int boxes = 0;
     for (int r = 0; r < law.n_regions(); ++r) {
       bool in = true;
-      for (std::size_t j = 0; j < p && in; ++j) in = x(static_cast<Index>(j)) >= lo[r * p + j] - 1e-7 &&
-                                                     x(static_cast<Index>(j)) <= hi[r * p + j] + 1e-7;
+      for (std::size_t j = 0; j < p && in; ++j)
+        in = x(static_cast<Index>(j)) >= lo[r * p + j] - 1e-7 && x(static_cast<Index>(j)) <= hi[r * p + j] + 1e-7;
       boxes += in;
       expected = expected || (in && r != except && law.contains_stored(r, x.data()));
     }
