@@ -112,33 +112,12 @@ int BoxIndex::build(int first, int count) {
 }
 
 int BoxIndex::locate(const Vector& theta) const {
-  if (nodes_.empty()) return -1;
-  const double tol = law_.tolerance();
+  // The first region by index: every region whose box holds theta is asked, the least kept.
   int best = -1;
-  std::vector<int> stack{0};
-  while (!stack.empty()) {
-    const Node& nd = nodes_[static_cast<std::size_t>(stack.back())];
-    stack.pop_back();
-    bool in = true;
-    for (Index j = 0; j < p_ && in; ++j)
-      in = theta(j) >= nd.lo[static_cast<std::size_t>(j)] - tol && theta(j) <= nd.hi[static_cast<std::size_t>(j)] + tol;
-    if (!in) continue;
-    if (nd.left >= 0) {
-      stack.push_back(nd.left);
-      stack.push_back(nd.right);
-      continue;
-    }
-    for (int k = nd.first; k < nd.first + nd.count; ++k) {
-      const int r = order_[static_cast<std::size_t>(k)];
-      if (best >= 0 && r > best) continue;
-      const auto ru = static_cast<std::size_t>(r) * static_cast<std::size_t>(p_);
-      bool box = true;
-      for (Index j = 0; j < p_ && box; ++j)
-        box = theta(j) >= lo_[ru + static_cast<std::size_t>(j)] - tol &&
-              theta(j) <= hi_[ru + static_cast<std::size_t>(j)] + tol;
-      if (box && law_.contains(r, theta.data())) best = r;
-    }
-  }
+  (void)any(theta.data(), law_.tolerance(), [&](int r) {
+    if ((best < 0 || r < best) && law_.contains(r, theta.data())) best = r;
+    return false;
+  });
   return best;
 }
 

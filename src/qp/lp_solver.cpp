@@ -153,8 +153,10 @@ LpTable::LpTable(const Matrix& A, const Vector& b) {
 Index LpTable::rows() const { return table_ ? table_->m : 0; }
 Index LpTable::cols() const { return table_ ? table_->nn : 0; }
 
-LpStatus solve_lp(const LpTable& table, const Eigen::Ref<const Vector>& c, const Eigen::Ref<const Vector>& x_start,
-                  LpResult& out, const LpSettings& settings) {
+namespace {
+
+LpStatus solve_table_lp(const LpTable& table, const Eigen::Ref<const Vector>& c, const Eigen::Ref<const Vector>& x_start,
+                        const std::vector<int>* start_basis, LpResult& out, const LpSettings& settings) {
   if (table.empty()) throw Error("table: empty (no constraints were given)");
   if (c.size() != table.cols())
     throw Error(
@@ -162,21 +164,20 @@ LpStatus solve_lp(const LpTable& table, const Eigen::Ref<const Vector>& c, const
   check_cost(c, table.cols(), table.rows());
   check_settings(settings);
   check_start(x_start, c.size());
-  solve_scaled(table.data(), c, x_start.data(), settings, out);
+  solve_scaled(table.data(), c, x_start.data(), settings, out, start_basis);
   return out.status;
+}
+
+}  // namespace
+
+LpStatus solve_lp(const LpTable& table, const Eigen::Ref<const Vector>& c, const Eigen::Ref<const Vector>& x_start,
+                  LpResult& out, const LpSettings& settings) {
+  return solve_table_lp(table, c, x_start, nullptr, out, settings);
 }
 
 LpStatus solve_lp(const LpTable& table, const Eigen::Ref<const Vector>& c, const Eigen::Ref<const Vector>& x_start,
                   const std::vector<int>& start_basis, LpResult& out, const LpSettings& settings) {
-  if (table.empty()) throw Error("table: empty (no constraints were given)");
-  if (c.size() != table.cols())
-    throw Error(
-        fmt::format("c: expected a vector of size {} (the columns of the table), got {}", table.cols(), c.size()));
-  check_cost(c, table.cols(), table.rows());
-  check_settings(settings);
-  check_start(x_start, c.size());
-  solve_scaled(table.data(), c, x_start.data(), settings, out, &start_basis);
-  return out.status;
+  return solve_table_lp(table, c, x_start, &start_basis, out, settings);
 }
 
 }  // namespace empc::qp

@@ -27,6 +27,17 @@ auto with_columns(int nv, F&& f) {
   }
 }
 
+// w.s2 set up for Phase II over table t (its basis, point and cost still to be set).
+Simplex& phase2_of(const Table& t, Workspace& w, const LpSettings& settings) {
+  Simplex& s2 = w.s2;
+  s2.P = t.P.data();
+  s2.ld = t.ld;
+  s2.bh = t.bh.data();
+  s2.settings = &settings;
+  s2.init(t.nn, t.rows);
+  return s2;
+}
+
 }  // namespace
 
 bool refactor_fixed(Simplex& s) {
@@ -127,12 +138,7 @@ LpStatus solve_table(const Table& t, Workspace& w, const LpSettings& settings, c
   }
 
   // Phase II (the cost is w.c[0..nn), set by the caller before; Phase I used w.c, so restore).
-  Simplex& s2 = w.s2;
-  s2.P = t.P.data();
-  s2.ld = t.ld;
-  s2.bh = t.bh.data();
-  s2.settings = &settings;
-  s2.init(nn, mm);
+  Simplex& s2 = phase2_of(t, w, settings);
   s2.c = x_out.data();  // the caller passes the cost in x_out (size nn)
   s2.cost_tol = settings.optimality_tolerance * std::max(1.0, cost_scale);
   s2.iterations = iterations;
@@ -162,12 +168,7 @@ LpStatus solve_table(const Table& t, Workspace& w, const LpSettings& settings, c
 bool solve_table_from_basis(const Table& t, Workspace& w, const LpSettings& settings, const int* basis,
                             double cost_scale, int& iterations, std::vector<double>& cost, LpStatus& status) {
   const int nn = t.nn, mm = t.rows;
-  Simplex& s2 = w.s2;
-  s2.P = t.P.data();
-  s2.ld = t.ld;
-  s2.bh = t.bh.data();
-  s2.settings = &settings;
-  s2.init(nn, mm);
+  Simplex& s2 = phase2_of(t, w, settings);
   for (int j = 0; j < nn; ++j) {
     // basis[j]: a row of the caller's A; its row in the table (rows are kept in order).
     const auto it = std::lower_bound(t.orig.begin(), t.orig.begin() + mm, basis[j]);
