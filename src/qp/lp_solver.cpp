@@ -155,8 +155,9 @@ Index LpTable::cols() const { return table_ ? table_->nn : 0; }
 
 namespace {
 
-LpStatus solve_table_lp(const LpTable& table, const Eigen::Ref<const Vector>& c, const Eigen::Ref<const Vector>& x_start,
-                        const std::vector<int>* start_basis, LpResult& out, const LpSettings& settings) {
+LpStatus solve_table_lp(const LpTable& table, const Eigen::Ref<const Vector>& c,
+                        const Eigen::Ref<const Vector>& x_start, const std::vector<int>* start_basis, LpResult& out,
+                        const LpSettings& settings) {
   if (table.empty()) throw Error("table: empty (no constraints were given)");
   if (c.size() != table.cols())
     throw Error(
