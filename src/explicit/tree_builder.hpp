@@ -5,7 +5,8 @@
 // A node is a cell C (the half-spaces on its path) and the parts R n C of the regions R that meet C
 // with an interior. Every part carries points inside it (witnesses): at the root the Chebyshev
 // centre and the LP maximisers along +-each axis, further down the parent's witnesses that lie on
-// the child's side plus the maximisers of the LPs that proved a part straddles. The side of a part
+// the child's side plus the maximisers of the LPs that proved a part straddles a plane (any plane
+// settled for the node, chosen or not). The side of a part
 // with respect to a hyperplane h is
 //   * known exactly when R has a row on h, or R's bounding box lies on one side of h;
 //   * "both" for sure when two witnesses lie strictly on opposite sides;
