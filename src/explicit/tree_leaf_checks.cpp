@@ -55,10 +55,15 @@ bool Builder::dominates(int lr, Part& part, long& lps) const {
   if (state < 0) {
     thread_local qp::LpResult res;
     qp::solve_lp(region_table(part.region), d, Eigen::Map<const Vector>(rd.points.data(), p_), res, ls);
-    ++lps;
     state = res.status == qp::LpStatus::optimal && res.objective + d0 >= -tol ? 1 : 0;
     const std::lock_guard<std::mutex> lock(cache.mutex);
-    known.emplace_back(law, state);
+    // Two threads may have solved it at once (the same answer): it is counted once, by the one that
+    // stores it, so the count does not depend on the threads' timing.
+    const bool stored = std::any_of(known.begin(), known.end(), [&](const auto& e) { return e.first == law; });
+    if (!stored) {
+      known.emplace_back(law, state);
+      ++lps;
+    }
   }
   if (state == 1) return true;
   if (part.cuts.empty()) return false;  // the part is the region
