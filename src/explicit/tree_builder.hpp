@@ -238,8 +238,8 @@ private:
 
   // ---- The side of a part (tree_sides.cpp).
   void ensure_matrix(Part& part) const;
-  /// Region r's rows, scaled for the LP solver.
-  qp::LpTable region_table(int r) const;
+  /// Region r's rows and those of the planes `cuts` (with their signs), scaled for the LP solver.
+  qp::LpTable region_table(int r, const std::vector<std::pair<int, int>>& cuts = {}) const;
   /// min c'x over the part (R n C), started from its first witness. Thread-safe for distinct parts:
   /// the result is the calling thread's and holds until its next call.
   const qp::LpResult& solve_part(Part& part, const Vector& c, const qp::LpSettings& ls = {}) const;

@@ -12,12 +12,15 @@ namespace empc::explicit_::detail {
 
 // The part's rows: its region's and those of the cell's planes that cut it, built on first use.
 void Builder::ensure_matrix(Part& part) const {
-  if (!part.lp.empty()) return;
-  const Index rows = law_.region_rows(part.region);
-  const auto first = static_cast<std::size_t>(law_.start_table()[static_cast<std::size_t>(part.region)]);
+  if (part.lp.empty()) part.lp = region_table(part.region, part.cuts);
+}
+
+qp::LpTable Builder::region_table(int r, const std::vector<std::pair<int, int>>& cuts) const {
+  const Index rows = law_.region_rows(r);
+  const auto first = static_cast<std::size_t>(law_.start_table()[static_cast<std::size_t>(r)]);
   const double* E = law_.E_table().data() + first * static_cast<std::size_t>(p_);  // row-major
   const double* e = law_.e_table().data() + first;
-  const auto cells = static_cast<Index>(part.cuts.size());
+  const auto cells = static_cast<Index>(cuts.size());
   thread_local Matrix A;
   thread_local Vector b;
   A.resize(rows + cells, p_);
@@ -27,24 +30,8 @@ void Builder::ensure_matrix(Part& part) const {
     b(i) = e[i];
   }
   for (Index k = 0; k < cells; ++k) {
-    const auto [pl, sg] = part.cuts[static_cast<std::size_t>(k)];
+    const auto [pl, sg] = cuts[static_cast<std::size_t>(k)];
     put_row(A, b, rows + k, pl, sg, 0.0);
-  }
-  part.lp = qp::LpTable(A, b);
-}
-
-qp::LpTable Builder::region_table(int r) const {
-  const Index rows = law_.region_rows(r);
-  const auto first = static_cast<std::size_t>(law_.start_table()[static_cast<std::size_t>(r)]);
-  const double* E = law_.E_table().data() + first * static_cast<std::size_t>(p_);  // row-major
-  const double* e = law_.e_table().data() + first;
-  thread_local Matrix A;
-  thread_local Vector b;
-  A.resize(rows, p_);
-  b.resize(rows);
-  for (Index i = 0; i < rows; ++i) {
-    for (Index j = 0; j < p_; ++j) A(i, j) = E[i * p_ + j];
-    b(i) = e[i];
   }
   return qp::LpTable(A, b);
 }
