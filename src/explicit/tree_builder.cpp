@@ -66,7 +66,10 @@ std::vector<Part> Builder::root_parts() const {
   for (int r = 0; r < law_.n_regions(); ++r) {
     const auto& rd = regions_[static_cast<std::size_t>(r)];
     if (rd.points.empty()) continue;  // no interior (cannot hold a parameter robustly)
-    parts.push_back({r, false, rd.points, {}, {}, {}, {}});
+    Part part;
+    part.region = r;
+    part.points = rd.points;
+    parts.push_back(std::move(part));
   }
   return parts;
 }
@@ -329,17 +332,30 @@ Part Builder::child_part(Part& part, int pl, const Classified& c, int side) {
   child.region = part.region;
   child.settled = part.settled;
   child.cuts = part.cuts;
-  child.basis = part.basis;
-  if (c.side == side_both)
-    child.cuts.emplace_back(pl, side == side_true ? 1 : -1);
-  else
-    child.lp = part.lp;  // the same polytope
-  const double* x = part.points.data();
-  for (std::size_t i = 0; i < part.points.size(); i += static_cast<std::size_t>(p_), x += p_) {
+  const auto on_side = [&](const double* x) {
     double v = -plane.b;
     for (Index j = 0; j < p_; ++j) v += plane.a(j) * x[j];
-    if (side == side_true ? v <= s_.tolerance : v >= -s_.tolerance) child.points.insert(child.points.end(), x, x + p_);
+    return side == side_true ? v <= s_.tolerance : v >= -s_.tolerance;
+  };
+  if (c.side == side_both) {
+    child.cuts.emplace_back(pl, side == side_true ? 1 : -1);
+    // The next LPs' starts: the parent's vertices on this side, and the vertex of the LP that found
+    // the part reaching this side.
+    const auto p = static_cast<std::size_t>(p_);
+    for (std::size_t k = 0; k < part.start_rows.size(); k += p)
+      if (on_side(part.start_points.data() + k))
+        add_start(child, part.start_rows.data() + k, part.start_points.data() + k);
+    const auto& lp_rows = side == side_true ? c.basis_true : c.basis_false;
+    if (lp_rows.size() == p)
+      add_start(child, lp_rows.data(), (side == side_true ? c.extra_true : c.extra_false).data());
+  } else {
+    child.lp = part.lp;  // the same polytope
+    child.start_rows = part.start_rows;
+    child.start_points = part.start_points;
   }
+  const double* x = part.points.data();
+  for (std::size_t i = 0; i < part.points.size(); i += static_cast<std::size_t>(p_), x += p_)
+    if (on_side(x)) child.points.insert(child.points.end(), x, x + p_);
   const auto& extra = side == side_true ? c.extra_true : c.extra_false;
   child.points.insert(child.points.end(), extra.begin(), extra.end());
   if (child.points.empty()) {

@@ -48,6 +48,7 @@ enum Side : int { side_true = 1, side_false = 2, side_both = 3 };
 struct Plane {
   Vector a;  // unit norm, first non-zero entry positive
   double b = 0;
+  Vector abs_a;  // |a|, entrywise
 };
 
 struct RegionData {
@@ -58,8 +59,11 @@ struct RegionData {
   std::vector<char> law_change;   // per row: 0 same law across, 1 a change next to a saturated region,
                                   // 2 a change between unsaturated laws (or an unknown neighbour)
   int law = 0;
-  int limit = -1;              // the output limit its law equals (a saturated region), or -1
-  Vector lo, hi;               // bounding box
+  int limit = -1;                 // the output limit its law equals (a saturated region), or -1
+  std::vector<int> signed_plane;  // per row: 2 plane + (sign < 0), or a negative value for no plane
+  Vector lo, hi;                  // bounding box
+  Vector centre, radius;          // the box's centre and half widths (when it is finite)
+  bool finite_box = false;
   std::vector<double> points;  // witnesses inside the region (p each)
 };
 
@@ -74,8 +78,10 @@ struct Part {
   // The cell's planes that cut R's part (it lay on both sides when its ancestor was split by them),
   // with their signs as on path_: the part lies within the half-spaces of the path's other planes.
   std::vector<std::pair<int, int>> cuts;
-  // The rows (of the part's LP table) of the last optimal vertex found over it, the next LP's start.
-  std::vector<int> basis;
+  // Optimal vertices of earlier LPs over the part (at most Builder::kStarts, the latest last): their
+  // rows of the part's LP table (p each) and points (p each). An LP starts at the one of least cost.
+  std::vector<int> start_rows;
+  std::vector<double> start_points;
   // R's rows and the rows of `cuts`, scaled for the LP solver (built on first use; a child that no
   // plane cut shares its parent's).
   qp::LpTable lp;
@@ -85,6 +91,7 @@ struct Part {
 struct Classified {
   int side = 0;
   std::vector<double> extra_true, extra_false;  // new witnesses (p each) found by LP
+  std::vector<int> basis_true, basis_false;     // the bases of the LPs' vertices extra_true, extra_false
 };
 
 /// A limit of a one-output law's output: u <= a'theta + b (upper) or u >= a'theta + b. The clamps
@@ -133,6 +140,7 @@ public:
 
 private:
   static constexpr int kMaxStalls = 8;
+  static constexpr std::size_t kStarts = 8;  // optimal vertices kept per part (Part::start_rows)
   static constexpr std::size_t kBoundChunk = 16;
   // A node below the root with at most 1/kTaskShare of the root's parts is built as a task of its
   // own (tree_tasks.cpp), whatever the number of threads.
@@ -240,9 +248,15 @@ private:
   void ensure_matrix(Part& part) const;
   /// Region r's rows and those of the planes `cuts` (with their signs), scaled for the LP solver.
   qp::LpTable region_table(int r, const std::vector<std::pair<int, int>>& cuts = {}) const;
-  /// min c'x over the part (R n C), started from its first witness. Thread-safe for distinct parts:
-  /// the result is the calling thread's and holds until its next call.
+  /// min c'x over the part (R n C), started at the least costly of its stored vertices (else at its
+  /// first witness); the optimal vertex found is stored. Thread-safe for distinct parts: the result is
+  /// the calling thread's and holds until its next call.
   const qp::LpResult& solve_part(Part& part, const Vector& c, const qp::LpSettings& ls = {}) const;
+  /// The same for a part that other threads may solve at once: its table built before (ensure_matrix),
+  /// its vertices left as they are.
+  const qp::LpResult& solve_shared_part(const Part& part, const Vector& c, const qp::LpSettings& ls) const;
+  /// Stores an optimal vertex of the part (rows p, point p values), the oldest dropped beyond kStarts.
+  void add_start(Part& part, const int* rows, const double* point) const;
   /// Row k of (A, b): the half-space sg a'x <= sg b + slack of plane pl.
   void put_row(Matrix& A, Vector& b, Index k, int pl, double sg, double slack) const;
   int known_side(const Part& part, int pl) const;

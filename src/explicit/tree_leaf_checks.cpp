@@ -183,26 +183,59 @@ std::vector<CheckRow> Builder::leaf_checks(std::vector<Part>& parts) {
   const std::pair<Matrix, Vector> cell = feasible_cell(feasible);
   const qp::LpTable cell_table(cell.first, cell.second);  // scaled once for every row's LP
   const Vector start = Eigen::Map<const Vector>(parts.front().points.data(), p_);
+  // The witness of part k that comes nearest row r's facet: its distance beyond (sg a'x - sg b) and
+  // the point.
+  const auto nearest = [&](const Row& row, const Part& part) {
+    const Plane& plane = planes_[static_cast<std::size_t>(row.plane)];
+    double best = -INFINITY;
+    const double* arg = part.points.data();
+    const double* x = part.points.data();
+    for (std::size_t j = 0; j < part.points.size(); j += static_cast<std::size_t>(p_), x += p_) {
+      double v = -plane.b;
+      for (Index l = 0; l < p_; ++l) v += plane.a(l) * x[l];
+      if (row.sg * v > best) best = row.sg * v, arg = x;
+    }
+    return std::pair<double, const double*>(best, arg);
+  };
+  const auto facet_tol = [&](const Row& row) {
+    return 1e-9 * (1.0 + std::abs(planes_[static_cast<std::size_t>(row.plane)].b));
+  };
+  // The cell LPs start at the optimum (a vertex, or a point of a face) of one of them, solved first here without an
+  // objective limit: that of the first row whose first part's witnesses do not reach it (the same for any number of
+  // threads). Its answer is that row's.
+  std::vector<int> seed;
+  Vector seed_point = start;
+  std::size_t seeded = rows.size();
+  int seed_status = 0;  // of row `seeded`: 1 no part reaches it, 2 the parts' LPs decide
+  for (std::size_t r = 0; r < rows.size() && seeded == rows.size(); ++r) {
+    const Row& row = rows[r];
+    if (nearest(row, parts[static_cast<std::size_t>(row.at.front().first)]).first >= -facet_tol(row)) continue;
+    const Plane& plane = planes_[static_cast<std::size_t>(row.plane)];
+    thread_local qp::LpResult lp;
+    qp::solve_lp(cell_table, Vector(-row.sg * plane.a), start, lp);
+    ++lps_;
+    seeded = r;
+    seed_status = lp.status == qp::LpStatus::optimal && -lp.objective < row.sg * plane.b - facet_tol(row) ? 1 : 2;
+    if (lp.status == qp::LpStatus::optimal) seed = lp.basis, seed_point = lp.x;
+  }
   std::vector<long> lps(static_cast<std::size_t>(workers_), 0);
   pool_->run(rows.size(), [&](int worker, std::size_t r) {
     Row& row = rows[r];
     const Plane& plane = planes_[static_cast<std::size_t>(row.plane)];
-    const double sg = row.sg, tol = 1e-9 * (1.0 + std::abs(plane.b));
+    const double sg = row.sg, tol = facet_tol(row);
     long& n = lps[static_cast<std::size_t>(worker)];
     const Vector c = -sg * plane.a;
     qp::LpSettings ls;
     ls.objective_limit = -(sg * plane.b - tol);  // a point within tol of the facet answers yes
+    ls.duals = false;
     bool filtered = false;
+    if (r == seeded) {
+      if (seed_status == 1) return;  // no part reaches it
+      filtered = true;
+    }
     for (const auto& [k, i] : row.at) {
-      Part& part = parts[static_cast<std::size_t>(k)];
-      double best = -INFINITY;
-      const double* arg = part.points.data();
-      const double* x = part.points.data();
-      for (std::size_t j = 0; j < part.points.size(); j += static_cast<std::size_t>(p_), x += p_) {
-        double v = -plane.b;
-        for (Index l = 0; l < p_; ++l) v += plane.a(l) * x[l];
-        if (sg * v > best) best = sg * v, arg = x;
-      }
+      const Part& part = parts[static_cast<std::size_t>(k)];
+      const auto [best, arg] = nearest(row, part);
       if (best >= -tol) {
         row.first = {k, i};
         row.point = Eigen::Map<const Vector>(arg, p_);
@@ -211,11 +244,11 @@ std::vector<CheckRow> Builder::leaf_checks(std::vector<Part>& parts) {
       if (!filtered) {
         filtered = true;
         thread_local qp::LpResult lp;
-        qp::solve_lp(cell_table, c, start, lp, ls);
+        qp::solve_lp(cell_table, c, seed_point, seed, lp, ls);
         ++n;
         if (lp.status == qp::LpStatus::optimal && -lp.objective < sg * plane.b - tol) return;  // no part reaches it
       }
-      const qp::LpResult& lp = solve_part(part, c, ls);
+      const qp::LpResult& lp = solve_shared_part(part, c, ls);  // other rows' threads may solve it too
       ++n;
       if (lp.status == qp::LpStatus::optimal && -lp.objective < sg * plane.b - tol) continue;  // this part does not
       row.first = {k, i};
@@ -334,7 +367,7 @@ int Builder::check_split_plane(const std::vector<CheckRow>& checks) {
   Index first = 0;
   while (first < p_ && std::abs(best_v(first)) < 1e-12) ++first;
   if (first < p_ && best_v(first) < 0) best_v = -best_v, best_d = -best_d;
-  planes_.push_back({best_v, best_d});
+  planes_.push_back({best_v, best_d, best_v.cwiseAbs()});
   used_.push_back(-1);
   on_path_.push_back(0);
   weight_.push_back(0);

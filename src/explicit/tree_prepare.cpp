@@ -32,6 +32,14 @@ void Builder::prepare() {
     hi.insert(hi.end(), rd.hi.data(), rd.hi.data() + p_);
   }
   boxes_ = std::make_shared<const BoxIndex>(law_, std::move(lo), std::move(hi));
+  for (auto& rd : regions_) {
+    rd.finite_box = rd.lo.allFinite() && rd.hi.allFinite();
+    rd.centre = 0.5 * (rd.lo + rd.hi);
+    rd.radius = 0.5 * (rd.hi - rd.lo);
+    rd.signed_plane.clear();
+    for (std::size_t i = 0; i < rd.plane.size(); ++i)
+      rd.signed_plane.push_back(rd.plane[i] < 0 ? -2 : 2 * rd.plane[i] + (rd.sign[i] < 0 ? 1 : 0));
+  }
   n_laws_ = static_cast<long>(law_rep.size());
   find_saturated();
   n_planes_ = static_cast<long>(planes_.size());
@@ -69,7 +77,7 @@ void Builder::add_rows(int r, std::map<std::vector<long long>, int>& plane_index
       for (Index j = 0; j < p_; ++j) key[static_cast<std::size_t>(j)] = std::llround(a(j) * 1e9);
       key[pu] = std::llround(bb * 1e9);
       auto [it, inserted] = plane_index.emplace(std::move(key), static_cast<int>(planes_.size()));
-      if (inserted) planes_.push_back({a, bb});
+      if (inserted) planes_.push_back({a, bb, a.cwiseAbs()});
       id = it->second;
     }
     rd.plane.push_back(id);

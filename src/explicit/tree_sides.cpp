@@ -38,12 +38,45 @@ qp::LpTable Builder::region_table(int r, const std::vector<std::pair<int, int>>&
 
 const qp::LpResult& Builder::solve_part(Part& part, const Vector& c, const qp::LpSettings& ls) const {
   ensure_matrix(part);
-  thread_local qp::LpResult res;
-  // From the part's last optimal vertex when it is one of this part (a vertex of an ancestor's part may
-  // lie beyond the cut that made this one), else from its first witness.
-  qp::solve_lp(part.lp, c, Eigen::Map<const Vector>(part.points.data(), p_), part.basis, res, ls);
-  if (res.status == qp::LpStatus::optimal && res.basis.size() == static_cast<std::size_t>(p_)) part.basis = res.basis;
+  const qp::LpResult& res = solve_shared_part(part, c, ls);
+  if (res.status == qp::LpStatus::optimal && res.basis.size() == static_cast<std::size_t>(p_))
+    add_start(part, res.basis.data(), res.x.data());
   return res;
+}
+
+const qp::LpResult& Builder::solve_shared_part(const Part& part, const Vector& c, const qp::LpSettings& ls) const {
+  thread_local qp::LpResult res;
+  thread_local std::vector<int> rows;
+  // From the stored vertex of least cost (each is one of this part: a child keeps those on its side),
+  // else from the first witness.
+  const auto p = static_cast<std::size_t>(p_);
+  const std::size_t n = part.start_rows.size() / p;
+  std::size_t best = n;
+  double least = INFINITY;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double v = c.dot(Eigen::Map<const Vector>(part.start_points.data() + k * p, p_));
+    if (v < least) least = v, best = k;
+  }
+  rows.clear();
+  if (best < n)
+    rows.assign(part.start_rows.begin() + static_cast<std::ptrdiff_t>(best * p),
+                part.start_rows.begin() + static_cast<std::ptrdiff_t>((best + 1) * p));
+  qp::LpSettings settings = ls;
+  settings.duals = false;  // never read here
+  qp::solve_lp(part.lp, c, Eigen::Map<const Vector>(part.points.data(), p_), rows, res, settings);
+  return res;
+}
+
+void Builder::add_start(Part& part, const int* rows, const double* point) const {
+  const auto p = static_cast<std::size_t>(p_);
+  for (std::size_t k = 0; k < part.start_rows.size(); k += p)
+    if (std::equal(rows, rows + p, part.start_rows.begin() + static_cast<std::ptrdiff_t>(k))) return;  // known
+  if (part.start_rows.size() >= kStarts * p) {
+    part.start_rows.erase(part.start_rows.begin(), part.start_rows.begin() + static_cast<std::ptrdiff_t>(p));
+    part.start_points.erase(part.start_points.begin(), part.start_points.begin() + static_cast<std::ptrdiff_t>(p));
+  }
+  part.start_rows.insert(part.start_rows.end(), rows, rows + p);
+  part.start_points.insert(part.start_points.end(), point, point + p);
 }
 
 void Builder::put_row(Matrix& A, Vector& b, Index k, int pl, double sg, double slack) const {
@@ -55,15 +88,29 @@ void Builder::put_row(Matrix& A, Vector& b, Index k, int pl, double sg, double s
 // Side known without LP or witnesses: a row of the region on the plane, or the box. 0: unknown.
 int Builder::known_side(const Part& part, int pl) const {
   const auto& rd = regions_[static_cast<std::size_t>(part.region)];
-  for (std::size_t i = 0; i < rd.plane.size(); ++i)
-    if (rd.plane[i] == pl) return rd.sign[i] > 0 ? side_true : side_false;
+  // The rows: a pass without branches over the signed plane ids (side_true + 1 for a'x >= b).
+  int row = 0;
+  const int* sp = rd.signed_plane.data();
+  const std::size_t n = rd.signed_plane.size();
+  for (std::size_t i = 0; i < n; ++i) row |= (sp[i] >> 1) == pl ? 1 + (sp[i] & 1) : 0;
+  if (row) return row == 1 ? side_true : row == 2 ? side_false : 0;  // 3: both signs, never for a region
   const Plane& plane = planes_[static_cast<std::size_t>(pl)];
   double lo = -plane.b, hi = -plane.b;
-  for (Index j = 0; j < p_; ++j) {
-    const double a = plane.a(j);
-    if (a == 0) continue;
-    lo += a * (a > 0 ? rd.lo(j) : rd.hi(j));
-    hi += a * (a > 0 ? rd.hi(j) : rd.lo(j));
+  if (rd.finite_box) {  // a'x - b over the box: a'centre - b -+ |a|'radius
+    double mid = -plane.b, half = 0.0;
+    for (Index j = 0; j < p_; ++j) {
+      mid += plane.a(j) * rd.centre(j);
+      half += plane.abs_a(j) * rd.radius(j);
+    }
+    lo = mid - half;
+    hi = mid + half;
+  } else {
+    for (Index j = 0; j < p_; ++j) {
+      const double a = plane.a(j);
+      if (a == 0) continue;
+      lo += a * (a > 0 ? rd.lo(j) : rd.hi(j));
+      hi += a * (a > 0 ? rd.hi(j) : rd.lo(j));
+    }
   }
   if (hi <= s_.tolerance) return side_true;  // also false for NaN / unbounded boxes
   if (lo >= -s_.tolerance) return side_false;
@@ -129,6 +176,7 @@ Classified Builder::exact_side(Part& part, int pl, long& lps) const {
     } else if (-lp.objective > plane.b + s_.tolerance) {
       reaches_false = true;
       out.extra_false.assign(lp.x.data(), lp.x.data() + p_);
+      out.basis_false = lp.basis;
     }
   }
   if (!reaches_true && settled != side_false) {
@@ -139,6 +187,7 @@ Classified Builder::exact_side(Part& part, int pl, long& lps) const {
     } else if (lp.objective < plane.b - s_.tolerance) {
       reaches_true = true;
       out.extra_true.assign(lp.x.data(), lp.x.data() + p_);
+      out.basis_true = lp.basis;
     }
   }
   // A part within the tolerance of the plane on both sides (a sliver along it) goes to both.

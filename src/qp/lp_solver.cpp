@@ -58,7 +58,10 @@ void solve_scaled(const detail::Table& t, const Eigen::Ref<const Vector>& c, con
                   const LpSettings& settings, LpResult& res, const std::vector<int>* start_basis = nullptr) {
   const Index n = c.size(), m = t.m;
   res.x.setZero(n);
-  res.dual.setZero(m);
+  if (settings.duals)
+    res.dual.setZero(m);
+  else
+    res.dual.resize(0);
   res.basis.clear();
   res.objective = 0.0;
   res.iterations = 0;
@@ -74,9 +77,9 @@ void solve_scaled(const detail::Table& t, const Eigen::Ref<const Vector>& c, con
   int iterations = 0;
   bool ran2 = false;
   LpStatus st = LpStatus::numerical_error;
-  if (start_basis && static_cast<int>(start_basis->size()) == nn &&
-      detail::solve_table_from_basis(t, w, settings, start_basis->data(), c.cwiseAbs().maxCoeff(), iterations, cost,
-                                     st))
+  if (start_basis && !start_basis->empty() &&
+      detail::solve_table_from_basis(t, w, settings, start_basis->data(), static_cast<int>(start_basis->size()),
+                                     x_start, c.cwiseAbs().maxCoeff(), iterations, cost, st))
     ran2 = true;
   bool start_ok = false;
   if (!ran2 && x_start) {  // the slacks b - A x_start, column by column (each row's sum in the same order)
@@ -109,7 +112,7 @@ void solve_scaled(const detail::Table& t, const Eigen::Ref<const Vector>& c, con
     const int r = s2.basis[static_cast<size_t>(j)];
     if (r < 0) continue;
     const int i = t.orig[static_cast<size_t>(r)];
-    res.dual(i) = std::max(0.0, s2.multiplier(j)) * t.scale[static_cast<size_t>(r)];
+    if (settings.duals) res.dual(i) = std::max(0.0, s2.multiplier(j)) * t.scale[static_cast<size_t>(r)];
     res.basis.push_back(i);
   }
   std::sort(res.basis.begin(), res.basis.end());

@@ -1,6 +1,7 @@
 // The simplex's tables, workspace and two-phase solve (simplex.hpp).
 #include "qp/simplex.hpp"
 
+#include <cmath>
 #include <type_traits>
 
 namespace empc::qp::detail {
@@ -165,11 +166,13 @@ LpStatus solve_table(const Table& t, Workspace& w, const LpSettings& settings, c
   return st;
 }
 
-bool solve_table_from_basis(const Table& t, Workspace& w, const LpSettings& settings, const int* basis,
-                            double cost_scale, int& iterations, std::vector<double>& cost, LpStatus& status) {
+bool solve_table_from_basis(const Table& t, Workspace& w, const LpSettings& settings, const int* basis, int rows,
+                            const double* x_start, double cost_scale, int& iterations, std::vector<double>& cost,
+                            LpStatus& status) {
   const int nn = t.nn, mm = t.rows;
+  if (rows < 1 || rows > nn || (rows < nn && !x_start)) return false;
   Simplex& s2 = phase2_of(t, w, settings);
-  for (int j = 0; j < nn; ++j) {
+  for (int j = 0; j < rows; ++j) {
     // basis[j]: a row of the caller's A; its row in the table (rows are kept in order).
     const auto it = std::lower_bound(t.orig.begin(), t.orig.begin() + mm, basis[j]);
     if (it == t.orig.begin() + mm || *it != basis[j]) return false;
@@ -177,6 +180,32 @@ bool solve_table_from_basis(const Table& t, Workspace& w, const LpSettings& sett
     if (s2.in_basis[static_cast<size_t>(r)]) return false;
     s2.basis[static_cast<size_t>(j)] = r;
     s2.in_basis[static_cast<size_t>(r)] = 1;
+  }
+  if (rows < nn) {
+    // Unit rows for the coordinates that the rows leave free: elimination with the largest entry of
+    // each row as its pivot (the rows' columns taken in turn); a row (nearly) dependent on the
+    // earlier ones fails. The unit rows hold those coordinates at x_start's.
+    std::vector<double>& g = s2.gj;  // scratch (refactor() rewrites it)
+    std::vector<char> pivot(static_cast<size_t>(nn), 0);
+    for (int j = 0; j < rows; ++j)
+      for (int k = 0; k < nn; ++k) g[static_cast<size_t>(j * nn + k)] = s2.a(s2.basis[static_cast<size_t>(j)], k);
+    for (int j = 0; j < rows; ++j) {
+      double* gj = &g[static_cast<size_t>(j * nn)];
+      int col = -1;
+      for (int k = 0; k < nn; ++k)
+        if (!pivot[static_cast<size_t>(k)] && (col < 0 || std::abs(gj[k]) > std::abs(gj[col]))) col = k;
+      if (col < 0 || !(std::abs(gj[col]) > 1e-9)) return false;
+      pivot[static_cast<size_t>(col)] = 1;
+      for (int i = j + 1; i < rows; ++i) {
+        double* gi = &g[static_cast<size_t>(i * nn)];
+        const double f = gi[col] / gj[col];
+        for (int k = 0; k < nn; ++k) gi[k] -= f * gj[k];
+      }
+    }
+    int j = rows;
+    for (int k = 0; k < nn; ++k)
+      if (!pivot[static_cast<size_t>(k)]) s2.basis[static_cast<size_t>(j++)] = -(k + 1);
+    for (int k = 0; k < nn; ++k) s2.x[static_cast<size_t>(k)] = x_start[k];
   }
   if (!refactor_fixed(s2)) return false;
   const double feas_tol = settings.feasibility_tolerance;

@@ -385,10 +385,13 @@ Workspace& workspace();
 LpStatus solve_table(const Table& t, Workspace& w, const LpSettings& settings, const double* x_start, double cost_scale,
                      int& iterations, bool& ran_phase2, std::vector<double>& x_out);
 
-/// Phase II from the vertex of `basis` (nv rows of the caller's A) when that basis is nonsingular and
-/// its vertex feasible (within the tolerance): then true, with the status in `status` and w.s2 as
-/// solve_table leaves it. Otherwise false, and nothing solved.
-bool solve_table_from_basis(const Table& t, Workspace& w, const LpSettings& settings, const int* basis,
-                            double cost_scale, int& iterations, std::vector<double>& cost, LpStatus& status);
+/// Phase II from the point of `basis` (`rows` rows of the caller's A, 1 <= rows <= nv) when that basis
+/// is nonsingular and its point feasible (within the tolerance): then true, with the status in
+/// `status` and w.s2 as solve_table leaves it. Otherwise false, and nothing solved. With rows < nv the
+/// basis is completed by unit rows, which hold the coordinates that the rows leave free at x_start's
+/// (needed then): the point on the rows' face that an earlier solve ended at, when x_start is it.
+bool solve_table_from_basis(const Table& t, Workspace& w, const LpSettings& settings, const int* basis, int rows,
+                            const double* x_start, double cost_scale, int& iterations, std::vector<double>& cost,
+                            LpStatus& status);
 
 }  // namespace empc::qp::detail

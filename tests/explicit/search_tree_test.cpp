@@ -301,25 +301,25 @@ TEST(SearchTree, TreesOfFixedLawsArePinned) {
   regions.leaf_check = LeafCheck::regions;
   const Case r = random_case(3, 2, 12, 3);
   EXPECT_EQ(pinned_tree(c.law, {}),
-            "nodes 1831 leaves 1216 (law 253 region 0 outside 1 lattice 962) lattice_removed 6008 hoisted 617 "
-            "removed 4445 pruned 1333 splits 0 depth 37 lps 265398 laws 115 saturated 0 planes 1114 change_planes "
-            "676 hyperplanes 591 checks 5180 fingerprint 1b1b7676e4b66766");
+            "nodes 2103 leaves 1410 (law 291 region 0 outside 1 lattice 1118) lattice_removed 5791 hoisted 695 "
+            "removed 4920 pruned 1335 splits 0 depth 35 lps 263528 laws 115 saturated 0 planes 1114 change_planes "
+            "676 hyperplanes 624 checks 5814 fingerprint 183f7b8dfb64b8ae");
   EXPECT_EQ(pinned_tree(limited, {}),
-            "nodes 867 leaves 439 (law 49 region 0 outside 1 lattice 389) lattice_removed 2086 hoisted 430 "
-            "removed 2801 pruned 573 splits 0 depth 25 lps 175655 laws 115 saturated 168 planes 1114 "
-            "change_planes 676 hyperplanes 393 checks 2841 fingerprint 7df6d3ff342ec346");
+            "nodes 862 leaves 439 (law 50 region 0 outside 1 lattice 388) lattice_removed 2097 hoisted 425 "
+            "removed 2783 pruned 583 splits 0 depth 25 lps 176124 laws 115 saturated 168 planes 1114 "
+            "change_planes 676 hyperplanes 393 checks 2847 fingerprint a1f5924e3bc335e0");
   EXPECT_EQ(pinned_tree(limited, flat),
-            "nodes 2523 leaves 2524 (law 2524 region 0 outside 0 lattice 0) lattice_removed 0 hoisted 0 removed 0 "
-            "pruned 0 splits 0 depth 17 lps 133586 laws 115 saturated 168 planes 1114 change_planes 676 "
-            "hyperplanes 494 checks 19491 fingerprint 2022d03b65ded4d9");
+            "nodes 2534 leaves 2535 (law 2535 region 0 outside 0 lattice 0) lattice_removed 0 hoisted 0 removed 0 "
+            "pruned 0 splits 0 depth 17 lps 133885 laws 115 saturated 168 planes 1114 change_planes 676 "
+            "hyperplanes 494 checks 19552 fingerprint 8d2e416fc531800a");
   EXPECT_EQ(pinned_tree(limited, split),
-            "nodes 3842 leaves 2529 (law 2528 region 0 outside 1 lattice 0) lattice_removed 0 hoisted 1315 "
-            "removed 11575 pruned 586 splits 4 depth 27 lps 153842 laws 115 saturated 168 planes 1114 "
-            "change_planes 676 hyperplanes 554 checks 7405 fingerprint 15151f93c41783e8");
+            "nodes 3848 leaves 2539 (law 2538 region 0 outside 1 lattice 0) lattice_removed 0 hoisted 1311 "
+            "removed 11614 pruned 590 splits 3 depth 26 lps 154025 laws 115 saturated 168 planes 1114 "
+            "change_planes 676 hyperplanes 552 checks 7397 fingerprint 43f7a06fdc23a810");
   EXPECT_EQ(pinned_tree(symmetric_half(limited), {}),
-            "nodes 643 leaves 326 (law 68 region 0 outside 1 lattice 257) lattice_removed 878 hoisted 319 removed "
-            "1956 pruned 256 splits 0 depth 25 lps 82517 laws 80 saturated 116 planes 727 change_planes 428 "
-            "hyperplanes 286 checks 1855 fingerprint 902a0ada5fccb53d");
+            "nodes 649 leaves 327 (law 70 region 0 outside 1 lattice 256) lattice_removed 877 hoisted 324 removed "
+            "1955 pruned 254 splits 0 depth 25 lps 82429 laws 80 saturated 116 planes 727 change_planes 428 "
+            "hyperplanes 286 checks 1866 fingerprint c428d2d303033c32");
   EXPECT_EQ(pinned_tree(r.law, regions),
             "nodes 189 leaves 190 (law 0 region 190 outside 0 lattice 0) lattice_removed 0 hoisted 0 removed 0 "
             "pruned 0 splits 0 depth 11 lps 794 laws 40 saturated 0 planes 112 change_planes 112 hyperplanes 84 "

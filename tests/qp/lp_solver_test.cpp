@@ -514,6 +514,14 @@ TEST(LpTable, ManySolvesOfOneTableEqualTheOneOffSolves) {
       EXPECT_EQ(out.dual, ref.dual);
       EXPECT_EQ(out.basis, ref.basis);
       EXPECT_EQ(out.iterations, ref.iterations);
+      // Without the multipliers: the same solve, no dual.
+      LpResult bare;
+      empc::qp::LpSettings no_duals = s;
+      no_duals.duals = false;
+      ASSERT_EQ(empc::qp::solve_lp(table, c, start, bare, no_duals), ref.status);
+      EXPECT_EQ(bare.x, ref.x);
+      EXPECT_EQ(bare.basis, ref.basis);
+      EXPECT_EQ(bare.dual.size(), 0);
       if (ref.status == LpStatus::optimal || ref.status == LpStatus::objective_limit) {
         EXPECT_EQ(out.objective, ref.objective);
       }
@@ -536,7 +544,7 @@ TEST(LpTable, ManySolvesOfOneTableEqualTheOneOffSolves) {
 }
 
 // Started at the optimal vertex of an earlier cost over the same polytope, a solve reaches the same
-// optimum as from the interior point, in fewer pivots. A basis that cannot start it (wrong size,
+// optimum as from the interior point, in fewer pivots. A basis that cannot start it (too many rows,
 // repeated or unknown rows, singular, or a vertex outside the polytope: here a vertex of a larger
 // polytope that the new row cuts off) leaves the solve as it is without one, bit for bit.
 TEST(LpTable, StartsAtTheVertexOfAnEarlierSolve) {
@@ -573,8 +581,9 @@ TEST(LpTable, StartsAtTheVertexOfAnEarlierSolve) {
     unknown[0] = m + 5;
     std::vector<int> singular(static_cast<std::size_t>(n));
     for (int k = 0; k < n; ++k) singular[static_cast<std::size_t>(k)] = k % 2 == 0 ? 0 : n;  // e_0 and -e_0
-    for (const std::vector<int>& bad :
-         {std::vector<int>(first.basis.begin(), first.basis.end() - 1), repeated, unknown, singular}) {
+    std::vector<int> too_many = first.basis;
+    too_many.push_back(m - 1);
+    for (const std::vector<int>& bad : {too_many, repeated, unknown, singular}) {
       ASSERT_EQ(empc::qp::solve_lp(table, c2, start, bad, warm), cold.status);
       EXPECT_EQ(warm.x, cold.x) << "rep " << rep;
       EXPECT_EQ(warm.iterations, cold.iterations);
@@ -595,6 +604,48 @@ TEST(LpTable, StartsAtTheVertexOfAnEarlierSolve) {
   EXPECT_EQ(compared, 200);
   EXPECT_EQ(cut_off, 200);
   EXPECT_LT(warm_pivots, cold_pivots * 3 / 4);
+}
+
+// An earlier optimum that is not a vertex (a face of the box: fewer rows than columns in its basis)
+// starts a solve from its point and rows: the same optimum as from the interior, in fewer pivots. A
+// start point off the polytope (the rows' face at coordinates outside it) leaves the solve as it is
+// without a basis, bit for bit.
+TEST(LpTable, StartsOnTheFaceOfAnEarlierSolve) {
+  Rng rng(31);
+  LpResult face, warm, cold;
+  long warm_pivots = 0, cold_pivots = 0;
+  int faces = 0;
+  for (int rep = 0; rep < 200; ++rep) {
+    const int n = 2 + rep % 6;
+    const int m = 2 * n + static_cast<int>(rng() % 10);
+    Matrix A(m, n);
+    A.topRows(2 * n) << Matrix::Identity(n, n), -Matrix::Identity(n, n);
+    A.bottomRows(m - 2 * n) = empc::testing::random_gaussian(rng, m - 2 * n, n);
+    Vector b = Vector::Ones(m);
+    for (int i = 2 * n; i < m; ++i) b(i) = 1.5 * A.row(i).lpNorm<1>();  // outside the box: the box's faces stay
+    const empc::qp::LpTable table(A, b);
+    const Vector start = Vector::Zero(n);
+    const int axis = static_cast<int>(rng() % static_cast<unsigned>(n));
+    ASSERT_EQ(empc::qp::solve_lp(table, -Vector::Unit(n, axis), start, face), LpStatus::optimal);
+    ASSERT_LT(static_cast<int>(face.basis.size()), n) << "rep " << rep;  // x_axis = 1: a face
+    ++faces;
+    const Vector c = empc::testing::random_gaussian(rng, n, 1);
+    ASSERT_EQ(empc::qp::solve_lp(table, c, start, cold), LpStatus::optimal);
+    ASSERT_EQ(empc::qp::solve_lp(table, c, face.x, face.basis, warm), LpStatus::optimal);
+    EXPECT_NEAR(warm.objective, cold.objective, 1e-9 * (1.0 + std::abs(cold.objective))) << "rep " << rep;
+    EXPECT_LE((A * warm.x - b).maxCoeff(), 1e-9);
+    warm_pivots += warm.iterations;
+    cold_pivots += cold.iterations;
+    // The face's rows at coordinates beyond the box: off the polytope.
+    const Vector outside = Vector::Constant(n, 3.0);
+    LpResult outside_cold;
+    ASSERT_EQ(empc::qp::solve_lp(table, c, outside, outside_cold), LpStatus::optimal);
+    ASSERT_EQ(empc::qp::solve_lp(table, c, outside, face.basis, warm), LpStatus::optimal);
+    EXPECT_EQ(warm.x, outside_cold.x) << "rep " << rep;
+    EXPECT_EQ(warm.iterations, outside_cold.iterations);
+  }
+  EXPECT_EQ(faces, 200);
+  EXPECT_LT(warm_pivots, cold_pivots);
 }
 
 }  // namespace

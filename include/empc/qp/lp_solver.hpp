@@ -31,14 +31,17 @@ struct LpSettings {
   /// Stop as soon as a feasible x reaches c'x <= this (status objective_limit): for questions such as
   /// "does the set reach beyond a plane?", which the first such point answers.
   double objective_limit = -std::numeric_limits<double>::infinity();
+  /// false: LpResult::dual is left empty (callers that never read it save its allocation when their
+  /// tables' row counts vary).
+  bool duals = true;
 };
 
 struct LpResult {
   LpStatus status = LpStatus::numerical_error;
   Vector x;                ///< primal solution (n)
   double objective = 0.0;  ///< c'x
-  Vector dual;             ///< multipliers y >= 0 with c + A'y = 0 at an optimum (m)
-  std::vector<int> basis;  ///< rows of A active at the optimal vertex (when it is a vertex)
+  Vector dual;             ///< multipliers y >= 0 with c + A'y = 0 at an optimum (m; none without LpSettings::duals)
+  std::vector<int> basis;  ///< rows of A in the optimal basis: n of them when the optimum is a vertex
   int iterations = 0;
 };
 
@@ -79,7 +82,9 @@ LpStatus solve_lp(const LpTable& table, const Eigen::Ref<const Vector>& c, const
 
 /// The same, with Phase II started at the vertex of `start_basis` (rows of A, as in LpResult::basis of
 /// an earlier solve over the same table) when that vertex is feasible and its basis nonsingular; else
-/// as above, from x_start.
+/// as above, from x_start. With fewer rows than columns (an earlier optimum that was not a vertex) the
+/// start is the point on those rows whose remaining coordinates are x_start's: that optimum itself
+/// when x_start is its LpResult::x.
 LpStatus solve_lp(const LpTable& table, const Eigen::Ref<const Vector>& c, const Eigen::Ref<const Vector>& x_start,
                   const std::vector<int>& start_basis, LpResult& out, const LpSettings& settings = {});
 
