@@ -9,6 +9,7 @@
 #include <cmath>
 #include <iterator>
 #include <map>
+#include <mutex>
 #include <tuple>
 #include <utility>
 
@@ -18,6 +19,9 @@ namespace empc::explicit_::detail {
 namespace {
 
 constexpr double kLatticeTol = 1e-9;  // g_j > g_c by more than this somewhere: not dominated
+// A point of the LP with t above this (far beyond what its feasibility tolerance could add to the
+// maximum) shows "not dominated" without solving to the optimum.
+constexpr double kLatticeStop = 1e-7;
 constexpr int kMaxLatticeTerms = 8;
 
 class LatticePass {
@@ -44,7 +48,7 @@ public:
     worst_ = worst_path();
     for (std::size_t i = nodes_; i-- > 0;) below(i);
     settle_upper(pool);
-    for (std::size_t i = nodes_; i-- > 0;) form(i);
+    forms(pool);
     out_.p = t_.p;
     out_.hyperplanes = t_.hyperplanes;
     out_.offsets = t_.offsets;
@@ -133,16 +137,28 @@ private:
   // Whether clamp(L_j) <= clamp(L_c) (want_min: >=) on leaf c's cell within its checks.
   bool dominated(std::size_t c, int j, bool want_min) {
     const auto key = std::make_tuple(c, j, want_min);
-    if (const auto it = memo_.find(key); it != memo_.end()) return it->second;
-    if (cell_A_[c].rows() == 0) cell_rows(c);
+    {
+      const std::lock_guard<std::mutex> lock(memo_mutex_);
+      if (const auto it = memo_.find(key); it != memo_.end()) return it->second;
+    }
+    if (cell_A_[c].rows() == 0) cell_rows(c);  // only before the parallel forms (they find them built)
     const bool ok = solve_dominated(c, j, want_min);
-    ++counts_.lps;
-    memo_.emplace(key, ok);
+    const std::lock_guard<std::mutex> lock(memo_mutex_);
+    // Two threads may have solved it at once (the same answer): counted once, by the one that stores
+    // it, so the count does not depend on the threads' timing.
+    if (memo_.emplace(key, ok).second) ++counts_.lps;
     return ok;
   }
 
-  // The LP of dominated() (leaf c's cell built); thread-safe.
-  bool solve_dominated(std::size_t c, int j, bool want_min) const {
+  // An optimum of an earlier LP over a leaf's cell: the cell's rows in its basis and its x (p).
+  struct Warm {
+    std::vector<int> rows;
+    Vector x;
+  };
+
+  // The LP of dominated() (leaf c's cell built); thread-safe. With `warm`, from its optimum over the
+  // same cell (then its optimum, when one is found, for the next).
+  bool solve_dominated(std::size_t c, int j, bool want_min, Warm* warm = nullptr) const {
     const double* Lc = coeffs(t_.leaf_law[c]);
     const double* Lj = coeffs(rep_.at(j));
     // Rows g'x + t <= h of "f(x) >= t" for f = a'x + a0: -a'x + t <= a0.
@@ -184,12 +200,27 @@ private:
       return lp.status == qp::LpStatus::infeasible ||
              (lp.status == qp::LpStatus::optimal && -lp.objective <= kLatticeTol);
     }
+    const bool warmed = warm && !warm->rows.empty();
     Vector from(p_ + 1);
-    for (Index k = 0; k < p_; ++k) from(k) = x[k];
+    for (Index k = 0; k < p_; ++k) from(k) = warmed ? warm->x(k) : x[k];
     double t0 = 1.0;
     for (Index r = base; r < A.rows(); ++r) t0 = std::min(t0, b(r) - A.row(r).head(p_).dot(from.head(p_)));
     from(p_) = t0;
-    const qp::LpResult lp = qp::solve_lp(obj, A, b, from);
+    // A point with t >= kLatticeStop answers "not dominated": the LP stops there.
+    qp::LpSettings ls;
+    ls.objective_limit = -kLatticeStop;
+    ls.duals = false;
+    thread_local qp::LpResult lp;
+    if (warmed)
+      qp::solve_lp(qp::LpTable(A, b), obj, from, warm->rows, lp, ls);
+    else
+      lp = qp::solve_lp(obj, A, b, from, ls);
+    if (warm && lp.status == qp::LpStatus::optimal) {
+      warm->rows.clear();
+      for (int r : lp.basis)
+        if (r < base) warm->rows.push_back(r);
+      warm->x = lp.x.head(p_);
+    }
     return lp.status == qp::LpStatus::infeasible ||
            (lp.status == qp::LpStatus::optimal && -lp.objective <= kLatticeTol);
   }
@@ -211,15 +242,23 @@ private:
           if (j != own) keys.emplace_back(cu, j, true);
       }
     }
+    // A leaf's keys in a row, by one thread, each LP from the optimum of the one before.
+    std::vector<std::size_t> first;
+    for (std::size_t k = 0; k < keys.size(); ++k)
+      if (k == 0 || std::get<0>(keys[k]) != std::get<0>(keys[k - 1])) first.push_back(k);
+    first.push_back(keys.size());
     std::vector<char> ok(keys.size(), 0);
-    const auto solve = [&](int, std::size_t k) {
-      const auto& [c, j, want_min] = keys[k];
-      ok[k] = solve_dominated(c, j, want_min) ? 1 : 0;
+    const auto solve = [&](int, std::size_t g) {
+      Warm warm;
+      for (std::size_t k = first[g]; k < first[g + 1]; ++k) {
+        const auto& [c, j, want_min] = keys[k];
+        ok[k] = solve_dominated(c, j, want_min, &warm) ? 1 : 0;
+      }
     };
     if (pool)
-      pool->run(keys.size(), solve);
+      pool->run(first.size() - 1, solve);
     else
-      for (std::size_t k = 0; k < keys.size(); ++k) solve(0, k);
+      for (std::size_t g = 0; g + 1 < first.size(); ++g) solve(0, g);
     for (std::size_t k = 0; k < keys.size(); ++k) memo_.emplace(keys[k], ok[k] != 0);
     counts_.lps += static_cast<long>(keys.size());
   }
@@ -267,6 +306,20 @@ private:
     }
     in.leaves = std::move(a.leaves);
     in.leaves.insert(in.leaves.end(), b.leaves.begin(), b.leaves.end());
+  }
+
+  // Every usable node's form, on all threads: a node's form needs only its own laws and leaves, the
+  // upper relations (settled) and lower ones (memoised under a lock); its leaves' cells are built (by
+  // settle_upper: they lie below a highest usable node).
+  void forms(mpqp::WorkPool* pool) {
+    std::vector<std::size_t> usable;
+    for (std::size_t i = nodes_; i-- > 0;)
+      if (info_[i].usable) usable.push_back(i);
+    const auto one = [&](int, std::size_t k) { form(usable[k]); };
+    if (pool)
+      pool->run(usable.size(), one);
+    else
+      for (std::size_t k = 0; k < usable.size(); ++k) one(0, k);
   }
 
   // Node i's lattice form, its laws and leaves known.
@@ -441,6 +494,7 @@ private:
   std::vector<Matrix> cell_A_;
   std::vector<Vector> cell_b_;
   std::map<std::tuple<std::size_t, int, bool>, bool> memo_;
+  std::mutex memo_mutex_;
   std::vector<Info> info_;
   SearchTree out_;
   bool any_lattice_ = false;

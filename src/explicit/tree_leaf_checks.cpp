@@ -317,7 +317,12 @@ void Builder::prune_checks(const std::vector<Part>& parts, std::vector<CheckRow>
     const Vector c = -A.row(cells + k).transpose();
     const double bk = b(cells + k);
     b(cells + k) = bk + 1e6 * (1.0 + std::abs(bk));
-    const qp::LpResult lp = qp::solve_lp(c, A, b, start);
+    // A point beyond bk + 1e-7 (1 + |bk|) answers "not implied" (far beyond what the LP's feasibility
+    // tolerance could add to the maximum): the LP stops there.
+    qp::LpSettings ls;
+    ls.objective_limit = -(bk + 1e-7 * (1.0 + std::abs(bk)));
+    ls.duals = false;
+    const qp::LpResult lp = qp::solve_lp(c, A, b, start, ls);
     ++lps_;
     if (lp.status == qp::LpStatus::optimal && -lp.objective <= bk + 1e-11 * (1.0 + std::abs(bk))) {
       keep[static_cast<std::size_t>(k)] = 0;  // implied: stays relaxed
