@@ -186,7 +186,8 @@ bool solve_table_from_basis(const Table& t, Workspace& w, const LpSettings& sett
     // each row as its pivot (the rows' columns taken in turn); a row (nearly) dependent on the
     // earlier ones fails. The unit rows hold those coordinates at x_start's.
     std::vector<double>& g = s2.gj;  // scratch (refactor() rewrites it)
-    std::vector<char> pivot(static_cast<size_t>(nn), 0);
+    thread_local std::vector<char> pivot;
+    pivot.assign(static_cast<size_t>(nn), 0);
     for (int j = 0; j < rows; ++j)
       for (int k = 0; k < nn; ++k) g[static_cast<size_t>(j * nn + k)] = s2.a(s2.basis[static_cast<size_t>(j)], k);
     for (int j = 0; j < rows; ++j) {
