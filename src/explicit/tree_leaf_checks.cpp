@@ -183,8 +183,8 @@ std::vector<CheckRow> Builder::leaf_checks(std::vector<Part>& parts) {
   const std::pair<Matrix, Vector> cell = feasible_cell(feasible);
   const qp::LpTable cell_table(cell.first, cell.second);  // scaled once for every row's LP
   const Vector start = Eigen::Map<const Vector>(parts.front().points.data(), p_);
-  // The witness of part k that comes nearest row r's facet: its distance beyond (sg a'x - sg b) and
-  // the point.
+  // The witness of `part` that comes nearest `row`'s facet: how far beyond it lies (sg a'x - sg b,
+  // negative inside) and the point.
   const auto nearest = [&](const Row& row, const Part& part) {
     const Plane& plane = planes_[static_cast<std::size_t>(row.plane)];
     double best = -INFINITY;
