@@ -93,7 +93,7 @@ int Builder::known_side(const Part& part, int pl) const {
   const int* sp = rd.signed_plane.data();
   const std::size_t n = rd.signed_plane.size();
   for (std::size_t i = 0; i < n; ++i) row |= (sp[i] >> 1) == pl ? 1 + (sp[i] & 1) : 0;
-  if (row) return row == 1 ? side_true : row == 2 ? side_false : 0;  // 3: both signs, never for a region
+  if (row) return row == 1 ? side_true : row == 2 ? side_false : 0;  // 3: rows on both sides, left to LP
   const Plane& plane = planes_[static_cast<std::size_t>(pl)];
   double lo = -plane.b, hi = -plane.b;
   if (rd.finite_box) {  // a'x - b over the box: a'centre - b -+ |a|'radius
