@@ -211,10 +211,8 @@ private:
     ls.objective_limit = -kLatticeStop;
     ls.duals = false;
     thread_local qp::LpResult lp;
-    if (warmed)
-      qp::solve_lp(qp::LpTable(A, b), obj, from, warm->rows, lp, ls);
-    else
-      lp = qp::solve_lp(obj, A, b, from, ls);
+    static const std::vector<int> no_rows;
+    qp::solve_lp(qp::LpTable(A, b), obj, from, warmed ? warm->rows : no_rows, lp, ls);  // no rows: from `from`
     if (warm && lp.status == qp::LpStatus::optimal) {
       warm->rows.clear();
       for (int r : lp.basis)
