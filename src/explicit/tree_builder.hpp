@@ -54,8 +54,8 @@ struct Plane {
 struct RegionData {
   std::vector<int> plane;         // per row: plane id
   std::vector<signed char> sign;  // per row: +1 the row is a'x <= b, -1 it is a'x >= b
-  std::vector<char> boundary;     // per row: on the boundary of the union of the regions (1), or
-                                  // kept as such because an LP could not tell (2)
+  std::vector<char> boundary;     // per row: on the boundary of the feasible set (1; 2 a candidate
+                                  // before find_feasible_rows settles it)
   std::vector<char> law_change;   // per row: 0 same law across, 1 a change next to a saturated region,
                                   // 2 a change between unsaturated laws (or an unknown neighbour)
   int law = 0;
@@ -290,6 +290,9 @@ private:
   // (find_feasible_rows): bit 1 a'x <= b, bit 2 a'x >= b. Relaxed by kFeasibleSlack, they and the
   // cell's rows bound the union of a leaf's parts.
   static constexpr double kFeasibleSlack = 1e-9;
+  // A region beyond a candidate boundary row's plane by more than this (times 1 + |b|) makes it an
+  // interior row (find_feasible_rows): well above the rows' rounding and the LP's tolerance.
+  static constexpr double kBoundaryStop = 1e-8;
   std::vector<unsigned char> feasible_;
   std::vector<Limit> limits_;
   std::shared_ptr<const BoxIndex> boxes_;  // the regions' boxes (covered())

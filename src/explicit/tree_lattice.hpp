@@ -37,7 +37,8 @@ struct LatticeCounts {
 /// g_c somewhere needs L_j > L_c, L_c < hi and L_j > lo at one point, so the largest t with
 /// L_j - L_c >= t, hi_k - L_c >= t for every upper limit k and L_j - lo_k >= t for every lower one must
 /// be <= tol (or the polytope empty). The leaf's checks are the union of those below: every check is
-/// a facet of the convex feasible set, valid for all of the cell.
+/// a boundary row, whose half-space holds on every region (the builder proves it, find_feasible_rows),
+/// valid for all of the cell.
 LatticeCounts make_lattice_leaves(SearchTree& tree, const ExplicitController& law,
                                   const std::vector<int>& law_of_region, const std::vector<Limit>& limits, int max_laws,
                                   int path_tests, mpqp::WorkPool* pool = nullptr,

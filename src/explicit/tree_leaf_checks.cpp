@@ -5,8 +5,8 @@
 // that cross its cell: if theta is in the cell and satisfies them, theta is in the feasible set (a
 // segment from a feasible point of the cell to an infeasible one would leave the feasible set
 // through a boundary facet inside the cell, whose row theta violates), hence in a region of that law.
-// A boundary row is a region row whose neighbour is unknown and beyond whose facet (just past an
-// interior point of it) no region lies; a leaf keeps the rows whose facet its parts reach, less those
+// A boundary row is a region row whose neighbour is unknown and whose half-space holds on every region
+// (tree_prepare.cpp, find_feasible_rows); a leaf keeps the rows whose facet its parts reach, less those
 // that its cell and its other rows imply (also with the leaf tolerance on them, see prune_checks).
 // A leaf whose path and checks make too many tests splits its checks between two children
 // (check_split_plane).

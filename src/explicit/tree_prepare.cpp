@@ -4,6 +4,7 @@
 // the rows across which the law changes (the candidate planes of the splits).
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "empc/qp/lp_solver.hpp"
@@ -173,8 +174,9 @@ bool Builder::covered(const Vector& x, int except) const {
   return boxes_->any(x.data(), 1e-7, [&](int r) { return r != except && law_.contains_stored(r, x.data()); });
 }
 
-// Boundary rows (law leaves only): a region row whose neighbour is unknown and beyond whose facet
-// (just past an interior point of it) no region lies. The regions in parallel (each writes its own rows).
+// Candidate boundary rows (law leaves only): a region row whose neighbour is unknown and beyond whose
+// facet (just past an interior point of it) no region lies; find_feasible_rows then proves or refutes
+// each. The regions in parallel (each writes its own rows).
 void Builder::find_boundary_rows() {
   std::vector<long> lps(static_cast<std::size_t>(workers_), 0);
   pool_->run(static_cast<std::size_t>(law_.n_regions()), [&](int worker, std::size_t ru) {
@@ -204,7 +206,7 @@ void Builder::find_boundary_rows() {
       const qp::LpResult lp = qp::solve_lp(c, A, b);
       ++lps[static_cast<std::size_t>(worker)];
       if (lp.status != qp::LpStatus::optimal) {
-        rd.boundary[static_cast<std::size_t>(i)] = 2;  // cannot tell: checking it is always safe
+        rd.boundary[static_cast<std::size_t>(i)] = 2;  // cannot tell: find_feasible_rows settles it
         continue;
       }
       const double t = lp.x(p_);
@@ -222,44 +224,103 @@ void Builder::find_boundary_rows() {
           break;
         }
       }
-      rd.boundary[static_cast<std::size_t>(i)] = inside ? 0 : 1;
+      // The steps stay below t/2 so as not to pass another row of the region. Past it, a region other
+      // than this one that holds the point still lies beyond the plane: the row is interior.
+      for (double d : {1e-8, 1e-6, 1e-4}) {
+        if (inside || d * scale <= 0.5 * t) continue;
+        inside = covered(x + d * scale * n, r);
+      }
+      // A facet too thin for the steps (t/2 below 1e-6 x scale, narrower than the slivers that the
+      // mpQP leaves out as lower-dimensional may be) may have its neighbour only farther: a candidate
+      // that find_feasible_rows settles (2).
+      if (!inside) rd.boundary[static_cast<std::size_t>(i)] = 0.5 * t < 1e-6 * scale ? 2 : 1;
     }
   });
   for (long n : lps) lps_ += n;
 }
 
-// The half-spaces of the boundary rows found geometrically (not those kept because an LP could not
-// tell): when the law is complete, its regions cover the feasible set, a convex set, so each such
-// plane supports it and every region lies in the half-space. Checked on the regions' witnesses (a
-// half-space that one of them violates is left out).
+// The boundary rows settled: a candidate row (boundary 1 or 2) is on the boundary of the feasible set
+// exactly when its half-space holds on every region. When the law is complete, its regions cover the
+// feasible set, a convex set, and a facet with a part on that set's boundary lies in a plane that
+// supports it; a facet whose plane some region crosses lies inside, whatever the step beyond it found
+// (a thin facet beside a sliver that the partition lacks can make every step land in no region). Each
+// candidate half-space is tested on the regions whose box crosses it, by their witnesses; one with a
+// facet too thin for the steps (2) also by an LP over each such region (stopped at the first point
+// beyond). Rows of a half-space that some region crosses become interior rows (boundary 0); the others
+// are boundary rows (1), their half-spaces marked in feasible_.
 void Builder::find_feasible_rows() {
-  std::set<std::pair<int, int>> seen;
+  std::map<std::pair<int, int>, std::size_t> seen;
   std::vector<std::pair<int, int>> cands;
+  std::vector<char> thin;  // per candidate: one of its rows is a facet too thin for the steps
   for (const auto& rd : regions_)
-    for (std::size_t i = 0; i < rd.boundary.size(); ++i)
-      if (rd.boundary[i] == 1 && seen.insert({rd.plane[i], rd.sign[i]}).second)
+    for (std::size_t i = 0; i < rd.boundary.size(); ++i) {
+      if (rd.boundary[i] == 0) continue;
+      const auto [it, fresh] = seen.emplace(std::make_pair(rd.plane[i], static_cast<int>(rd.sign[i])), cands.size());
+      if (fresh) {
         cands.emplace_back(rd.plane[i], rd.sign[i]);
+        thin.push_back(0);
+      }
+      if (rd.boundary[i] == 2) thin[it->second] = 1;
+    }
   std::vector<char> valid(cands.size(), 1);
-  pool_->run(cands.size(), [&](int, std::size_t h) {
+  std::vector<long> lps(static_cast<std::size_t>(workers_), 0);
+  pool_->run(cands.size(), [&](int worker, std::size_t h) {
     const auto [pl, sg] = cands[h];
     const Plane& plane = planes_[static_cast<std::size_t>(pl)];
     const Vector a = sg * plane.a;
-    const double b = sg * plane.b, slack = kFeasibleSlack * (1.0 + std::abs(b));
-    for (const auto& rd : regions_) {
+    const double b = sg * plane.b, slack = kBoundaryStop * (1.0 + std::abs(b));
+    std::vector<int> crossing;  // regions whose box crosses and whose witnesses hold
+    for (std::size_t r = 0; r < regions_.size(); ++r) {
+      const auto& rd = regions_[r];
       double hi = -b;
       for (Index j = 0; j < p_; ++j) hi += a(j) * (a(j) > 0 ? rd.hi(j) : rd.lo(j));
       if (hi <= slack) continue;  // false for an unbounded box
+      const int own = 2 * pl + (sg < 0 ? 1 : 0);
+      if (std::find(rd.signed_plane.begin(), rd.signed_plane.end(), own) != rd.signed_plane.end()) continue;  // its row
       const double* x = rd.points.data();
       for (std::size_t k = 0; k < rd.points.size(); k += static_cast<std::size_t>(p_), x += p_)
         if (a.dot(Eigen::Map<const Vector>(x, p_)) - b > slack) {
           valid[h] = 0;
           return;
         }
+      if (thin[h]) crossing.push_back(static_cast<int>(r));
+    }
+    if (!thin[h]) return;  // the steps beyond its facets found no region: the witnesses suffice
+    qp::LpSettings ls;
+    ls.objective_limit = -(b + slack);  // a point beyond it answers
+    ls.duals = false;
+    const Vector c = -a;
+    thread_local qp::LpResult res;
+    for (int r : crossing) {
+      const auto& rd = regions_[static_cast<std::size_t>(r)];
+      const Vector start = rd.points.empty() ? rd.centre : Eigen::Map<const Vector>(rd.points.data(), p_).eval();
+      qp::solve_lp(region_table(r), c, start, res, ls);
+      ++lps[static_cast<std::size_t>(worker)];
+      if (res.status != qp::LpStatus::optimal && res.status != qp::LpStatus::objective_limit) {
+        const PwaRegion reg = law_.region(r);  // once more, by the one-off solver
+        res = qp::solve_lp(c, reg.E, reg.e, ls);
+        ++lps[static_cast<std::size_t>(worker)];
+      }
+      // Unanswered, the region counts as crossing: a check that holds may be missed (an answer just
+      // beyond the boundary), never one that cuts a region.
+      if (res.status != qp::LpStatus::optimal || -res.objective - b > slack) {
+        valid[h] = 0;
+        return;
+      }
     }
   });
+  for (long n : lps) lps_ += n;
+  std::set<std::pair<int, int>> interior;
   feasible_.assign(planes_.size(), 0);
-  for (std::size_t h = 0; h < cands.size(); ++h)
-    if (valid[h]) feasible_[static_cast<std::size_t>(cands[h].first)] |= cands[h].second > 0 ? 1 : 2;
+  for (std::size_t h = 0; h < cands.size(); ++h) {
+    if (valid[h])
+      feasible_[static_cast<std::size_t>(cands[h].first)] |= cands[h].second > 0 ? 1 : 2;
+    else
+      interior.insert(cands[h]);
+  }
+  for (auto& rd : regions_)
+    for (std::size_t i = 0; i < rd.boundary.size(); ++i)
+      if (rd.boundary[i] != 0) rd.boundary[i] = interior.count({rd.plane[i], rd.sign[i]}) ? 0 : 1;
 }
 
 // Rows across which the law changes: 1 next to a saturated region, 2 between unsaturated laws or

@@ -302,23 +302,23 @@ TEST(SearchTree, TreesOfFixedLawsArePinned) {
   const Case r = random_case(3, 2, 12, 3);
   EXPECT_EQ(pinned_tree(c.law, {}),
             "nodes 2103 leaves 1410 (law 291 region 0 outside 1 lattice 1118) lattice_removed 5791 hoisted 695 "
-            "removed 4920 pruned 1335 splits 0 depth 35 lps 263528 laws 115 saturated 0 planes 1114 change_planes "
+            "removed 4920 pruned 1335 splits 0 depth 35 lps 263926 laws 115 saturated 0 planes 1114 change_planes "
             "676 hyperplanes 624 checks 5814 fingerprint 183f7b8dfb64b8ae");
   EXPECT_EQ(pinned_tree(limited, {}),
             "nodes 862 leaves 439 (law 50 region 0 outside 1 lattice 388) lattice_removed 2097 hoisted 425 "
-            "removed 2783 pruned 583 splits 0 depth 25 lps 176124 laws 115 saturated 168 planes 1114 "
+            "removed 2783 pruned 583 splits 0 depth 25 lps 176522 laws 115 saturated 168 planes 1114 "
             "change_planes 676 hyperplanes 393 checks 2847 fingerprint a1f5924e3bc335e0");
   EXPECT_EQ(pinned_tree(limited, flat),
             "nodes 2534 leaves 2535 (law 2535 region 0 outside 0 lattice 0) lattice_removed 0 hoisted 0 removed 0 "
-            "pruned 0 splits 0 depth 17 lps 133885 laws 115 saturated 168 planes 1114 change_planes 676 "
+            "pruned 0 splits 0 depth 17 lps 134283 laws 115 saturated 168 planes 1114 change_planes 676 "
             "hyperplanes 494 checks 19552 fingerprint 8d2e416fc531800a");
   EXPECT_EQ(pinned_tree(limited, split),
             "nodes 3848 leaves 2539 (law 2538 region 0 outside 1 lattice 0) lattice_removed 0 hoisted 1311 "
-            "removed 11614 pruned 590 splits 3 depth 26 lps 154025 laws 115 saturated 168 planes 1114 "
+            "removed 11614 pruned 590 splits 3 depth 26 lps 154423 laws 115 saturated 168 planes 1114 "
             "change_planes 676 hyperplanes 552 checks 7397 fingerprint 43f7a06fdc23a810");
   EXPECT_EQ(pinned_tree(symmetric_half(limited), {}),
             "nodes 649 leaves 327 (law 70 region 0 outside 1 lattice 256) lattice_removed 877 hoisted 324 removed "
-            "1955 pruned 254 splits 0 depth 25 lps 82429 laws 80 saturated 116 planes 727 change_planes 428 "
+            "1955 pruned 254 splits 0 depth 25 lps 82605 laws 80 saturated 116 planes 727 change_planes 428 "
             "hyperplanes 286 checks 1866 fingerprint c428d2d303033c32");
   EXPECT_EQ(pinned_tree(r.law, regions),
             "nodes 189 leaves 190 (law 0 region 190 outside 0 lattice 0) lattice_removed 0 hoisted 0 removed 0 "
