@@ -74,22 +74,31 @@ int run_bench(const BenchOptions& o) {
     trajectory.push_back(th);
   }
 
-  long outside = 0, mismatches = 0;
+  // Every sample answered alike by the sequential search, the tree and the walk (and, for a half, the whole
+  // law): the walk of the trajectory starts in the region of the sample before, as a closed loop's would.
+  long outside = 0, mismatches_iid = 0, mismatches_traj = 0;
   std::vector<double> a(static_cast<std::size_t>(law.n_output())), b(a.size()), c(a.size()), w(a.size());
-  for (const auto& x : iid) {
-    int region = -1;
+  const auto agree = [&](const Vector& x, int& region) {
     const auto s1 = law.evaluate(x.data(), a.data()), s2 = law.evaluate_tree(x.data(), b.data()),
                s3 = law.evaluate_walk(x.data(), c.data(), region),
                s4 = symmetric ? whole.evaluate(x.data(), w.data()) : s1;  // a half: against the whole law
     if (!symmetric) w = a;
-    outside += s1 == explicit_::EvalStatus::outside;
     bool same = s1 == s2 && s1 == s3 && s1 == s4;
     if (same && s1 == explicit_::EvalStatus::found)
       for (std::size_t i = 0; i < a.size(); ++i)
         same =
             same && std::abs(a[i] - b[i]) <= 1e-12 && std::abs(a[i] - c[i]) <= 1e-12 && std::abs(a[i] - w[i]) <= 1e-9;
-    mismatches += same ? 0 : 1;
+    return std::pair(same, s1 == explicit_::EvalStatus::outside);
+  };
+  for (const auto& x : iid) {
+    int region = -1;
+    const auto [same, out] = agree(x, region);
+    outside += out ? 1 : 0;
+    mismatches_iid += same ? 0 : 1;
   }
+  int walk_region = -1;
+  for (const auto& x : trajectory) mismatches_traj += agree(x, walk_region).first ? 0 : 1;
+  const long mismatches = mismatches_iid + mismatches_traj;
 
   const double overhead = explicit_::timer_overhead_ns();
   volatile double sink = 0;
@@ -144,7 +153,13 @@ int run_bench(const BenchOptions& o) {
            {"regions_float", fr.bytes_float()},
            {"tree_double", ft.bytes_double()},
            {"tree_float", ft.bytes_float()}}},
-         {"samples", {{"iid", n_iid}, {"iid_outside", outside}, {"trajectory", n_traj}, {"mismatches", mismatches}}},
+         {"samples",
+          {{"iid", n_iid},
+           {"iid_outside", outside},
+           {"trajectory", n_traj},
+           {"mismatches", mismatches},
+           {"mismatches_iid", mismatches_iid},
+           {"mismatches_trajectory", mismatches_traj}}},
          {"timer_overhead_ns", overhead},
          {"timing",
           {{"sequential", io::to_json(seq)},
@@ -172,8 +187,10 @@ int run_bench(const BenchOptions& o) {
                              c.max_multiply_adds);
   std::cout << fmt::format("footprint: regions {} B (double) / {} B (float), tree {} B / {} B\n", fr.bytes_double(),
                            fr.bytes_float(), ft.bytes_double(), ft.bytes_float());
-  std::cout << fmt::format("samples: {} uniform ({} outside), {} along a trajectory; mismatches {}\n", n_iid, outside,
-                           n_traj, mismatches);
+  std::cout << fmt::format(
+      "samples: {} uniform ({} outside), {} along a trajectory; mismatches {} ({} uniform, {} "
+      "trajectory)\n",
+      n_iid, outside, n_traj, mismatches, mismatches_iid, mismatches_traj);
   std::cout << fmt::format("timer overhead {:.0f} ns (included)\n{:<16} {:>10} {:>10} {:>10}\n", overhead, "method",
                            "median_ns", "p99_ns", "max_ns");
   for (const auto& [name, s] : {std::pair{"sequential", seq}, std::pair{"tree", tree},

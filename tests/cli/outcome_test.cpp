@@ -194,6 +194,9 @@ TEST(Outcome, BenchReportsAgreementCostsAndTimings) {
   const nlohmann::json j = parse_json(r);
   ASSERT_TRUE(j.is_object());
   EXPECT_EQ(j["samples"]["mismatches"], 0);
+  EXPECT_EQ(j["samples"]["mismatches_iid"], 0);
+  EXPECT_EQ(j["samples"]["mismatches_trajectory"], 0);  // the walk from the sample before's region, too
+  EXPECT_EQ(j["samples"]["trajectory"], 3000);
   EXPECT_EQ(j["samples"]["iid"], 3000);
   EXPECT_GT(j["samples"]["iid_outside"].get<long>(), 0);
   const long stated = j["cost"]["tree"]["max_halfspace_tests"].get<long>();
