@@ -28,8 +28,11 @@ void add_law_options(CLI::App* sub, LawOptions& o) {
                   "off")
       ->capture_default_str();
   sub->add_option("--tree-method", o.tree_method,
-                  "Search tree: hyperplanes (leaves of one law, the smallest worst case) or boxes (region leaves "
-                  "over the regions' bounding boxes: 2p LPs a region, for large laws of many distinct laws)")
+                  fmt::format("Search tree: hyperplanes (leaves of one law, the smallest worst case), boxes (region "
+                              "leaves over the regions' bounding boxes: 2p LPs a region, for large laws of many "
+                              "distinct laws) or auto (boxes above {} regions, else hyperplanes of at most {} "
+                              "nodes, the nodes left then region leaves as at the time limit)",
+                              explicit_::kBoxTreeRegions, explicit_::kHyperplaneTreeNodes))
       ->capture_default_str();
   sub->add_option("--time-limit", o.time_limit,
                   "Seconds the search tree's build may take (0: none); then the nodes left become region leaves, "
@@ -38,8 +41,8 @@ void add_law_options(CLI::App* sub, LawOptions& o) {
 }
 
 void check_law_options(const LawOptions& o) {
-  if (o.tree_method != "hyperplanes" && o.tree_method != "boxes")
-    throw Error(fmt::format("--tree-method: expected hyperplanes or boxes, got '{}'", o.tree_method));
+  if (o.tree_method != "hyperplanes" && o.tree_method != "boxes" && o.tree_method != "auto")
+    throw Error(fmt::format("--tree-method: expected hyperplanes, boxes or auto, got '{}'", o.tree_method));
   if (o.lattice_laws < 1 || o.lattice_laws > explicit_::SearchTree::kMaxLatticeLaws)
     throw Error(fmt::format("--lattice-laws: expected 1 (off) to {}, got {}", explicit_::SearchTree::kMaxLatticeLaws,
                             o.lattice_laws));
@@ -78,14 +81,31 @@ PreparedLaw prepare_law(const explicit_::SolutionFile& file, const std::string& 
     shown = true;
     tree_progress_line(n, l, pending, t, done);
   };
+  r.tree_method = o.tree_method;
+  if (o.tree_method == "auto") {
+    r.tree_method = explicit_::prefer_box_tree(r.law) ? "boxes" : "hyperplanes";
+    if (r.tree_method == "boxes")
+      std::fprintf(stderr,
+                   "empc: %ld regions (more than %ld): the box tree (--tree-method auto; --tree-method hyperplanes "
+                   "for the hyperplane tree, slower to build and of a smaller worst case)\n",
+                   static_cast<long>(r.law.n_regions()), static_cast<long>(explicit_::kBoxTreeRegions));
+  }
   const auto t0 = std::chrono::steady_clock::now();
-  if (o.tree_method == "boxes")
-    r.law.set_search_tree(explicit_::build_box_tree(r.law, {}, &r.tree));
-  else
+  if (r.tree_method == "hyperplanes") {
+    if (o.tree_method == "auto") ts.max_nodes = explicit_::kHyperplaneTreeNodes;
     r.law.set_search_tree(explicit_::build_search_tree(r.law, ts, &r.tree));
+    if (shown && ::isatty(2)) std::fputc('\n', stderr);
+  } else {
+    r.law.set_search_tree(explicit_::build_box_tree(r.law, {}, &r.tree));
+  }
   r.tree_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.tree_built = true;
-  if (shown && ::isatty(2)) std::fputc('\n', stderr);
+  if (r.tree.node_limit)
+    std::fprintf(stderr,
+                 "empc: warning: the hyperplane tree passed %ld nodes (--tree-method auto): its unfinished nodes are "
+                 "region leaves (%ld of %ld leaves; %ld of them indexed by box subtrees; exact, a larger worst case; "
+                 "--tree-method hyperplanes builds it in full)\n",
+                 explicit_::kHyperplaneTreeNodes, r.tree.region_leaves, r.tree.leaves, r.tree.boxed_leaves);
   if (r.tree.timed_out)
     std::fprintf(stderr,
                  "empc: warning: the search tree reached --time-limit %g s: its unfinished nodes are region leaves "

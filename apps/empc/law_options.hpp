@@ -19,9 +19,10 @@ struct LawOptions {
   std::string symmetry = "auto";
   bool merge = false;
   double time_limit = 0.0;  ///< of the tree's build [s], 0: none
-  /// "hyperplanes" (build_search_tree) or "boxes" (build_box_tree: region leaves over bounding boxes,
-  /// for laws too large or with too many distinct laws for the other)
-  std::string tree_method = "hyperplanes";
+  /// "hyperplanes" (build_search_tree), "boxes" (build_box_tree: region leaves over bounding boxes, for
+  /// laws too large or with too many distinct laws for the other) or "auto" (boxes for laws of more than
+  /// explicit_::kBoxTreeRegions regions, else hyperplanes of at most explicit_::kHyperplaneTreeNodes nodes)
+  std::string tree_method = "auto";
 };
 
 /// Registers the options of LawOptions on `sub`.
@@ -37,6 +38,7 @@ struct PreparedLaw {
   Index solution_regions = 0, merged_regions = 0;
   std::string halved;  ///< what the symmetry option did ("" : the whole law)
   explicit_::TreeReport tree;
+  std::string tree_method;  ///< the tree built: "hyperplanes" or "boxes" (auto resolved)
   bool tree_built = false;
   double tree_seconds = 0.0;
 };

@@ -56,6 +56,7 @@ void TreeSettings::validate() const {
   require(balance >= 0 && std::isfinite(balance), "build_search_tree: balance must be >= 0");
   require(max_path_tests >= 0, "build_search_tree: max_path_tests must be >= 0");
   require(time_limit >= 0 && std::isfinite(time_limit), "build_search_tree: time_limit must be >= 0 (0: none)");
+  require(max_nodes >= 0, "build_search_tree: max_nodes must be >= 0 (0: none)");
   require(threads >= 0, "build_search_tree: threads must be >= 0 (0: one per hardware thread)");
   require(lattice_path_tests >= 0, "build_search_tree: lattice_path_tests must be >= 0");
   require(max_lattice_laws >= 1 && max_lattice_laws <= SearchTree::kMaxLatticeLaws,

@@ -84,7 +84,9 @@ int Builder::build(std::vector<Part>& parts, int depth, int stalls, long max_che
 }
 
 bool Builder::out_of_time() {
-  if (!timed_out_ && s_.time_limit > 0 && elapsed() > s_.time_limit) timed_out_ = true;
+  if (!timed_out_ && ((s_.time_limit > 0 && elapsed() > s_.time_limit) ||
+                      (s_.max_nodes > 0 && made_->load(std::memory_order_relaxed) > s_.max_nodes)))
+    timed_out_ = true;
   return timed_out_;
 }
 
@@ -307,6 +309,7 @@ int Builder::split(std::vector<Part>& parts, int pl, const std::vector<Classifie
   // Free the parent's tables before descending (children that a plane cut build their own).
   for (auto& part : parts) part.lp = {};
   const int node = static_cast<int>(tree_.node_hyperplane.size());
+  made_->fetch_add(1, std::memory_order_relaxed);
   tree_.node_hyperplane.push_back(pl);  // numbered by assemble_from()
   tree_.node_true.push_back(0);
   tree_.node_false.push_back(0);
@@ -419,7 +422,9 @@ void Builder::fill_report(TreeReport& report, long hoisted, long removed) const 
   report.planes = n_planes_;
   report.law_change_planes = n_change_planes_;
   report.lps = lps_;
-  report.timed_out = timed_out_;
+  // The tree made, in full, more nodes than max_nodes: it was cut short for that (whatever the clock).
+  report.node_limit = s_.max_nodes > 0 && made_->load() > s_.max_nodes;
+  report.timed_out = timed_out_ && !report.node_limit;
   // Tests on the longest path, hoisted ones included: the deepest node (every path ends in a leaf).
   const std::vector<int> depth = tree_.node_depths();
   report.depth = depth.empty() ? 0 : *std::max_element(depth.begin(), depth.end());

@@ -26,6 +26,7 @@
 //                         between two children when its path grows too long), region leaves
 //   tree_lattice.cpp      lattice leaves: a pass over the finished tree (tree_lattice.hpp)
 //   tree_hoist.cpp        hoisting shared boundary checks: a pass over the finished tree (tree_hoist.hpp)
+#include <atomic>
 #include <chrono>
 #include <limits>
 #include <map>
@@ -315,7 +316,9 @@ private:
   double next_report_ = 1.0;
   long pending_ = 0;
   double done_ = 0.0;       // the leaves' share of the tree: the sum of 2^-depth
-  bool timed_out_ = false;  // TreeSettings::time_limit passed
+  bool timed_out_ = false;  // TreeSettings::time_limit (or max_nodes) passed: the nodes left are region leaves
+  // Internal nodes made so far by this builder and its workers' copies (TreeSettings::max_nodes).
+  std::shared_ptr<std::atomic<long>> made_ = std::make_shared<std::atomic<long>>(0);
   long pruned_ = 0, check_splits_ = 0;
   long lps_ = 0;
   long lattice_leaves_ = 0, lattice_removed_ = 0;

@@ -277,7 +277,7 @@ TEST(Outcome, BoxTreeAnswersAsTheSequentialSearch) {
             j["cost"]["sequential"]["max_halfspace_tests"].get<long>());
   const CliResult h = run_cli({"bench", sol.string(), "--json", "--samples", "300", "--symmetry", "off"});
   ASSERT_EQ(h.status, 0) << h.err;
-  EXPECT_EQ(parse_json(h)["tree"]["method"], "hyperplanes");  // the default
+  EXPECT_EQ(parse_json(h)["tree"]["method"], "hyperplanes");  // the default, auto, for a small law
   const auto dir = scratch_dir() / "box_tree_codegen";
   std::filesystem::remove_all(dir);
   const CliResult g = run_cli({"codegen", sol.string(), "-o", dir.string(), "--tree-method", "boxes"});

@@ -4,12 +4,14 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <random>
 #include <vector>
 
 #include "empc/core/error.hpp"
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/search_tree.hpp"
+#include "explicit/line_laws.hpp"
 #include "support/random_mpqp.hpp"
 
 namespace empc::explicit_ {
@@ -88,6 +90,15 @@ TEST(BoxTree, IndexingLargeRegionLeavesKeepsTheAnswers) {
   for (int k = 0; k < 20000; ++k) {
     for (double& t : theta) t = u(gen);
     ASSERT_EQ(law.locate_tree(theta), sequential.locate_sequential(theta)) << k;
+  }
+}
+
+// `--tree-method auto` takes the box tree for laws of more than kBoxTreeRegions regions.
+TEST(BoxTree, PreferredAboveTheRegionCount) {
+  for (const Index n : {kBoxTreeRegions, kBoxTreeRegions + 1}) {
+    std::vector<std::array<double, 4>> pieces;
+    for (Index i = 0; i < n; ++i) pieces.push_back({double(i), double(i + 1), 1.0, 0.0});
+    EXPECT_EQ(prefer_box_tree(cases::line_law(pieces)), n > kBoxTreeRegions) << n;
   }
 }
 

@@ -399,6 +399,32 @@ TEST(SearchTree, ATimeLimitLeavesRegionLeavesWithTheSameAnswers) {
   }
 }
 
+// A node limit below the tree's size ends the build as the time limit does (node_limit, not timed_out),
+// on one thread as on two; one at the tree's size or above changes nothing.
+TEST(SearchTree, ANodeLimitEndsTheBuildAsTheTimeLimitDoes) {
+  const Case& c = fj3();
+  ExplicitController full = fj3_limited();
+  TreeReport rf;
+  full.set_search_tree(build_search_tree(full, {}, &rf));
+  ASSERT_GT(rf.nodes, 100);
+  for (int threads : {1, 2}) {
+    ExplicitController cut = fj3_limited(), roomy = cut;
+    TreeSettings small, enough;
+    small.max_nodes = 100;
+    small.threads = enough.threads = threads;
+    enough.max_nodes = rf.nodes + rf.lattice_nodes_removed;  // the nodes made before the lattice pass
+    TreeReport rc, rr;
+    cut.set_search_tree(build_search_tree(cut, small, &rc));
+    roomy.set_search_tree(build_search_tree(roomy, enough, &rr));
+    EXPECT_TRUE(rc.node_limit) << threads;
+    EXPECT_FALSE(rc.timed_out) << threads;
+    EXPECT_GT(rc.region_leaves, 0) << threads;
+    EXPECT_FALSE(rr.node_limit) << threads;
+    EXPECT_EQ(rr.nodes, rf.nodes) << threads;
+    expect_same_answers(c, cut, full, 7);
+  }
+}
+
 TEST(SearchTree, SettingsAreValidatedInOnePlace) {
   EXPECT_NO_THROW(TreeSettings{}.validate());
   for (auto bad : std::vector<void (*)(TreeSettings&)>{
@@ -409,6 +435,7 @@ TEST(SearchTree, SettingsAreValidatedInOnePlace) {
            [](TreeSettings& s) { s.max_lattice_laws = 0; },
            [](TreeSettings& s) { s.max_lattice_laws = SearchTree::kMaxLatticeLaws + 1; },
            [](TreeSettings& s) { s.time_limit = -1; }, [](TreeSettings& s) { s.threads = -1; },
+           [](TreeSettings& s) { s.max_nodes = -1; },
            [](TreeSettings& s) { s.time_limit = std::numeric_limits<double>::quiet_NaN(); }}) {
     TreeSettings s;
     bad(s);

@@ -25,6 +25,19 @@ struct BoxTreeSettings {
   void validate() const;
 };
 
+/// Laws of more regions than this get the box tree from `--tree-method auto`, the default of `empc codegen`
+/// and `empc bench` (prefer_box_tree); fewer, the hyperplane tree. Above it, laws of many distinct laws
+/// (an mpQP's) make hyperplane trees that take minutes to hours and outgrow any target's flash, where the
+/// box tree builds in about 35 s per 10^5 regions (docs/benchmarks.md, "Box trees").
+constexpr Index kBoxTreeRegions = 20000;
+/// Below kBoxTreeRegions, `--tree-method auto` builds the hyperplane tree with at most this many internal
+/// nodes (TreeSettings::max_nodes; the nodes left then become region leaves, as at the time limit): a
+/// tree of 10^6 nodes holds tens of MB of tables, and some laws of a few hundred regions need millions.
+constexpr long kHyperplaneTreeNodes = 1000000;
+/// Whether `law` (the law the tree is for: the point-symmetric half when halved) has more than
+/// kBoxTreeRegions regions.
+inline bool prefer_box_tree(const ExplicitController& law) { return law.n_regions() > kBoxTreeRegions; }
+
 /// The box tree of `law` (its stored regions; a point-symmetric controller maps theta first, as for any
 /// tree). The report counts nodes, leaves, region leaves, outside leaves (cells that meet no box), LPs,
 /// the depth and the seconds.

@@ -118,6 +118,10 @@ struct TreeSettings {
   /// LPs for each region they list, after the limit), and the lattice pass is skipped. The preparation
   /// (a few LPs per region) is not interrupted. TreeReport::timed_out tells.
   double time_limit = 0.0;
+  /// Internal nodes the build may make (0: no limit); past them the build ends as at the time limit
+  /// (TreeReport::node_limit). Whether a law's tree passes the limit does not depend on the threads or
+  /// the clock (the tree in full is the same), the cut tree does.
+  long max_nodes = 0;
   /// Threads that build the tree (0: one per hardware thread): subtrees below the top as tasks, one
   /// per thread, and in the top a node's LPs shared among them; the tree does not depend on their
   /// number (docs/explicit.md, "Threads").
@@ -169,6 +173,8 @@ struct TreeReport {
   /// TreeSettings::time_limit was reached: the nodes left became region leaves, those of more than a few
   /// regions indexed by a box subtree (boxed_leaves)
   bool timed_out = false;
+  /// TreeSettings::max_nodes was passed: the build ended there as at the time limit (timed_out false)
+  bool node_limit = false;
 };
 
 /// Builds the binary search tree of `law` (Tondel, Johansen and Bemporad 2003; leaves hold one law
