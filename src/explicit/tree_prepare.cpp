@@ -269,13 +269,13 @@ void Builder::find_feasible_rows() {
     const Plane& plane = planes_[static_cast<std::size_t>(pl)];
     const Vector a = sg * plane.a;
     const double b = sg * plane.b, slack = kBoundaryStop * (1.0 + std::abs(b));
+    const int own = 2 * pl + (sg < 0 ? 1 : 0);
     std::vector<int> crossing;  // regions whose box crosses and whose witnesses hold
     for (std::size_t r = 0; r < regions_.size(); ++r) {
       const auto& rd = regions_[r];
       double hi = -b;
       for (Index j = 0; j < p_; ++j) hi += a(j) * (a(j) > 0 ? rd.hi(j) : rd.lo(j));
       if (hi <= slack) continue;  // false for an unbounded box
-      const int own = 2 * pl + (sg < 0 ? 1 : 0);
       if (std::find(rd.signed_plane.begin(), rd.signed_plane.end(), own) != rd.signed_plane.end()) continue;  // its row
       const double* x = rd.points.data();
       for (std::size_t k = 0; k < rd.points.size(); k += static_cast<std::size_t>(p_), x += p_)
@@ -283,7 +283,8 @@ void Builder::find_feasible_rows() {
           valid[h] = 0;
           return;
         }
-      if (thin[h]) crossing.push_back(static_cast<int>(r));
+      // A region without witnesses has no interior (the tree leaves it out): it holds no parameter robustly.
+      if (thin[h] && !rd.points.empty()) crossing.push_back(static_cast<int>(r));
     }
     if (!thin[h]) return;  // the steps beyond its facets found no region: the witnesses suffice
     qp::LpSettings ls;
@@ -293,8 +294,7 @@ void Builder::find_feasible_rows() {
     thread_local qp::LpResult res;
     for (int r : crossing) {
       const auto& rd = regions_[static_cast<std::size_t>(r)];
-      const Vector start = rd.points.empty() ? rd.centre : Eigen::Map<const Vector>(rd.points.data(), p_).eval();
-      qp::solve_lp(region_table(r), c, start, res, ls);
+      qp::solve_lp(region_table(r), c, Eigen::Map<const Vector>(rd.points.data(), p_), res, ls);
       ++lps[static_cast<std::size_t>(worker)];
       if (res.status != qp::LpStatus::optimal && res.status != qp::LpStatus::objective_limit) {
         const PwaRegion reg = law_.region(r);  // once more, by the one-off solver
