@@ -49,6 +49,8 @@ void progress_line(long regions, long pending, double seconds);
 /// The same for long search-tree builds; `done` is the share of the tree finished (TreeSettings::progress),
 /// from which the line estimates the time left.
 void tree_progress_line(long nodes, long leaves, long pending, double seconds, double done);
+/// The box tree's progress line (BoxTreeSettings::progress): the regions boxed, with an estimate of the time left.
+void box_progress_line(long boxed, long regions, double seconds);
 
 /// --symmetry auto|on|off (empc codegen, empc bench): replaces `law` by its point-symmetric half
 /// (explicit_::symmetric_half) when the mode is auto or on and the law allows it, and returns what it

@@ -96,7 +96,13 @@ PreparedLaw prepare_law(const explicit_::SolutionFile& file, const std::string& 
     r.law.set_search_tree(explicit_::build_search_tree(r.law, ts, &r.tree));
     if (shown && ::isatty(2)) std::fputc('\n', stderr);
   } else {
-    r.law.set_search_tree(explicit_::build_box_tree(r.law, {}, &r.tree));
+    explicit_::BoxTreeSettings bs;
+    bs.progress = [&](long boxed, long regions, double t) {
+      shown = true;
+      box_progress_line(boxed, regions, t);
+    };
+    r.law.set_search_tree(explicit_::build_box_tree(r.law, bs, &r.tree));
+    if (shown && ::isatty(2)) std::fputc('\n', stderr);
   }
   r.tree_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.tree_built = true;

@@ -39,6 +39,16 @@ void tree_progress_line(long nodes, long leaves, long pending, double seconds, d
   std::fflush(stderr);
 }
 
+void box_progress_line(long boxed, long regions, double seconds) {
+  const bool tty = ::isatty(2) != 0;
+  const double done = regions > 0 ? static_cast<double>(boxed) / static_cast<double>(regions) : 1.0;
+  const std::string eta =
+      done > 0 && done < 1 ? fmt::format(", about {:.0f} s left", seconds * (1 - done) / done) : std::string();
+  std::fprintf(stderr, "%sbox tree: %ld of %ld regions boxed, %.1f %% done%s, %.1f s%s", tty ? "\r" : "", boxed,
+               regions, 100 * done, eta.c_str(), seconds, tty ? "" : "\n");
+  std::fflush(stderr);
+}
+
 }  // namespace empc::cli
 
 int main(int argc, char** argv) {

@@ -1,6 +1,7 @@
 #include "empc/explicit/box_tree.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -68,9 +69,18 @@ public:
     const int workers = mpqp::thread_count(s_.threads);
     mpqp::WorkPool pool(workers);
     std::vector<long> lps(static_cast<std::size_t>(workers), 0);
+    std::atomic<long> boxed{0};
+    const auto t0 = std::chrono::steady_clock::now();
+    double next = 1.0;
     pool.run(regions.size(), [&](int worker, std::size_t k) {
       const auto r = static_cast<std::size_t>(regions[k]);
       relaxed_box(law_, regions[k], &lo_[r * p], &hi_[r * p], lps[static_cast<std::size_t>(worker)]);
+      const long n = boxed.fetch_add(1, std::memory_order_relaxed) + 1;
+      if (worker != 0 || !s_.progress) return;  // worker 0 alone reports
+      const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (t < next) return;
+      next = t + 1.0;
+      s_.progress(n, static_cast<long>(regions.size()), t);
     });
     long n = 0;
     for (long l : lps) n += l;

@@ -9,6 +9,8 @@
 // emitted as C like any other, and it answers exactly as the sequential search does: a region that
 // holds a parameter (within the controller's tolerance) is listed in the leaf the parameter reaches,
 // and the leaf tries its regions in the sequential search's order.
+#include <functional>
+
 #include "empc/explicit/explicit_controller.hpp"
 #include "empc/explicit/search_tree.hpp"
 
@@ -21,6 +23,9 @@ struct BoxTreeSettings {
   /// leaf (boxes that overlap too much to be told apart by a coordinate).
   double max_child_share = 0.9;
   int threads = 0;  ///< threads for the boxes' LPs (0: one per hardware thread)
+  /// Called about once a second while the boxes are computed (most of the build) with the regions boxed
+  /// so far, their number in all and the seconds since the boxes began; from one thread.
+  std::function<void(long boxed, long regions, double seconds)> progress;
   /// Throws empc::Error naming the first setting out of range.
   void validate() const;
 };
