@@ -22,14 +22,15 @@ built=$(date +%s)
 # CLI tests run the instrumented binary, whose leaks count too.
 export ASAN_OPTIONS="halt_on_error=1:abort_on_error=1:detect_leaks=1:detect_stack_use_after_return=1:check_initialization_order=1:strict_init_order=1:detect_invalid_pointer_pairs=0"
 export UBSAN_OPTIONS="halt_on_error=1:abort_on_error=1:print_stacktrace=1"
-# Three tests repeat, on the largest instances (FJ-5's mpQP and tree, FJ-4's merge), code that smaller
-# tests run here too (FJ-1 .. FJ-4, the FJ-3 trees, lattices and merges); under the sanitizers they took
-# 410 of 1305 test-seconds. So does the POP100 sweep (Set/Pop100.*: the solver and verify on 85 public
+# Five tests repeat, on the largest instances (FJ-5's mpQP and tree, FJ-4's merge, FJ-8's regions against
+# the region of interest, FJ-10's tree), code that smaller tests run here too (FJ-1 .. FJ-4, the FJ-3
+# trees, lattices and merges, the thin wedges of the least-distance and tree tests); under the
+# sanitizers the first three took 410 of 1305 test-seconds. So does the POP100 sweep (Set/Pop100.*: the solver and verify on 85 public
 # problems; the degenerate and random problems of the mpqp and explicit tests run here). They run in
 # the plain build (scripts/test.sh); EMPC_SANITIZE_ALL=1 runs them here as well.
 exclude=()
 if [ "${EMPC_SANITIZE_ALL:-0}" = 0 ]; then
-  exclude=(-E '^(CortexM4\.FlexibleJointFloatControllersFitInFlash|Merge\.Fj4MergedLawEqualsOriginal|Horizons/FlexibleJoint\.MatchesOnlineQpWithoutHoles/5|Set/Pop100\..*)$')
+  exclude=(-E '^(CortexM4\.FlexibleJointFloatControllersFitInFlash|Merge\.Fj4MergedLawEqualsOriginal|Horizons/FlexibleJoint\.MatchesOnlineQpWithoutHoles/5|Set/Pop100\..*|LargeLaw\.Fj10TreeAnswersAsTheSequentialSearch|Mpqp\.Fj8RegionsLieInTheRegionOfInterest)$')
 fi
 ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 1800 "${exclude[@]}" "$@"
 end=$(date +%s)

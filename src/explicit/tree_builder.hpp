@@ -65,7 +65,8 @@ struct RegionData {
   Vector lo, hi;                  // bounding box
   Vector centre, radius;          // the box's centre and half widths (when it is finite)
   bool finite_box = false;
-  std::vector<double> points;  // witnesses inside the region (p each)
+  std::vector<double> points;  // witnesses inside the region (p each), its Chebyshev centre first
+  double ball_radius = 0;      // its Chebyshev radius (0: no witnesses)
 };
 
 /// A region's part in a node's cell.
@@ -241,6 +242,7 @@ private:
   void find_saturated();
   void find_boundary_rows();
   void find_feasible_rows();
+  bool reaches_beyond(int r, const Vector& a, double level) const;
   void mark_law_changes();
   bool on_mirror(const Vector& a, double b) const;
   bool covered(const Vector& x, int except) const;
@@ -287,14 +289,11 @@ private:
   bool boundary_mode_ = false;
   std::vector<RegionData> regions_;
   std::vector<Plane> planes_;
-  // Per plane, the sides of its boundary rows whose half-spaces hold on every region
-  // (find_feasible_rows): bit 1 a'x <= b, bit 2 a'x >= b. Relaxed by kFeasibleSlack, they and the
-  // cell's rows bound the union of a leaf's parts.
+  // Relaxed by this, the boundary rows' half-spaces and the cell's rows bound the union of a leaf's parts.
   static constexpr double kFeasibleSlack = 1e-9;
   // A region beyond a candidate boundary row's plane by more than this (times 1 + |b|) makes it an
   // interior row (find_feasible_rows): well above the rows' rounding and the LP's tolerance.
   static constexpr double kBoundaryStop = 1e-8;
-  std::vector<unsigned char> feasible_;
   std::vector<Limit> limits_;
   std::shared_ptr<const BoxIndex> boxes_;  // the regions' boxes (covered())
   // Per saturated region: the laws (by id) tried against its limit on all of the region by

@@ -161,7 +161,7 @@ std::vector<CheckRow> Builder::leaf_checks(std::vector<Part>& parts) {
     Vector point;
   };
   std::vector<Row> rows;
-  std::vector<std::pair<int, double>> feasible;  // the feasible half-spaces among them
+  std::vector<std::pair<int, double>> feasible;  // their half-spaces, which hold on every region
   for (std::size_t k = 0; k < parts.size(); ++k) {
     const auto& rd = regions_[static_cast<std::size_t>(parts[k].region)];
     for (std::size_t i = 0; i < rd.plane.size(); ++i) {
@@ -172,8 +172,7 @@ std::vector<CheckRow> Builder::leaf_checks(std::vector<Part>& parts) {
       if (it == rows.end()) {
         rows.push_back({pl, sg, {}, {-1, -1}, Vector()});
         it = rows.end() - 1;
-        if (rd.boundary[i] == 1 && (feasible_[static_cast<std::size_t>(pl)] & (sg > 0 ? 1 : 2)))
-          feasible.emplace_back(pl, sg);
+        feasible.emplace_back(pl, sg);
       }
       it->at.emplace_back(static_cast<int>(k), static_cast<int>(i));
     }

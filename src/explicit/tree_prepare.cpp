@@ -115,6 +115,7 @@ void Builder::add_witnesses(int r, long& lps) {
   const qp::ChebyshevBall ball = qp::chebyshev_ball(reg.E, reg.e);
   if (ball.status != qp::LpStatus::optimal || !(ball.radius > s_.tolerance)) return;
   rd.points.insert(rd.points.end(), ball.center.data(), ball.center.data() + p_);
+  rd.ball_radius = ball.radius;
   for (Index j = 0; j < p_; ++j) {
     for (int sgn : {-1, 1}) {
       Vector c = Vector::Zero(p_);
@@ -243,11 +244,15 @@ void Builder::find_boundary_rows() {
 // exactly when its half-space holds on every region. When the law is complete, its regions cover the
 // feasible set, a convex set, and a facet with a part on that set's boundary lies in a plane that
 // supports it; a facet whose plane some region crosses lies inside, whatever the step beyond it found
-// (a thin facet beside a sliver that the partition lacks can make every step land in no region). Each
-// candidate half-space is tested on the regions whose box crosses it, by their witnesses; one with a
-// facet too thin for the steps (2) also by an LP over each such region (stopped at the first point
-// beyond). Rows of a half-space that some region crosses become interior rows (boundary 0); the others
-// are boundary rows (1), their half-spaces marked in feasible_.
+// (a thin facet beside a sliver that the partition lacks can make every step land in no region). A
+// region refutes a half-space when a ball of half its Chebyshev radius fits in its part beyond the plane
+// (reaches_beyond): the regions beyond an interior facet lie wholly beyond it, whereas a region that
+// crosses a boundary plane only by a sliver much thinner than itself (rows that the mpQP found
+// redundant to within its tolerances) leaves the plane on the boundary, as it should: the sliver is
+// lost, not the check on all of the plane. The regions tried are those whose box crosses the plane:
+// all of them for a candidate with a facet too thin for the steps (2), else those with a witness
+// beyond (the steps found no region just beyond its facet). Rows of a refuted half-space become
+// interior rows (boundary 0); the others are boundary rows (1): their half-spaces hold on every region.
 void Builder::find_feasible_rows() {
   std::map<std::pair<int, int>, std::size_t> seen;
   std::vector<std::pair<int, int>> cands;
@@ -270,40 +275,21 @@ void Builder::find_feasible_rows() {
     const Vector a = sg * plane.a;
     const double b = sg * plane.b, slack = kBoundaryStop * (1.0 + std::abs(b));
     const int own = 2 * pl + (sg < 0 ? 1 : 0);
-    std::vector<int> crossing;  // regions whose box crosses and whose witnesses hold
     for (std::size_t r = 0; r < regions_.size(); ++r) {
       const auto& rd = regions_[r];
+      // A region without witnesses has no interior (the tree leaves it out): it holds no parameter robustly.
+      if (rd.points.empty()) continue;
       double hi = -b;
       for (Index j = 0; j < p_; ++j) hi += a(j) * (a(j) > 0 ? rd.hi(j) : rd.lo(j));
       if (hi <= slack) continue;  // false for an unbounded box
       if (std::find(rd.signed_plane.begin(), rd.signed_plane.end(), own) != rd.signed_plane.end()) continue;  // its row
+      bool beyond = thin[h] != 0;
       const double* x = rd.points.data();
-      for (std::size_t k = 0; k < rd.points.size(); k += static_cast<std::size_t>(p_), x += p_)
-        if (a.dot(Eigen::Map<const Vector>(x, p_)) - b > slack) {
-          valid[h] = 0;
-          return;
-        }
-      // A region without witnesses has no interior (the tree leaves it out): it holds no parameter robustly.
-      if (thin[h] && !rd.points.empty()) crossing.push_back(static_cast<int>(r));
-    }
-    if (!thin[h]) return;  // the steps beyond its facets found no region: the witnesses suffice
-    qp::LpSettings ls;
-    ls.objective_limit = -(b + slack);  // a point beyond it answers
-    ls.duals = false;
-    const Vector c = -a;
-    thread_local qp::LpResult res;
-    for (int r : crossing) {
-      const auto& rd = regions_[static_cast<std::size_t>(r)];
-      qp::solve_lp(region_table(r), c, Eigen::Map<const Vector>(rd.points.data(), p_), res, ls);
+      for (std::size_t k = 0; !beyond && k < rd.points.size(); k += static_cast<std::size_t>(p_), x += p_)
+        beyond = a.dot(Eigen::Map<const Vector>(x, p_)) - b > slack;
+      if (!beyond) continue;
       ++lps[static_cast<std::size_t>(worker)];
-      if (res.status != qp::LpStatus::optimal && res.status != qp::LpStatus::objective_limit) {
-        const PwaRegion reg = law_.region(r);  // once more, by the one-off solver
-        res = qp::solve_lp(c, reg.E, reg.e, ls);
-        ++lps[static_cast<std::size_t>(worker)];
-      }
-      // Unanswered, the region counts as crossing: a check that holds may be missed (an answer just
-      // beyond the boundary), never one that cuts a region.
-      if (res.status != qp::LpStatus::optimal || -res.objective - b > slack) {
+      if (reaches_beyond(static_cast<int>(r), a, b + slack)) {
         valid[h] = 0;
         return;
       }
@@ -311,16 +297,33 @@ void Builder::find_feasible_rows() {
   });
   for (long n : lps) lps_ += n;
   std::set<std::pair<int, int>> interior;
-  feasible_.assign(planes_.size(), 0);
-  for (std::size_t h = 0; h < cands.size(); ++h) {
-    if (valid[h])
-      feasible_[static_cast<std::size_t>(cands[h].first)] |= cands[h].second > 0 ? 1 : 2;
-    else
-      interior.insert(cands[h]);
-  }
+  for (std::size_t h = 0; h < cands.size(); ++h)
+    if (!valid[h]) interior.insert(cands[h]);
   for (auto& rd : regions_)
     for (std::size_t i = 0; i < rd.boundary.size(); ++i)
       if (rd.boundary[i] != 0) rd.boundary[i] = interior.count({rd.plane[i], rd.sign[i]}) ? 0 : 1;
+}
+
+// Whether a ball of half region r's Chebyshev radius fits in its part beyond the plane a'x = level (a of
+// unit norm): its centre, when it lies that far beyond, else the Chebyshev ball of that part, capped at
+// the region's radius. Otherwise unanswered, the region counts as reaching beyond: a check that holds may be
+// missed (an answer just beyond the boundary), never one that cuts a region.
+bool Builder::reaches_beyond(int r, const Vector& a, double level) const {
+  const auto& rd = regions_[static_cast<std::size_t>(r)];
+  const double need = 0.5 * rd.ball_radius;
+  const Eigen::Map<const Vector> centre(rd.points.data(), p_);
+  if (a.dot(centre) - level >= need) return true;
+  const PwaRegion reg = law_.region(r);
+  const Index rows = reg.E.rows();
+  Matrix A(rows + 1, p_);
+  Vector e(rows + 1);
+  A.topRows(rows) = reg.E;
+  A.row(rows) = -a.transpose();
+  e.head(rows) = reg.e;
+  e(rows) = -level;
+  const qp::ChebyshevBall ball = qp::chebyshev_ball(A, e, Vector(centre), rd.ball_radius);
+  if (ball.status == qp::LpStatus::infeasible) return false;  // its part beyond is empty
+  return ball.status != qp::LpStatus::optimal || ball.radius >= need;
 }
 
 // Rows across which the law changes: 1 next to a saturated region, 2 between unsaturated laws or

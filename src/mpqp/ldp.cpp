@@ -8,6 +8,10 @@ namespace empc::mpqp {
 
 namespace {
 
+// How far from the origin (times 1 + |t|) the polytopes tested may reach: the parameters are normalised
+// to a box of half width 1 (docs/mpqp.md), so their points lie well within.
+constexpr double kReach = 1e2;
+
 double dot(const double* a, const double* b, int n) {
   double s = 0.0;
   for (int i = 0; i < n; ++i) s += a[i] * b[i];
@@ -160,7 +164,14 @@ bool LeastDistance::solve(Index m, double tol) {
       if (!std::isfinite(viol) || !std::isfinite(zz)) return give_up();
       // |z| below 1e-7 (unit rows): g_q is numerically a combination of the working rows.
       const bool primal = zz > 1e-14;
-      if (!primal && drop < 0) return false;  // g_q in the cone of the working rows: empty
+      if (!primal && drop < 0) {
+        // g_q = N r + z with r <= 0: every point that meets row q and the working rows lies at least
+        // viol / |z| from t. Empty when that is farther than any point of interest; else the working
+        // rows are nearly dependent (a long thin wedge) and the question is open.
+        double tmax = 0.0;
+        for (int j = 0; j < p; ++j) tmax = std::max(tmax, std::abs(t[j]));
+        return viol > kReach * (1.0 + tmax) * std::sqrt(zz) ? false : give_up();
+      }
       const double tau2 = primal ? viol / zz : std::numeric_limits<double>::infinity();
       const double tau = std::min(tau1, tau2);
       if (primal)

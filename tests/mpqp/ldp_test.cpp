@@ -1,4 +1,5 @@
-// The least-distance feasibility test against an LP, and its behaviour on data that overflows.
+// The least-distance feasibility test against an LP, on a long thin wedge, and its behaviour on data
+// that overflows.
 #include "mpqp/ldp.hpp"
 
 #include <gtest/gtest.h>
@@ -90,6 +91,33 @@ TEST(LeastDistance, DataThatOverflowsLeavesTheQuestionOpenInsteadOfStepping) {
   h << std::numeric_limits<double>::quiet_NaN(), -1.0;
   const bool got = ldp.feasible(G, h, 1e-12);
   EXPECT_TRUE(got && ldp.undecided());  // a NaN bound: no decision, on the safe side
+}
+
+// A long thin wedge: rows 1 and 2 bound |theta_2| <= 1 - theta_1 nearly (row 2 tilted by kTilt into
+// theta_3), and theta_1 >= 1 + kPast asks for the part past the wedge's edge in the theta_1-theta_2 plane,
+// which only points far along theta_3 (at theta_3 about -2 kPast / kTilt) reach. The reversed row is then
+// numerically a combination of the others (|z| = kTilt), yet the set is not empty: not empty, or no
+// decision, never "empty". Farther past the edge, where no point within reach is left, it is empty.
+TEST(LeastDistance, ALongThinWedgeIsNotCalledEmpty) {
+  constexpr double kTilt = 1e-8;
+  LeastDistance ldp;
+  for (const double past : {1e-10, 1e-12}) {
+    Matrix G(3, 3);
+    G << 1, 1, 0, 1, -1, kTilt, -1, 0, 0;
+    Vector h(3);
+    h << 1, 1, -(1 + past);
+    normalise(G, h);
+    Vector x(3);  // a point of the set
+    x << 1 + past, -past, -2.5 * past / kTilt;
+    ASSERT_LE((G * x - h).maxCoeff(), 1e-15) << past;
+    EXPECT_TRUE(ldp.feasible(G, h, 1e-12)) << past;
+  }
+  Matrix G(3, 3);
+  G << 1, 1, 0, 1, -1, kTilt, -1, 0, 0;
+  Vector h(3);
+  h << 1, 1, -1.5;  // theta_3 below -5e7 at least
+  normalise(G, h);
+  EXPECT_FALSE(ldp.feasible(G, h, 1e-12));
 }
 
 }  // namespace

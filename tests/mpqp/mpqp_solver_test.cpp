@@ -440,6 +440,33 @@ TEST(Mpqp, RegionsAreMinimal) {
   expect_minimal(solve_mpqp(mpc::condense(mpc::flexible_joint_benchmark(4)).qp), "FJ-4");
 }
 
+// Every region lies in the region of interest: the largest value of each bounded parameter over the
+// region (an LP over its stored rows) is within its bounds. FJ-8 has long thin regions whose row of the
+// region of interest the facet search once dropped (its least-distance test called a thin wedge empty),
+// and which then reached 0.05 past theta_1 <= 0.87. Slow (a few seconds): the sanitizer job leaves it out.
+TEST(Mpqp, Fj8RegionsLieInTheRegionOfInterest) {
+  const auto qp = mpc::condense(mpc::flexible_joint_benchmark(8)).qp;
+  const ExplicitSolution sol = solve_mpqp(qp);
+  ASSERT_EQ(sol.status, MpqpStatus::solved);
+  ASSERT_GT(sol.regions.size(), 10000u);
+  long bounds = 0;
+  for (std::size_t r = 0; r < sol.regions.size(); ++r) {
+    const CriticalRegion& reg = sol.regions[r];
+    for (Index j = 0; j < sol.p; ++j)
+      for (const double sg : {-1.0, 1.0}) {
+        const double bound = sg > 0 ? qp.theta_ub(j) : -qp.theta_lb(j);
+        if (!std::isfinite(bound)) continue;
+        Vector c = Vector::Zero(sol.p);
+        c(j) = -sg;
+        const qp::LpResult lp = qp::solve_lp(c, reg.E, reg.e, reg.center);
+        ASSERT_EQ(lp.status, qp::LpStatus::optimal) << "region " << r;
+        ASSERT_LE(-lp.objective, bound + 1e-9 * (1 + std::abs(bound))) << "region " << r << ", parameter " << j;
+        ++bounds;
+      }
+  }
+  EXPECT_GT(bounds, 40000);
+}
+
 }  // namespace
 }  // namespace empc::mpqp
 
