@@ -112,13 +112,17 @@ int BoxIndex::build(int first, int count) {
 }
 
 int BoxIndex::locate(const Vector& theta) const {
-  // The first region by index: every region whose box holds theta is asked, the least kept.
-  int best = -1;
+  // As the sequential search: the first region by index that holds theta within its rows, else the
+  // first that holds it within the tolerance. Every region whose box holds theta is asked.
+  int inside = -1, near = -1;
   (void)any(theta.data(), law_.tolerance(), [&](int r) {
-    if ((best < 0 || r < best) && law_.contains(r, theta.data())) best = r;
+    if (inside >= 0 && r > inside) return false;
+    const Containment c = law_.containment(r, theta.data());
+    if (c == Containment::inside) inside = r;
+    if (c == Containment::near && (near < 0 || r < near)) near = r;
     return false;
   });
-  return best;
+  return inside >= 0 ? inside : near;
 }
 
 }  // namespace empc::explicit_

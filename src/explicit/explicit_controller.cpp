@@ -132,25 +132,31 @@ void ExplicitController::require_odd_clamps(bool clamp, const Vector& lo, const 
   require(fault.empty(), "point symmetry: the clamps must be odd: " + fault);
 }
 
-bool ExplicitController::contains_stored(int r, const double* theta) const {
+Containment ExplicitController::containment_stored(int r, const double* theta) const {
   const auto ru = static_cast<std::size_t>(r);
+  double worst = 0;  // the largest excess a'theta - b over the rows, from 0
   for (Index i = start_[ru]; i < start_[ru + 1]; ++i) {
     const double* row = E_.data() + i * p_;
-    double s = 0;
+    double s = -e_[static_cast<std::size_t>(i)];
     for (Index j = 0; j < p_; ++j) s += row[j] * theta[j];
-    if (!(s <= e_[static_cast<std::size_t>(i)] + tol_)) return false;  // NaN: not inside
+    if (!(s <= tol_)) return Containment::outside;  // NaN: not inside
+    worst = std::max(worst, s);
   }
   // An infinite parameter can satisfy every row of an unbounded region; it lies in no region.
   for (Index j = 0; j < p_; ++j)
-    if (!(theta[j] - theta[j] == 0)) return false;
-  return true;
+    if (!(theta[j] - theta[j] == 0)) return Containment::outside;
+  return worst > 0 ? Containment::near : Containment::inside;
 }
 
 int ExplicitController::locate_sequential_raw(const double* theta) const {
   const Index regions = n_regions();
-  for (Index r = 0; r < regions; ++r)
-    if (contains_stored(static_cast<int>(r), theta)) return static_cast<int>(r);
-  return -1;
+  int near = -1;  // the first region that holds theta within the tolerance only
+  for (Index r = 0; r < regions; ++r) {
+    const Containment c = containment_stored(static_cast<int>(r), theta);
+    if (c == Containment::inside) return static_cast<int>(r);
+    if (c == Containment::near && near < 0) near = static_cast<int>(r);
+  }
+  return near;
 }
 
 void ExplicitController::apply_law_raw(int r, const double* theta, double* out) const {
@@ -185,9 +191,13 @@ void ExplicitController::negate_if(bool flip, double* out) const {
 }
 
 bool ExplicitController::contains(int r, const double* theta) const {
+  return containment(r, theta) != Containment::outside;
+}
+
+Containment ExplicitController::containment(int r, const double* theta) const {
   double buf[kMaxMirroredParameters];
   bool flip = false;
-  return contains_stored(r, to_half(theta, buf, flip));
+  return containment_stored(r, to_half(theta, buf, flip));
 }
 
 int ExplicitController::locate_sequential(const double* theta) const {
@@ -345,11 +355,14 @@ int ExplicitController::locate_tree_fixed(const double* theta) const {
     }
     return lattice_list_[static_cast<std::size_t>(l0 + best)];
   }
+  int near = -1;  // as in the sequential search: a region that holds theta within its rows first
   for (int i = leaf_start_[lu]; i < leaf_start_[lu + 1]; ++i) {
     const int r = leaf_list_[static_cast<std::size_t>(i)];
-    if (contains_stored(r, theta)) return r;
+    const Containment c = containment_stored(r, theta);
+    if (c == Containment::inside) return r;
+    if (c == Containment::near && near < 0) near = r;
   }
-  return -1;
+  return near;
 }
 
 int ExplicitController::locate_tree(const double* theta) const {
@@ -412,7 +425,7 @@ int ExplicitController::locate_walk_raw(const double* theta, int start, int* ste
   int r = start, prev = -1;
   for (int step = 0; step <= max_walk_steps_; ++step) {
     const auto ru = static_cast<std::size_t>(r);
-    double worst = tol_;
+    double worst = 0;
     Index worst_row = -1;
     for (Index i = start_[ru]; i < start_[ru + 1]; ++i) {
       const double* row = E_.data() + i * p_;
@@ -423,12 +436,20 @@ int ExplicitController::locate_walk_raw(const double* theta, int start, int* ste
         worst_row = i;
       }
     }
-    if (worst_row < 0) {
+    if (!(worst > tol_)) {
       // A NaN row value is no violation: a NaN (or infinite) parameter is in no region.
       for (Index j = 0; j < p_; ++j)
         if (!(theta[j] - theta[j] == 0)) return -1;
-      if (steps) *steps = step;
-      return r;
+      if (worst_row < 0) {
+        if (steps) *steps = step;
+        return r;
+      }
+      // Just past a facet: the region across it when that one holds theta within its rows, else the
+      // fallback, which prefers such a region as the walk does.
+      const int across = neigh_[static_cast<std::size_t>(worst_row)];
+      if (across < 0 || containment_stored(across, theta) != Containment::inside) break;
+      if (steps) *steps = step + 1;
+      return across;
     }
     const int next = neigh_[static_cast<std::size_t>(worst_row)];
     if (next < 0 || next == prev) break;  // boundary / unknown neighbour, or a two-cycle
@@ -522,7 +543,8 @@ EvaluationCost ExplicitController::walk_cost() const {
   EvaluationCost c = tree_cost();
   Index largest = 0;
   for (int r = 0; r < n_regions(); ++r) largest = std::max(largest, region_rows(r));
-  c.max_halfspace_tests += static_cast<long>(max_walk_steps_ + 1) * static_cast<long>(largest);
+  // max_walk_steps + 1 regions, the one across a facet that theta is just past, then the fallback
+  c.max_halfspace_tests += static_cast<long>(max_walk_steps_ + 2) * static_cast<long>(largest);
   c.max_multiply_adds = c.max_halfspace_tests * static_cast<long>(p_) + c.law_multiply_adds;
   return c;
 }

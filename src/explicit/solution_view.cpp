@@ -61,6 +61,19 @@ void require_finite(const double* x, std::uint64_t count, const std::string& pat
     if (!std::isfinite(x[i])) region_fail(path, r, key, "not a finite number");
 }
 
+// How the rows E theta <= e (p entries each, `rows` of them) hold theta within tol; theta is finite.
+Containment view_rows_containment(const double* E, const double* e, std::uint64_t rows, std::uint64_t p,
+                                  const double* theta, double tol) {
+  double worst = 0;
+  for (std::uint64_t i = 0; i < rows; ++i) {
+    double s = -e[i];
+    for (std::uint64_t j = 0; j < p; ++j) s += E[i * p + j] * theta[j];
+    if (!(s <= tol)) return Containment::outside;
+    worst = std::max(worst, s);
+  }
+  return worst > 0 ? Containment::near : Containment::inside;
+}
+
 }  // namespace
 
 SolutionView::SolutionView(const std::string& path) : map_(path), impl_(std::make_unique<Impl>()) {
@@ -116,19 +129,15 @@ void SolutionView::check_region(int r) const {
   I.region_checked[static_cast<std::size_t>(r)] = 1;
 }
 
-bool SolutionView::contains(int r, const double* theta) const {
+Containment SolutionView::containment(int r, const double* theta) const {
   auto& I = *impl_;
-  if (r < 0 || static_cast<std::uint64_t>(r) >= I.L.regions) return false;
+  if (r < 0 || static_cast<std::uint64_t>(r) >= I.L.regions) return Containment::outside;
+  for (std::uint64_t j = 0; j < I.L.p; ++j)
+    if (!std::isfinite(theta[j])) return Containment::outside;
   check_region(r);
   const std::uint64_t p = I.L.p, r0 = I.row_begin(r), r1 = I.row_end(r);
-  const double* E = I.entries<double>(binary::E, r0 * p, (r1 - r0) * p);
-  const double* e = I.entries<double>(binary::e, r0, r1 - r0);
-  for (std::uint64_t i = 0; i < r1 - r0; ++i) {
-    double s = 0;
-    for (std::uint64_t j = 0; j < p; ++j) s += E[i * p + j] * theta[j];
-    if (!(s <= e[i] + tol_)) return false;
-  }
-  return true;
+  return view_rows_containment(I.entries<double>(binary::E, r0 * p, (r1 - r0) * p),
+                               I.entries<double>(binary::e, r0, r1 - r0), r1 - r0, p, theta, tol_);
 }
 
 int SolutionView::nearest_centre(const double* theta) const {
@@ -150,14 +159,15 @@ int SolutionView::walk(const double* theta, int r, int max_steps) const {
   const std::uint64_t p = I.L.p;
   int prev = -1;
   for (int step = 0; step <= max_steps; ++step) {
-    if (contains(r, theta)) {  // also checks the region's numbers and neighbours
+    const Containment c = containment(r, theta);  // also checks the region's numbers and neighbours
+    if (c == Containment::inside) {
       last_steps_ = step;
       return r;
     }
     const std::uint64_t r0 = I.row_begin(r), r1 = I.row_end(r);
     const double* E = I.entries<double>(binary::E, r0 * p, (r1 - r0) * p);
     const double* e = I.entries<double>(binary::e, r0, r1 - r0);
-    double worst = tol_;
+    double worst = 0;
     std::int64_t worst_row = -1;
     for (std::uint64_t i = 0; i < r1 - r0; ++i) {
       double s = -e[i];
@@ -166,6 +176,13 @@ int SolutionView::walk(const double* theta, int r, int max_steps) const {
     }
     if (worst_row < 0) break;  // NaN rows: no facet to cross
     const int next = I.entries<std::int32_t>(binary::neighbours, r0 + static_cast<std::uint64_t>(worst_row), 1)[0];
+    if (c == Containment::near) {
+      // Just past a facet: the region across it when that one holds theta within its rows, else the
+      // scan, which prefers such a region.
+      if (next < 0 || containment(next, theta) != Containment::inside) break;
+      last_steps_ = step + 1;
+      return next;
+    }
     if (next < 0 || next == prev) break;  // boundary or unknown neighbour, or a two-cycle
     prev = r;
     r = next;
@@ -185,16 +202,14 @@ int SolutionView::scan(const double* theta) const {
   const std::uint64_t* starts = I.entries<std::uint64_t>(binary::row_start, 0, regions + 1);
   const double* E = I.entries<double>(binary::E, 0, I.L.rows * p);
   const double* e = I.entries<double>(binary::e, 0, I.L.rows);
+  int near = -1;  // the first region that holds theta within the tolerance only
   for (std::uint64_t r = 0; r < regions; ++r) {
-    bool inside = true;
-    for (std::uint64_t i = starts[r]; i < starts[r + 1] && inside; ++i) {
-      double s = 0;
-      for (std::uint64_t j = 0; j < p; ++j) s += E[i * p + j] * theta[j];
-      inside = s <= e[i] + tol_;
-    }
-    if (inside) return static_cast<int>(r);
+    const Containment c =
+        view_rows_containment(E + starts[r] * p, e + starts[r], starts[r + 1] - starts[r], p, theta, tol_);
+    if (c == Containment::inside) return static_cast<int>(r);
+    if (c == Containment::near && near < 0) near = static_cast<int>(r);
   }
-  return -1;
+  return near;
 }
 
 int SolutionView::locate(const double* theta) const {

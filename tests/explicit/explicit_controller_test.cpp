@@ -19,6 +19,7 @@
 #include "empc/mpc/mpc_problem.hpp"
 #include "empc/qp/lp_solver.hpp"
 #include "empc/qp/qp_solver.hpp"
+#include "explicit/box_index.hpp"
 #include "explicit/controller_cases.hpp"
 #include "support/random_mpqp.hpp"
 
@@ -306,6 +307,34 @@ TEST(ExplicitController, HandMadeLawKnownAnswers) {
   EXPECT_EQ(one.locate_tree(&x), 0);
   x = 1.5;
   EXPECT_EQ(one.locate_tree(&x), -1);
+}
+
+// A parameter just past a facet of one region (within the tolerance) and inside its neighbour gets the
+// neighbour's law from every search. Across the facet theta = 0 the law's slope goes from 1e6 to 0:
+// region 0's law at theta = 5e-10 is 5e-4, the law there 0.
+TEST(ExplicitController, TheRegionThatHoldsTheParameterWithinItsRowsAnswers) {
+  ExplicitController law(intervals({-1, 0, 1}, {1e6, 0}), 1, 1);
+  const double past = 5e-10;
+  ASSERT_EQ(law.containment(0, &past), Containment::near);
+  ASSERT_EQ(law.containment(1, &past), Containment::inside);
+  EXPECT_EQ(law.locate_sequential(&past), 1);
+  int steps = -2;
+  EXPECT_EQ(law.locate_walk(&past, 0, &steps), 1);  // across the facet it is just past
+  EXPECT_EQ(steps, 1);
+  const BoxIndex boxes(law, {-1, 0}, {0, 1});
+  EXPECT_EQ(boxes.locate(Vector::Constant(1, past)), 1);
+  explicit_::install_search_tree(law);
+  double u = 1;
+  ASSERT_EQ(law.evaluate_tree(&past, &u), EvalStatus::found);
+  EXPECT_EQ(u, 0.0);
+  ASSERT_EQ(law.evaluate(&past, &u), EvalStatus::found);
+  EXPECT_EQ(u, 0.0);
+  // Just past the outer facet theta <= 1 only: the region it is just past, by each search.
+  const double out = 1 + 5e-10;
+  EXPECT_EQ(law.locate_sequential(&out), 1);
+  EXPECT_EQ(law.locate_walk(&out, 1), 1);
+  EXPECT_EQ(law.locate_walk(&out, 0), 1);
+  EXPECT_EQ(boxes.locate(Vector::Constant(1, out)), 1);
 }
 
 // Limits clamp the output after the law, in order; misuse throws.

@@ -92,6 +92,33 @@ TEST(SolutionView, AnswersAsTheLoadedLaw) {
   }
 }
 
+// A parameter just past a facet of one box (within the tolerance) and inside the box beyond gets the
+// law of the box it is inside, by the walk (from the box it is just past) and by the scan, as
+// ExplicitController's searches give it: the laws of the grid's boxes differ across every facet.
+TEST(SolutionView, TheRegionThatHoldsTheParameterWithinItsRowsAnswers) {
+  const SolutionFile f = grid_file(3);
+  TempDir dir;
+  save_solution(dir.file("grid.solution"), f);
+  const SolutionView view(dir.file("grid.solution"));
+  const ExplicitController law(f.solution, f.n_output);
+  const double inner[2] = {0.5, 0.5};       // box (0, 0), region 0
+  const double past[2] = {1 + 5e-10, 0.5};  // inside box (1, 0), region 3; just past region 0's row
+  ASSERT_EQ(view.containment(0, past), Containment::near);
+  ASSERT_EQ(view.containment(3, past), Containment::inside);
+  ASSERT_EQ(view.locate(inner), 0);
+  EXPECT_EQ(view.locate(past), 3);  // the walk from region 0
+  EXPECT_EQ(view.last_walk_steps(), 1);
+  EXPECT_EQ(law.locate_sequential(past), 3);
+  double z[3];
+  ASSERT_EQ(view.evaluate(past, z), EvalStatus::found);
+  EXPECT_DOUBLE_EQ(z[0], 1.0);  // i + j theta1 with (i, j) = (1, 0), not 0
+  EXPECT_DOUBLE_EQ(z[1], -0.5);
+  // Just past the grid's outer facet theta1 <= 3 only: the region it is just past.
+  const double out[2] = {3 + 5e-10, 0.5};
+  EXPECT_EQ(view.locate(out), 6);
+  EXPECT_EQ(law.locate_sequential(out), 6);
+}
+
 TEST(SolutionView, ReadsAFractionOfALargeFile) {
   const int g = 300;
   const SolutionFile f = grid_file(g);

@@ -30,6 +30,11 @@ enum class EvalStatus : int {
   outside = 1,  ///< the parameter lies in no region: outside the feasible set (or the region of interest)
 };
 
+/// How a region holds a parameter: within its rows (every a'theta <= b), only within the tolerance
+/// (just past one of its facets), or not. Every search gives a parameter that some region holds within
+/// its rows that region's law, not that of a neighbour it is just past (whose law may be steep).
+enum class Containment : int { outside = 0, near = 1, inside = 2 };
+
 /// Worst-case work of one evaluation. A half-space test is one row a'theta <= b (p multiply-adds).
 struct EvaluationCost {
   int depth = 0;  ///< tree depth (internal nodes on the longest root-leaf path); 0 for sequential
@@ -83,13 +88,19 @@ public:
   /// Region r as a PwaRegion (allocates; for offline use).
   PwaRegion region(int r) const;
 
-  /// Region holding theta by sequential search (first region whose rows hold within `tol_`), or -1.
-  /// Allocates nothing.
+  /// Region holding theta by sequential search: the first region that holds it within its rows, else
+  /// the first that holds it within `tol_`, else -1. Allocates nothing.
   int locate_sequential(const double* theta) const;
-  /// Whether region r holds theta (mirrored first when the controller is point symmetric).
+  /// Whether region r holds theta within `tol_` (mirrored first when the controller is point symmetric).
   bool contains(int r, const double* theta) const;
-  /// Whether the stored rows of region r hold at theta, never mirrored (offline geometry).
-  bool contains_stored(int r, const double* theta) const;
+  /// Whether the stored rows of region r hold at theta within `tol_`, never mirrored (offline geometry).
+  bool contains_stored(int r, const double* theta) const {
+    return containment_stored(r, theta) != Containment::outside;
+  }
+  /// How region r holds theta (mirrored first when the controller is point symmetric).
+  Containment containment(int r, const double* theta) const;
+  /// How the stored rows of region r hold theta, never mirrored. A NaN or infinite theta is outside.
+  Containment containment_stored(int r, const double* theta) const;
   /// Writes the law of region r at theta into out (n_output entries), clamped when output bounds are
   /// set; for a point-symmetric controller, at -theta and negated when c'theta > 0.
   void apply_law(int r, const double* theta, double* out) const;
@@ -114,7 +125,9 @@ public:
   /// steps; falls back to the tree (or the sequential search) when stuck (unknown neighbour, cycle,
   /// step limit) or when start < 0. Returns the region or -1. `steps` (optional) receives the walk's
   /// steps (-1 when it fell back; a fallback to a tree's law leaf returns a region with theta's law,
-  /// which need not hold theta). Allocates nothing.
+  /// which need not hold theta). A walk that reaches a region holding theta only within the tolerance
+  /// returns the region across its most violated facet when that one holds theta within its rows, and
+  /// otherwise falls back. Allocates nothing.
   int locate_walk(const double* theta, int start, int* steps = nullptr) const;
   /// locate_walk from `region` (in: the previous region or -1; out: the region found or -1) + apply_law.
   EvalStatus evaluate_walk(const double* theta, double* out, int& region) const;
@@ -157,7 +170,8 @@ public:
   /// Worst case of the tree: max over root-leaf paths of its depth plus its leaf-check rows, plus the law.
   /// Without a tree: the sequential cost.
   EvaluationCost tree_cost() const;
-  /// Worst case of the walk: max_walk_steps() steps over the largest region, then the tree's worst case.
+  /// Worst case of the walk: max_walk_steps() + 2 regions of the largest size (the last one across a
+  /// facet that theta is just past), then the tree's worst case.
   EvaluationCost walk_cost() const;
   /// Region tables (E, e, laws, row starts, the mirror's normal; the neighbour table of the walk counts
   /// as indices).

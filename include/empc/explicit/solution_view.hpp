@@ -39,12 +39,15 @@ public:
   /// Half-space tolerance of containment, as ExplicitController's.
   double tolerance() const { return tol_; }
 
-  /// A region that holds theta (within the tolerance), or -1 when none does.
+  /// A region that holds theta (within the tolerance), or -1 when none does; one that holds it within
+  /// its rows when there is one (ExplicitController::locate_sequential's rule).
   int locate(const double* theta) const;
   /// locate, then the region's law: z.head(n_output) = K theta + k (no clamping).
   EvalStatus evaluate(const double* theta, double* out) const;
   /// Whether region r holds theta within the tolerance (false for an index out of range).
-  bool contains(int r, const double* theta) const;
+  bool contains(int r, const double* theta) const { return containment(r, theta) != Containment::outside; }
+  /// How region r holds theta (outside for an index out of range).
+  Containment containment(int r, const double* theta) const;
 
   /// Of the last locate: the walk's steps (-1: it fell back to the scan of every region).
   int last_walk_steps() const { return last_steps_; }

@@ -16,8 +16,9 @@
    formatter touches it. */
 /* clang-format off */
 /* ------------------------------------------------------------------------------------------------ */
-/* Whether the hyperplane with this code holds at param within tol. */
-static int empc_holds(unsigned long code, const empc_real param[EMPC_N_PARAMETER], empc_real tol) {
+#if EMPC_TREE
+/* Whether the hyperplane test with this code holds at param (a node's test). */
+static int empc_holds(unsigned long code, const empc_real param[EMPC_N_PARAMETER]) {
   const empc_real *row = empc_hyperplane[code >> 1];
   empc_real s = (empc_real)0;
   empc_real b = row[EMPC_N_PARAMETER];
@@ -27,19 +28,28 @@ static int empc_holds(unsigned long code, const empc_real param[EMPC_N_PARAMETER
     s = -s;
     b = -b;
   }
-  return s <= b + tol;
+  return s <= b;
 }
 
-static int empc_contains(unsigned long region, const empc_real param[EMPC_N_PARAMETER]) {
+#endif
+/* How the region holds param: 2 within its rows, 1 only within EMPC_TOLERANCE (just past one of its
+   facets), 0 not. A NaN or infinite param (which a leaf without rows would not catch) is in no region. */
+static int empc_inside(unsigned long region, const empc_real param[EMPC_N_PARAMETER]) {
   unsigned long i;
-  int j;
+  int j, loose = 0;
   const unsigned long end = (unsigned long)empc_region_start[region + 1];
-  for (i = (unsigned long)empc_region_start[region]; i < end; ++i)
-    if (!empc_holds((unsigned long)empc_region_rows[i], param, EMPC_TOLERANCE)) return 0;
-  /* A NaN or infinite param (which a leaf without rows would not catch) is in no region. */
+  for (i = (unsigned long)empc_region_start[region]; i < end; ++i) {
+    const unsigned long code = (unsigned long)empc_region_rows[i];
+    const empc_real *row = empc_hyperplane[code >> 1];
+    empc_real s = -row[EMPC_N_PARAMETER];
+    for (j = 0; j < EMPC_N_PARAMETER; ++j) s += row[j] * param[j];
+    if (code & 1u) s = -s;
+    if (!(s <= (empc_real)EMPC_TOLERANCE)) return 0;
+    if (s > (empc_real)0) loose = 1;
+  }
   for (j = 0; j < EMPC_N_PARAMETER; ++j)
     if (!(param[j] - param[j] == (empc_real)0)) return 0;
-  return 1;
+  return loose ? 1 : 2;
 }
 
 #if EMPC_MIRRORED
@@ -52,18 +62,19 @@ long empc_locate(const empc_real param[EMPC_N_PARAMETER]) {
   /* Walk the tree: node < EMPC_N_NODES is internal, otherwise the leaf of region node - EMPC_N_NODES
      (none: outside). */
   for (step = 0; step < EMPC_TREE_DEPTH && node < EMPC_N_NODES; ++step)
-    node = empc_holds((unsigned long)empc_node_test[node], param, (empc_real)0) ? (unsigned long)empc_node_true[node]
+    node = empc_holds((unsigned long)empc_node_test[node], param) ? (unsigned long)empc_node_true[node]
                                                                      : (unsigned long)empc_node_false[node];
   if (node < EMPC_N_NODES) return -1; /* not reached: the tree has no longer path */
   node -= EMPC_N_NODES;
-  return node < EMPC_N_REGIONS && empc_contains(node, param) ? (long)node : -1;
+  return node < EMPC_N_REGIONS && empc_inside(node, param) ? (long)node : -1;
 #else
   unsigned long leaf, i, end;
+  long loose = -1; /* the first region that holds param within the tolerance only */
 #if EMPC_TREE
   unsigned long node = 0, step;
   /* Walk the tree: node < EMPC_N_NODES is internal, otherwise the leaf node - EMPC_N_NODES. */
   for (step = 0; step < EMPC_TREE_DEPTH && node < EMPC_N_NODES; ++step)
-    node = empc_holds((unsigned long)empc_node_test[node], param, (empc_real)0) ? (unsigned long)empc_node_true[node]
+    node = empc_holds((unsigned long)empc_node_test[node], param) ? (unsigned long)empc_node_true[node]
                                                                      : (unsigned long)empc_node_false[node];
   if (node < EMPC_N_NODES) return -1; /* not reached: the tree has no longer path */
   leaf = node - EMPC_N_NODES;
@@ -73,9 +84,11 @@ long empc_locate(const empc_real param[EMPC_N_PARAMETER]) {
   end = (unsigned long)empc_leaf_start[leaf + 1];
   for (i = (unsigned long)empc_leaf_start[leaf]; i < end; ++i) {
     const unsigned long region = (unsigned long)empc_leaf_regions[i];
-    if (empc_contains(region, param)) return (long)region;
+    const int in = empc_inside(region, param);
+    if (in == 2) return (long)region;
+    if (in == 1 && loose < 0) loose = (long)region;
   }
-  return -1;
+  return loose;
 #endif
 }
 

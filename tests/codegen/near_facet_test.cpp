@@ -1,0 +1,61 @@
+// The generated C, like the library, gives a parameter just past a facet of one region (within the
+// tolerance) and inside the region beyond the law of the latter: by sequential search over the regions
+// and at a leaf of a tree that lists both.
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "codegen/codegen_support.hpp"
+#include "empc/codegen/codegen.hpp"
+#include "empc/explicit/explicit_controller.hpp"
+
+namespace empc::codegen {
+namespace {
+
+// On [-1, 1]: region 0 is [-1, 0] with u = 1e6 theta, region 1 is [0, 1] with u = 0 (the same value on
+// the facet theta = 0, a steep law on one side).
+explicit_::ExplicitController steep_law() {
+  std::vector<explicit_::PwaRegion> regions(2);
+  const double cuts[3] = {-1, 0, 1}, slopes[2] = {1e6, 0};
+  for (int i = 0; i < 2; ++i) {
+    auto& r = regions[static_cast<std::size_t>(i)];
+    r.E = (Matrix(2, 1) << -1.0, 1.0).finished();
+    r.e = (Vector(2) << -cuts[i], cuts[i + 1]).finished();
+    r.K = Matrix::Constant(1, 1, slopes[i]);
+    r.k = Vector::Zero(1);
+    r.neighbours = {i == 0 ? -1 : 0, i == 0 ? 1 : -1};
+  }
+  explicit_::ExplicitController law(regions, 1, 1);
+  law.set_complete(true);
+  return law;
+}
+
+TEST(NearFacet, TheGeneratedCodeTakesTheRegionThatHoldsTheParameterWithinItsRows) {
+  if (!testing::have_program("cc")) GTEST_SKIP() << "no C compiler";
+  const explicit_::ExplicitController law = steep_law();
+  // past 0 (in region 1), before 0 (in region 0), past the outer facet theta <= 1 (region 1 only)
+  const std::vector<double> at = {5e-10, 9e-10, -5e-10, 1 + 5e-10};
+  std::vector<Vector> thetas;
+  for (double x : at) thetas.push_back(Vector::Constant(1, x));
+  explicit_::SearchTree tree = sequential_tree(2, 1);
+  for (const bool reversed : {false, true}) {
+    SCOPED_TRACE(reversed);
+    if (reversed) tree.leaf_regions[0] = {1, 0};
+    CodegenSettings o;
+    o.prefix = reversed ? "near_rev" : "near_seq";
+    const GeneratedCode code = generate_c(law, tree, o);
+    const auto got = testing::compile_and_run(code, testing::temp_folder(o.prefix), thetas);
+    ASSERT_EQ(got.size(), thetas.size());
+    for (std::size_t i = 0; i < at.size(); ++i) {
+      SCOPED_TRACE(at[i]);
+      ASSERT_EQ(got[i].status, 0);
+      double u = 0;
+      ASSERT_EQ(law.evaluate(&at[i], &u), explicit_::EvalStatus::found);
+      EXPECT_EQ(got[i].u(0), u);
+      EXPECT_EQ(u, at[i] < 0 ? 1e6 * at[i] : 0.0);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace empc::codegen
