@@ -114,15 +114,15 @@ int BoxIndex::build(int first, int count) {
 int BoxIndex::locate(const Vector& theta) const {
   // As the sequential search: the first region by index that holds theta within its rows, else the
   // first that holds it within the tolerance. Every region whose box holds theta is asked.
-  int inside = -1, near = -1;
+  int inside = -1, tolerated = -1;
   (void)any(theta.data(), law_.tolerance(), [&](int r) {
     if (inside >= 0 && r > inside) return false;
     const Containment c = law_.containment(r, theta.data());
     if (c == Containment::inside) inside = r;
-    if (c == Containment::near && (near < 0 || r < near)) near = r;
+    if (c == Containment::tolerated && (tolerated < 0 || r < tolerated)) tolerated = r;
     return false;
   });
-  return inside >= 0 ? inside : near;
+  return inside >= 0 ? inside : tolerated;
 }
 
 }  // namespace empc::explicit_

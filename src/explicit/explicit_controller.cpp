@@ -145,18 +145,18 @@ Containment ExplicitController::containment_stored(int r, const double* theta) c
   // An infinite parameter can satisfy every row of an unbounded region; it lies in no region.
   for (Index j = 0; j < p_; ++j)
     if (!(theta[j] - theta[j] == 0)) return Containment::outside;
-  return worst > 0 ? Containment::near : Containment::inside;
+  return worst > 0 ? Containment::tolerated : Containment::inside;
 }
 
 int ExplicitController::locate_sequential_raw(const double* theta) const {
   const Index regions = n_regions();
-  int near = -1;  // the first region that holds theta within the tolerance only
+  int tolerated = -1;  // the first region that holds theta within the tolerance only
   for (Index r = 0; r < regions; ++r) {
     const Containment c = containment_stored(static_cast<int>(r), theta);
     if (c == Containment::inside) return static_cast<int>(r);
-    if (c == Containment::near && near < 0) near = static_cast<int>(r);
+    if (c == Containment::tolerated && tolerated < 0) tolerated = static_cast<int>(r);
   }
-  return near;
+  return tolerated;
 }
 
 void ExplicitController::apply_law_raw(int r, const double* theta, double* out) const {
@@ -355,14 +355,14 @@ int ExplicitController::locate_tree_fixed(const double* theta) const {
     }
     return lattice_list_[static_cast<std::size_t>(l0 + best)];
   }
-  int near = -1;  // as in the sequential search: a region that holds theta within its rows first
+  int tolerated = -1;  // as in the sequential search: a region that holds theta within its rows first
   for (int i = leaf_start_[lu]; i < leaf_start_[lu + 1]; ++i) {
     const int r = leaf_list_[static_cast<std::size_t>(i)];
     const Containment c = containment_stored(r, theta);
     if (c == Containment::inside) return r;
-    if (c == Containment::near && near < 0) near = r;
+    if (c == Containment::tolerated && tolerated < 0) tolerated = r;
   }
-  return near;
+  return tolerated;
 }
 
 int ExplicitController::locate_tree(const double* theta) const {

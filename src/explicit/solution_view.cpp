@@ -71,7 +71,7 @@ Containment view_rows_containment(const double* E, const double* e, std::uint64_
     if (!(s <= tol)) return Containment::outside;
     worst = std::max(worst, s);
   }
-  return worst > 0 ? Containment::near : Containment::inside;
+  return worst > 0 ? Containment::tolerated : Containment::inside;
 }
 
 }  // namespace
@@ -176,7 +176,7 @@ int SolutionView::walk(const double* theta, int r, int max_steps) const {
     }
     if (worst_row < 0) break;  // NaN rows: no facet to cross
     const int next = I.entries<std::int32_t>(binary::neighbours, r0 + static_cast<std::uint64_t>(worst_row), 1)[0];
-    if (c == Containment::near) {
+    if (c == Containment::tolerated) {
       // Just past a facet: the region across it when that one holds theta within its rows, else the
       // scan, which prefers such a region.
       if (next < 0 || containment(next, theta) != Containment::inside) break;
@@ -202,14 +202,14 @@ int SolutionView::scan(const double* theta) const {
   const std::uint64_t* starts = I.entries<std::uint64_t>(binary::row_start, 0, regions + 1);
   const double* E = I.entries<double>(binary::E, 0, I.L.rows * p);
   const double* e = I.entries<double>(binary::e, 0, I.L.rows);
-  int near = -1;  // the first region that holds theta within the tolerance only
+  int tolerated = -1;  // the first region that holds theta within the tolerance only
   for (std::uint64_t r = 0; r < regions; ++r) {
     const Containment c =
         view_rows_containment(E + starts[r] * p, e + starts[r], starts[r + 1] - starts[r], p, theta, tol_);
     if (c == Containment::inside) return static_cast<int>(r);
-    if (c == Containment::near && near < 0) near = static_cast<int>(r);
+    if (c == Containment::tolerated && tolerated < 0) tolerated = static_cast<int>(r);
   }
-  return near;
+  return tolerated;
 }
 
 int SolutionView::locate(const double* theta) const {

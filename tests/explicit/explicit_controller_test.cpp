@@ -315,7 +315,7 @@ TEST(ExplicitController, HandMadeLawKnownAnswers) {
 TEST(ExplicitController, TheRegionThatHoldsTheParameterWithinItsRowsAnswers) {
   ExplicitController law(intervals({-1, 0, 1}, {1e6, 0}), 1, 1);
   const double past = 5e-10;
-  ASSERT_EQ(law.containment(0, &past), Containment::near);
+  ASSERT_EQ(law.containment(0, &past), Containment::tolerated);
   ASSERT_EQ(law.containment(1, &past), Containment::inside);
   EXPECT_EQ(law.locate_sequential(&past), 1);
   int steps = -2;

@@ -103,7 +103,7 @@ TEST(SolutionView, TheRegionThatHoldsTheParameterWithinItsRowsAnswers) {
   const ExplicitController law(f.solution, f.n_output);
   const double inner[2] = {0.5, 0.5};       // box (0, 0), region 0
   const double past[2] = {1 + 5e-10, 0.5};  // inside box (1, 0), region 3; just past region 0's row
-  ASSERT_EQ(view.containment(0, past), Containment::near);
+  ASSERT_EQ(view.containment(0, past), Containment::tolerated);
   ASSERT_EQ(view.containment(3, past), Containment::inside);
   ASSERT_EQ(view.locate(inner), 0);
   EXPECT_EQ(view.locate(past), 3);  // the walk from region 0

@@ -33,7 +33,7 @@ enum class EvalStatus : int {
 /// How a region holds a parameter: within its rows (every a'theta <= b), only within the tolerance
 /// (just past one of its facets), or not. Every search gives a parameter that some region holds within
 /// its rows that region's law, not that of a neighbour it is just past (whose law may be steep).
-enum class Containment : int { outside = 0, near = 1, inside = 2 };
+enum class Containment : int { outside = 0, tolerated = 1, inside = 2 };
 
 /// Worst-case work of one evaluation. A half-space test is one row a'theta <= b (p multiply-adds).
 struct EvaluationCost {
