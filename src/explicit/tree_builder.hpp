@@ -242,7 +242,7 @@ private:
   void find_saturated();
   void find_boundary_rows();
   void find_feasible_rows();
-  bool reaches_beyond(int r, const Vector& a, double level) const;
+  bool reaches_beyond(int r, const Vector& a, double level, long& lps) const;
   void mark_law_changes();
   bool on_mirror(const Vector& a, double b) const;
   bool covered(const Vector& x, int except) const;

@@ -288,8 +288,7 @@ void Builder::find_feasible_rows() {
       for (std::size_t k = 0; !beyond && k < rd.points.size(); k += static_cast<std::size_t>(p_), x += p_)
         beyond = a.dot(Eigen::Map<const Vector>(x, p_)) - b > slack;
       if (!beyond) continue;
-      ++lps[static_cast<std::size_t>(worker)];
-      if (reaches_beyond(static_cast<int>(r), a, b + slack)) {
+      if (reaches_beyond(static_cast<int>(r), a, b + slack, lps[static_cast<std::size_t>(worker)])) {
         valid[h] = 0;
         return;
       }
@@ -306,9 +305,9 @@ void Builder::find_feasible_rows() {
 
 // Whether a ball of half region r's Chebyshev radius fits in its part beyond the plane a'x = level (a of
 // unit norm): its centre, when it lies that far beyond, else the Chebyshev ball of that part, capped at
-// the region's radius. Otherwise unanswered, the region counts as reaching beyond: a check that holds may be
-// missed (an answer just beyond the boundary), never one that cuts a region.
-bool Builder::reaches_beyond(int r, const Vector& a, double level) const {
+// the region's radius (counted in `lps`). Otherwise unanswered, the region counts as reaching beyond: a
+// check that holds may be missed (an answer just beyond the boundary), never one that cuts a region.
+bool Builder::reaches_beyond(int r, const Vector& a, double level, long& lps) const {
   const auto& rd = regions_[static_cast<std::size_t>(r)];
   const double need = 0.5 * rd.ball_radius;
   const Eigen::Map<const Vector> centre(rd.points.data(), p_);
@@ -322,6 +321,7 @@ bool Builder::reaches_beyond(int r, const Vector& a, double level) const {
   e.head(rows) = reg.e;
   e(rows) = -level;
   const qp::ChebyshevBall ball = qp::chebyshev_ball(A, e, Vector(centre), rd.ball_radius);
+  ++lps;
   if (ball.status == qp::LpStatus::infeasible) return false;  // its part beyond is empty
   return ball.status != qp::LpStatus::optimal || ball.radius >= need;
 }
