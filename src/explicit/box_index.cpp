@@ -113,13 +113,15 @@ int BoxIndex::build(int first, int count) {
 
 int BoxIndex::locate(const Vector& theta) const {
   // As the sequential search: the first region by index that holds theta within its rows, else the
-  // first that holds it within the tolerance. Every region whose box holds theta is asked.
+  // one it is least far past (the first by index on a tie) of those that hold it within the tolerance.
+  // Every region whose box holds theta is asked.
   int inside = -1, tolerated = -1;
+  double least = 0;
   (void)any(theta.data(), law_.tolerance(), [&](int r) {
     if (inside >= 0 && r > inside) return false;
-    const Containment c = law_.containment(r, theta.data());
-    if (c == Containment::inside) inside = r;
-    if (c == Containment::tolerated && (tolerated < 0 || r < tolerated)) tolerated = r;
+    const double x = law_.excess(r, theta.data());
+    if (x == 0) inside = r;
+    if (x > 0 && (tolerated < 0 || x < least || (x == least && r < tolerated))) tolerated = r, least = x;
     return false;
   });
   return inside >= 0 ? inside : tolerated;

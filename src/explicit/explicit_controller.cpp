@@ -132,29 +132,30 @@ void ExplicitController::require_odd_clamps(bool clamp, const Vector& lo, const 
   require(fault.empty(), "point symmetry: the clamps must be odd: " + fault);
 }
 
-Containment ExplicitController::containment_stored(int r, const double* theta) const {
+double ExplicitController::excess_stored(int r, const double* theta) const {
   const auto ru = static_cast<std::size_t>(r);
   double worst = 0;  // the largest excess a'theta - b over the rows, from 0
   for (Index i = start_[ru]; i < start_[ru + 1]; ++i) {
     const double* row = E_.data() + i * p_;
     double s = -e_[static_cast<std::size_t>(i)];
     for (Index j = 0; j < p_; ++j) s += row[j] * theta[j];
-    if (!(s <= tol_)) return Containment::outside;  // NaN: not inside
+    if (!(s <= tol_)) return -1.0;  // NaN: not inside
     worst = std::max(worst, s);
   }
   // An infinite parameter can satisfy every row of an unbounded region; it lies in no region.
   for (Index j = 0; j < p_; ++j)
-    if (!(theta[j] - theta[j] == 0)) return Containment::outside;
-  return worst > 0 ? Containment::tolerated : Containment::inside;
+    if (!(theta[j] - theta[j] == 0)) return -1.0;
+  return worst;
 }
 
 int ExplicitController::locate_sequential_raw(const double* theta) const {
   const Index regions = n_regions();
-  int tolerated = -1;  // the first region that holds theta within the tolerance only
+  int tolerated = -1;  // the region theta is least far past, of those that hold it within the tolerance
+  double least = 0;
   for (Index r = 0; r < regions; ++r) {
-    const Containment c = containment_stored(static_cast<int>(r), theta);
-    if (c == Containment::inside) return static_cast<int>(r);
-    if (c == Containment::tolerated && tolerated < 0) tolerated = static_cast<int>(r);
+    const double x = excess_stored(static_cast<int>(r), theta);
+    if (x == 0) return static_cast<int>(r);
+    if (x > 0 && (tolerated < 0 || x < least)) tolerated = static_cast<int>(r), least = x;
   }
   return tolerated;
 }
@@ -195,9 +196,13 @@ bool ExplicitController::contains(int r, const double* theta) const {
 }
 
 Containment ExplicitController::containment(int r, const double* theta) const {
+  return containment_of_excess(excess(r, theta));
+}
+
+double ExplicitController::excess(int r, const double* theta) const {
   double buf[kMaxMirroredParameters];
   bool flip = false;
-  return containment_stored(r, to_half(theta, buf, flip));
+  return excess_stored(r, to_half(theta, buf, flip));
 }
 
 int ExplicitController::locate_sequential(const double* theta) const {
@@ -356,11 +361,12 @@ int ExplicitController::locate_tree_fixed(const double* theta) const {
     return lattice_list_[static_cast<std::size_t>(l0 + best)];
   }
   int tolerated = -1;  // as in the sequential search: a region that holds theta within its rows first
+  double least = 0;
   for (int i = leaf_start_[lu]; i < leaf_start_[lu + 1]; ++i) {
     const int r = leaf_list_[static_cast<std::size_t>(i)];
-    const Containment c = containment_stored(r, theta);
-    if (c == Containment::inside) return r;
-    if (c == Containment::tolerated && tolerated < 0) tolerated = r;
+    const double x = excess_stored(r, theta);
+    if (x == 0) return r;
+    if (x > 0 && (tolerated < 0 || x < least)) tolerated = r, least = x;
   }
   return tolerated;
 }

@@ -61,17 +61,18 @@ void require_finite(const double* x, std::uint64_t count, const std::string& pat
     if (!std::isfinite(x[i])) region_fail(path, r, key, "not a finite number");
 }
 
-// How the rows E theta <= e (p entries each, `rows` of them) hold theta within tol; theta is finite.
-Containment view_rows_containment(const double* E, const double* e, std::uint64_t rows, std::uint64_t p,
-                                  const double* theta, double tol) {
+// The excess of theta over the rows E theta <= e (p entries each, `rows` of them) within tol, as
+// containment_of_excess reads it; theta is finite.
+double view_rows_excess(const double* E, const double* e, std::uint64_t rows, std::uint64_t p, const double* theta,
+                        double tol) {
   double worst = 0;
   for (std::uint64_t i = 0; i < rows; ++i) {
     double s = -e[i];
     for (std::uint64_t j = 0; j < p; ++j) s += E[i * p + j] * theta[j];
-    if (!(s <= tol)) return Containment::outside;
+    if (!(s <= tol)) return -1.0;
     worst = std::max(worst, s);
   }
-  return worst > 0 ? Containment::tolerated : Containment::inside;
+  return worst;
 }
 
 }  // namespace
@@ -136,8 +137,8 @@ Containment SolutionView::containment(int r, const double* theta) const {
     if (!std::isfinite(theta[j])) return Containment::outside;
   check_region(r);
   const std::uint64_t p = I.L.p, r0 = I.row_begin(r), r1 = I.row_end(r);
-  return view_rows_containment(I.entries<double>(binary::E, r0 * p, (r1 - r0) * p),
-                               I.entries<double>(binary::e, r0, r1 - r0), r1 - r0, p, theta, tol_);
+  return containment_of_excess(view_rows_excess(I.entries<double>(binary::E, r0 * p, (r1 - r0) * p),
+                                                I.entries<double>(binary::e, r0, r1 - r0), r1 - r0, p, theta, tol_));
 }
 
 int SolutionView::nearest_centre(const double* theta) const {
@@ -202,12 +203,12 @@ int SolutionView::scan(const double* theta) const {
   const std::uint64_t* starts = I.entries<std::uint64_t>(binary::row_start, 0, regions + 1);
   const double* E = I.entries<double>(binary::E, 0, I.L.rows * p);
   const double* e = I.entries<double>(binary::e, 0, I.L.rows);
-  int tolerated = -1;  // the first region that holds theta within the tolerance only
+  int tolerated = -1;  // the region theta is least far past, of those that hold it within the tolerance
+  double least = 0;
   for (std::uint64_t r = 0; r < regions; ++r) {
-    const Containment c =
-        view_rows_containment(E + starts[r] * p, e + starts[r], starts[r + 1] - starts[r], p, theta, tol_);
-    if (c == Containment::inside) return static_cast<int>(r);
-    if (c == Containment::tolerated && tolerated < 0) tolerated = static_cast<int>(r);
+    const double x = view_rows_excess(E + starts[r] * p, e + starts[r], starts[r + 1] - starts[r], p, theta, tol_);
+    if (x == 0) return static_cast<int>(r);
+    if (x > 0 && (tolerated < 0 || x < least)) tolerated = static_cast<int>(r), least = x;
   }
   return tolerated;
 }

@@ -77,7 +77,7 @@ TEST(CTemplate, EvaluatorSpecialisesForEveryFeatureCombination) {
     EXPECT_EQ(c.find("ctl_out_min") != std::string::npos, features["EMPC_CLAMP"]);
     EXPECT_EQ(c.find("i < 2;") != std::string::npos, features["EMPC_LIMITS"]);
     // (the text after the line of dashes: the node test, with a tree, else the region test)
-    EXPECT_EQ(c.compare(0, 10, features["EMPC_TREE"] ? "/* Whether" : "/* How the"), 0);
+    EXPECT_EQ(c.compare(0, 10, features["EMPC_TREE"] ? "/* Whether" : "/* How far"), 0);
   }
 }
 

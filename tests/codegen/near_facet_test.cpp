@@ -14,13 +14,13 @@ namespace {
 
 // On [-1, 1]: region 0 is [-1, 0] with u = 1e6 theta, region 1 is [0, 1] with u = 0 (the same value on
 // the facet theta = 0, a steep law on one side).
-explicit_::ExplicitController steep_law() {
+explicit_::ExplicitController steep_law(double gap = 0) {
   std::vector<explicit_::PwaRegion> regions(2);
   const double cuts[3] = {-1, 0, 1}, slopes[2] = {1e6, 0};
   for (int i = 0; i < 2; ++i) {
     auto& r = regions[static_cast<std::size_t>(i)];
     r.E = (Matrix(2, 1) << -1.0, 1.0).finished();
-    r.e = (Vector(2) << -cuts[i], cuts[i + 1]).finished();
+    r.e = (Vector(2) << -cuts[i] - (i == 1 ? gap : 0.0), cuts[i + 1]).finished();
     r.K = Matrix::Constant(1, 1, slopes[i]);
     r.k = Vector::Zero(1);
     r.neighbours = {i == 0 ? -1 : 0, i == 0 ? 1 : -1};
@@ -53,6 +53,34 @@ TEST(NearFacet, TheGeneratedCodeTakesTheRegionThatHoldsTheParameterWithinItsRows
       ASSERT_EQ(law.evaluate(&at[i], &u), explicit_::EvalStatus::found);
       EXPECT_EQ(got[i].u(0), u);
       EXPECT_EQ(u, at[i] < 0 ? 1e6 * at[i] : 0.0);
+    }
+  }
+}
+
+// In a crack between the regions (region 1 starts at 3e-10: a gap narrower than the tolerance), the
+// generated code, like the library, takes the region the parameter is least far past, in either order.
+TEST(NearFacet, InACrackTheGeneratedCodeTakesTheRegionLeastFarPast) {
+  if (!testing::have_program("cc")) GTEST_SKIP() << "no C compiler";
+  const explicit_::ExplicitController law = steep_law(3e-10);
+  const std::vector<double> at = {1e-10, 2e-10};  // nearer region 0, nearer region 1
+  std::vector<Vector> thetas;
+  for (double x : at) thetas.push_back(Vector::Constant(1, x));
+  explicit_::SearchTree tree = sequential_tree(2, 1);
+  for (const bool reversed : {false, true}) {
+    SCOPED_TRACE(reversed);
+    if (reversed) tree.leaf_regions[0] = {1, 0};
+    CodegenSettings o;
+    o.prefix = reversed ? "crack_rev" : "crack_seq";
+    const GeneratedCode code = generate_c(law, tree, o);
+    const auto got = testing::compile_and_run(code, testing::temp_folder(o.prefix), thetas);
+    ASSERT_EQ(got.size(), thetas.size());
+    for (std::size_t i = 0; i < at.size(); ++i) {
+      SCOPED_TRACE(at[i]);
+      ASSERT_EQ(got[i].status, 0);
+      double u = 0;
+      ASSERT_EQ(law.evaluate(&at[i], &u), explicit_::EvalStatus::found);
+      EXPECT_EQ(got[i].u(0), u);
+      EXPECT_EQ(u, i == 0 ? 1e6 * at[i] : 0.0);
     }
   }
 }

@@ -337,6 +337,34 @@ TEST(ExplicitController, TheRegionThatHoldsTheParameterWithinItsRowsAnswers) {
   EXPECT_EQ(boxes.locate(Vector::Constant(1, out)), 1);
 }
 
+// In a crack between two regions (narrower than the tolerance: neither holds the parameter within its
+// rows), the sequential search, the walk and the box index give the law of the region the parameter is
+// least far past, whichever comes first; a tree's leaf, of the regions it lists.
+TEST(ExplicitController, InACrackTheRegionLeastFarPastAnswers) {
+  std::vector<PwaRegion> regions = intervals({-1, 0, 1}, {1e6, 0});
+  regions[1].e(0) = -3e-10;  // region 1 is [3e-10, 1]
+  ExplicitController law(regions, 1, 1);
+  const BoxIndex boxes(law, {-1, 0}, {0, 1});
+  for (const double x : {2e-10, 1e-10}) {
+    SCOPED_TRACE(x);
+    ASSERT_EQ(law.containment(0, &x), Containment::tolerated);
+    ASSERT_EQ(law.containment(1, &x), Containment::tolerated);
+    const int expect = x > 1.5e-10 ? 1 : 0;  // the nearer one
+    EXPECT_EQ(law.locate_sequential(&x), expect);
+    EXPECT_EQ(law.locate_walk(&x, 0), expect);
+    EXPECT_EQ(law.locate_walk(&x, 1), expect);
+    EXPECT_EQ(boxes.locate(Vector::Constant(1, x)), expect);
+  }
+  // A leaf that lists both regions: the nearer one.
+  SearchTree both;
+  both.p = 1;
+  both.hyperplanes.resize(0, 1);
+  both.leaf_regions = {{1, 0}};
+  both.single_leaf = 0;
+  law.set_search_tree(both);
+  for (const double x : {2e-10, 1e-10}) EXPECT_EQ(law.locate_tree(&x), x > 1.5e-10 ? 1 : 0) << x;
+}
+
 // Limits clamp the output after the law, in order; misuse throws.
 TEST(ExplicitController, OutputLimitsClamp) {
   ExplicitController law(intervals({-1, 0, 1, 2}, {1, 2, 3}), 1, 1);

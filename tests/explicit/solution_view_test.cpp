@@ -119,6 +119,26 @@ TEST(SolutionView, TheRegionThatHoldsTheParameterWithinItsRowsAnswers) {
   EXPECT_EQ(law.locate_sequential(out), 6);
 }
 
+// In a crack between two regions (a gap narrower than the tolerance, where neither holds the parameter
+// within its rows), the region it is least far past answers, by the walk's fallback and by the scan, as
+// the sequential search gives it: the first region by index does not.
+TEST(SolutionView, InACrackTheRegionLeastFarPastAnswers) {
+  SolutionFile f = grid_file(3);
+  f.solution.regions[3].e(1) = -(1 + 3e-10);  // box (1, 0) starts at theta1 = 1 + 3e-10
+  TempDir dir;
+  save_solution(dir.file("crack.solution"), f);
+  const SolutionView view(dir.file("crack.solution"));
+  const ExplicitController law(f.solution, f.n_output);
+  const double crack[2] = {1 + 2e-10, 0.5};  // 2e-10 past region 0, 1e-10 short of region 3
+  ASSERT_EQ(view.containment(0, crack), Containment::tolerated);
+  ASSERT_EQ(view.containment(3, crack), Containment::tolerated);
+  EXPECT_EQ(view.locate(crack), 3);
+  EXPECT_EQ(law.locate_sequential(crack), 3);
+  const double nearer[2] = {1 + 1e-10, 0.5};  // 1e-10 past region 0, 2e-10 short of region 3
+  EXPECT_EQ(view.locate(nearer), 0);
+  EXPECT_EQ(law.locate_sequential(nearer), 0);
+}
+
 TEST(SolutionView, ReadsAFractionOfALargeFile) {
   const int g = 300;
   const SolutionFile f = grid_file(g);

@@ -32,8 +32,16 @@ enum class EvalStatus : int {
 
 /// How a region holds a parameter: within its rows (every a'theta <= b), only within the tolerance
 /// (just past one of its facets), or not. Every search gives a parameter that some region holds within
-/// its rows that region's law, not that of a neighbour it is just past (whose law may be steep).
+/// its rows that region's law, not that of a neighbour it is just past (whose law may be steep); and one
+/// that regions hold only within the tolerance, the law of the region it is least far past (its largest
+/// excess a'theta - b is the least; the first such region on a tie).
 enum class Containment : int { outside = 0, tolerated = 1, inside = 2 };
+
+/// The excess of a parameter over a region's rows: the largest a'theta - b, at least 0 (0: within its
+/// rows), or a negative value when a row is violated by more than the tolerance (outside).
+inline Containment containment_of_excess(double excess) {
+  return excess < 0 ? Containment::outside : excess > 0 ? Containment::tolerated : Containment::inside;
+}
 
 /// Worst-case work of one evaluation. A half-space test is one row a'theta <= b (p multiply-adds).
 struct EvaluationCost {
@@ -89,7 +97,7 @@ public:
   PwaRegion region(int r) const;
 
   /// Region holding theta by sequential search: the first region that holds it within its rows, else
-  /// the first that holds it within `tol_`, else -1. Allocates nothing.
+  /// the one it is least far past of those that hold it within `tol_`, else -1. Allocates nothing.
   int locate_sequential(const double* theta) const;
   /// Whether region r holds theta within `tol_` (mirrored first when the controller is point symmetric).
   bool contains(int r, const double* theta) const;
@@ -100,7 +108,13 @@ public:
   /// How region r holds theta (mirrored first when the controller is point symmetric).
   Containment containment(int r, const double* theta) const;
   /// How the stored rows of region r hold theta, never mirrored. A NaN or infinite theta is outside.
-  Containment containment_stored(int r, const double* theta) const;
+  Containment containment_stored(int r, const double* theta) const {
+    return containment_of_excess(excess_stored(r, theta));
+  }
+  /// The excess of theta over region r's stored rows (containment_of_excess), never mirrored.
+  double excess_stored(int r, const double* theta) const;
+  /// The excess of theta over region r (mirrored first when the controller is point symmetric).
+  double excess(int r, const double* theta) const;
   /// Writes the law of region r at theta into out (n_output entries), clamped when output bounds are
   /// set; for a point-symmetric controller, at -theta and negated when c'theta > 0.
   void apply_law(int r, const double* theta, double* out) const;

@@ -32,11 +32,13 @@ static int empc_holds(unsigned long code, const empc_real param[EMPC_N_PARAMETER
 }
 
 #endif
-/* How the region holds param: 2 within its rows, 1 only within EMPC_TOLERANCE (just past one of its
-   facets), 0 not. A NaN or infinite param (which a leaf without rows would not catch) is in no region. */
-static int empc_inside(unsigned long region, const empc_real param[EMPC_N_PARAMETER]) {
+/* How far param is past the region: the largest excess a'param - b over its rows, at least 0 (0: within
+   its rows), or -1 when a row is violated by more than EMPC_TOLERANCE. A NaN or infinite param (which a
+   leaf without rows would not catch) is in no region. */
+static empc_real empc_excess(unsigned long region, const empc_real param[EMPC_N_PARAMETER]) {
   unsigned long i;
-  int j, loose = 0;
+  int j;
+  empc_real worst = (empc_real)0;
   const unsigned long end = (unsigned long)empc_region_start[region + 1];
   for (i = (unsigned long)empc_region_start[region]; i < end; ++i) {
     const unsigned long code = (unsigned long)empc_region_rows[i];
@@ -44,12 +46,12 @@ static int empc_inside(unsigned long region, const empc_real param[EMPC_N_PARAME
     empc_real s = -row[EMPC_N_PARAMETER];
     for (j = 0; j < EMPC_N_PARAMETER; ++j) s += row[j] * param[j];
     if (code & 1u) s = -s;
-    if (!(s <= (empc_real)EMPC_TOLERANCE)) return 0;
-    if (s > (empc_real)0) loose = 1;
+    if (!(s <= (empc_real)EMPC_TOLERANCE)) return (empc_real)-1;
+    if (s > worst) worst = s;
   }
   for (j = 0; j < EMPC_N_PARAMETER; ++j)
-    if (!(param[j] - param[j] == (empc_real)0)) return 0;
-  return loose ? 1 : 2;
+    if (!(param[j] - param[j] == (empc_real)0)) return (empc_real)-1;
+  return worst;
 }
 
 #if EMPC_MIRRORED
@@ -66,10 +68,11 @@ long empc_locate(const empc_real param[EMPC_N_PARAMETER]) {
                                                                      : (unsigned long)empc_node_false[node];
   if (node < EMPC_N_NODES) return -1; /* not reached: the tree has no longer path */
   node -= EMPC_N_NODES;
-  return node < EMPC_N_REGIONS && empc_inside(node, param) ? (long)node : -1;
+  return node < EMPC_N_REGIONS && empc_excess(node, param) >= (empc_real)0 ? (long)node : -1;
 #else
   unsigned long leaf, i, end;
-  long loose = -1; /* the first region that holds param within the tolerance only */
+  long loose = -1; /* the region param is least far past, of those that hold it within the tolerance */
+  empc_real least = (empc_real)0;
 #if EMPC_TREE
   unsigned long node = 0, step;
   /* Walk the tree: node < EMPC_N_NODES is internal, otherwise the leaf node - EMPC_N_NODES. */
@@ -84,9 +87,12 @@ long empc_locate(const empc_real param[EMPC_N_PARAMETER]) {
   end = (unsigned long)empc_leaf_start[leaf + 1];
   for (i = (unsigned long)empc_leaf_start[leaf]; i < end; ++i) {
     const unsigned long region = (unsigned long)empc_leaf_regions[i];
-    const int in = empc_inside(region, param);
-    if (in == 2) return (long)region;
-    if (in == 1 && loose < 0) loose = (long)region;
+    const empc_real x = empc_excess(region, param);
+    if (x == (empc_real)0) return (long)region;
+    if (x > (empc_real)0 && (loose < 0 || x < least)) {
+      loose = (long)region;
+      least = x;
+    }
   }
   return loose;
 #endif
