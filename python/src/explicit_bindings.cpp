@@ -50,7 +50,7 @@ void bind_mpqp(py::module_& m) {
              return s;
            }),
            py::arg("time_limit") = 0.0, py::arg("region_limit") = 0L, py::arg("compute_duals") = false,
-           py::arg("remove_redundant") = true, py::arg("region_tolerance") = 1e-7,
+           py::arg("remove_redundant") = true, py::arg("region_tolerance") = 5e-10,
            py::arg("feasibility_tolerance") = 1e-9, py::arg("licq_tolerance") = 1e-10,
            py::arg("progress") = std::function<void(long, long, double)>{}, py::arg("threads") = 0,
            py::arg("memory_limit") = std::int64_t{0})

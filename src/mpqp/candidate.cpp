@@ -39,7 +39,14 @@ void Explorer::evaluate(Worker& w) const {
   ++w.diag.active_sets_accepted;
   cand.center = ball.center;
   cand.radius = ball.radius;
-  if (ball.radius <= s_.region_tolerance) {
+  // Thin when its ball in theta is at most region_tolerance: certainly when the ball in t is at most
+  // thin_radius_, possibly up to thick_radius_ (parameters of unequal ranges), which an LP in theta settles.
+  bool thin = ball.radius <= thin_radius_;
+  if (!thin && ball.radius <= thick_radius_) {
+    ++w.diag.lps_solved;
+    thin = theta_radius(cand) <= s_.region_tolerance;
+  }
+  if (thin) {
     cand.verdict = Candidate::Verdict::lower_dimensional;
     ++w.diag.lower_dimensional;
   } else if (weak) {
@@ -51,6 +58,20 @@ void Explorer::evaluate(Worker& w) const {
   } else {
     cand.verdict = Candidate::Verdict::region;
   }
+}
+
+// The Chebyshev radius in theta of the candidate region (its rows mapped back, theta = c + r t), for
+// the candidates whose radius in t leaves it open whether they are thin (an LP; 0 when it fails).
+double Explorer::theta_radius(const Candidate& cand) const {
+  Matrix E = cand.g * N_.r.cwiseInverse().asDiagonal();
+  Vector e = cand.h + E * N_.c;
+  for (Index i = 0; i < E.rows(); ++i) {
+    const double s = E.row(i).norm();
+    E.row(i) /= s;
+    e(i) /= s;
+  }
+  const qp::ChebyshevBall ball = qp::chebyshev_ball(E, e, Vector(N_.c + N_.r.cwiseProduct(cand.center)), 1e12);
+  return ball.status == qp::LpStatus::optimal ? ball.radius : 0.0;
 }
 
 // An orthogonal factor of the working rows (w.gram_q, w.gaa); false when they violate LICQ.
@@ -211,16 +232,23 @@ bool Explorer::lexicographically_optimal(Worker& w) const {
   return true;
 }
 
-// make_region, unless an entry of the region or its law is not finite: then the region is not stored
-// and the failure is counted (the solve ends with status numerical_error).
+// make_region, unless an entry of the region or its law is not finite (then the region is not stored
+// and the failure is counted: the solve ends with status numerical_error) or it is a sliver.
 void Explorer::store_region(Worker& w, Outcome& out) const {
   make_region(w, out);
   const CriticalRegion& r = out.region;
-  if (r.E.allFinite() && r.e.allFinite() && r.K.allFinite() && r.k.allFinite() && r.center.allFinite() &&
-      std::isfinite(r.radius))
+  if (!(r.E.allFinite() && r.e.allFinite() && r.K.allFinite() && r.k.allFinite() && r.center.allFinite() &&
+        std::isfinite(r.radius))) {
+    out.has_region = false;
+    ++w.diag.non_finite_laws;
     return;
-  out.has_region = false;
-  ++w.diag.non_finite_laws;
+  }
+  // A region whose ball in theta is at most region_tolerance, or whose centre its own rows do not hold
+  // (a sliver below the accuracy of its rows), is not stored; its facets were explored all the same.
+  if (!(r.radius > s_.region_tolerance) || !((r.E * r.center - r.e).maxCoeff() <= 0.0)) {
+    out.has_region = false;
+    ++w.diag.lower_dimensional;
+  }
 }
 
 void Explorer::make_region(Worker& w, Outcome& out) const {

@@ -72,7 +72,9 @@ Explorer::Explorer(const mpc::ParametricQp& qp, const MpqpSettings& s)
       N_(normalise(qp)),
       llt_(qp.H),
       by_facets_(s.adjacency == Adjacency::facets && s.remove_redundant),
-      uniform_scale_(N_.p > 0 && (N_.r.array() == N_.r(0)).all()) {
+      uniform_scale_(N_.p > 0 && (N_.r.array() == N_.r(0)).all()),
+      thin_radius_(N_.p > 0 ? s.region_tolerance / N_.r.maxCoeff() : s.region_tolerance),
+      thick_radius_(N_.p > 0 ? s.region_tolerance / N_.r.minCoeff() : s.region_tolerance) {
   g_.resize(qp.n(), qp.p() + 1);
   g_.leftCols(qp.p()) = qp.F;
   g_.col(qp.p()) = qp.f;

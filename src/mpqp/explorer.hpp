@@ -91,6 +91,7 @@ private:
 
   // One active set (candidate.cpp).
   void evaluate(Worker& w) const;
+  double theta_radius(const Candidate& cand) const;
   bool factor_working_rows(Worker& w) const;
   void solve_working_set(Worker& w) const;
   Index region_rows(Worker& w, bool& weak) const;
@@ -108,7 +109,9 @@ private:
   Eigen::LLT<Matrix> llt_;
   Matrix g_;  // L^-1 [F f] (H = L L'): the linear term in y = L' z, for primal_law
   bool by_facets_;
-  bool uniform_scale_;  // every parameter scaled by the same factor (balls in t are balls in theta)
+  bool uniform_scale_;   // every parameter scaled by the same factor (balls in t are balls in theta)
+  double thin_radius_;   // region_tolerance / max r: a ball of this radius in t holds none above it in theta
+  double thick_radius_;  // region_tolerance / min r: a ball above this radius in t holds one above it in theta
   ExplicitSolution sol_;
   std::chrono::steady_clock::time_point start_;
 };

@@ -271,7 +271,7 @@ TEST(Design, FlexibleJointProcedureEndToEnd) {
     }
     // The documented counts of this formulation (docs/benchmarks.md).
     EXPECT_EQ(e[0]["regions"].get<int>(), 1175);
-    EXPECT_EQ(e[1]["regions"].get<int>(), 2951);
+    EXPECT_EQ(e[1]["regions"].get<int>(), 2953);
   }
 
   // 7. Closed loop on the nonlinear plant with encoder and observer: the explicit laws never exceed a limit,

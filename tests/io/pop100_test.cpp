@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <set>
 #include <string>
 
 #include "empc/explicit/solution_file.hpp"
@@ -56,18 +57,20 @@ TEST_P(Pop100, SolvedAndVerified) {
   EXPECT_EQ(rep.centres.infeasible, 0) << path;
   EXPECT_EQ(rep.reference_failures, 0) << path;
   // Where an exhaustive enumeration finishes within a second, its regions are the solver's, active set
-  // for active set (up to sets within a factor 100 of the full-dimensionality tolerance), and its
-  // regions' centres pass.
+  // for active set (up to slivers of radius 1e-5 or less, in either), and its regions' centres pass.
   mpqp::EnumerationSettings es;
   es.time_limit = 1.0;
   const mpqp::Enumeration en = mpqp::enumerate_regions(qp, es);
   if (!en.complete) return;
   std::map<std::vector<int>, double> solver;
   for (const auto& r : sol.regions) solver[r.active_set] = r.radius;
-  long missing = 0;
+  std::set<std::vector<int>> enumerated;
+  for (const auto& r : en.regions) enumerated.insert(r.active_set);
+  long missing = 0, unknown = 0;
   for (const auto& r : en.regions) missing += !solver.count(r.active_set) && r.radius > 1e-5;
+  for (const auto& r : sol.regions) unknown += !enumerated.count(r.active_set) && r.radius > 1e-5;
   EXPECT_EQ(missing, 0) << path;
-  EXPECT_NEAR(static_cast<double>(en.regions.size()), static_cast<double>(sol.regions.size()), 2.0) << path;
+  EXPECT_EQ(unknown, 0) << path;  // (the solver also keeps slivers of radius down to 5e-10, the enumeration not)
   VerifySettings at;
   at.samples = 0;
   for (const auto& r : en.regions) at.points.push_back(r.center);

@@ -61,7 +61,10 @@ struct MpqpSettings {
   /// Both give the same partition; `facets` tries far fewer candidates. Without remove_redundant the
   /// facets are unknown and the exploration is exhaustive.
   Adjacency adjacency = Adjacency::facets;
-  double region_tolerance = 1e-7;  ///< Chebyshev radius (normalised units) above which a region is full-dimensional
+  /// Chebyshev radius in the parameters at or below which a region counts as lower-dimensional and is
+  /// not stored: half the point location's tolerance (1e-9), so that a sliver left out leaves a crack
+  /// that the regions on either side hold within that tolerance.
+  double region_tolerance = 5e-10;
   double feasibility_tolerance = 1e-9;  ///< radius below -this: the candidate region is empty
   double licq_tolerance = 1e-10;        ///< pivot (relative) below which an active set violates LICQ
   /// Called about once a second on long runs (regions, candidates left, elapsed seconds).
