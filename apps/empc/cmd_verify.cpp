@@ -30,6 +30,7 @@ using json = nlohmann::ordered_json;
 struct VerifyOptions {
   std::string solution, problem;
   long samples = 10000;
+  long facets = 1000;
   unsigned seed = 1;
   bool json = false;
   bool centres = false;
@@ -40,17 +41,28 @@ struct VerifyOptions {
 };
 
 json counts_json(const explicit_::VerifyCounts& c) {
-  return json{{"checked", c.checked},       {"feasible", c.feasible},
-              {"infeasible", c.infeasible}, {"near_boundary", c.near_boundary},
-              {"holes", c.holes},           {"extra", c.extra},
-              {"wrong", c.wrong},           {"answered_near_boundary", c.answered_near_boundary}};
+  return json{{"checked", c.checked},
+              {"feasible", c.feasible},
+              {"infeasible", c.infeasible},
+              {"near_boundary", c.near_boundary},
+              {"holes", c.holes},
+              {"extra", c.extra},
+              {"wrong", c.wrong},
+              {"answered_near_boundary", c.answered_near_boundary},
+              {"judged_near_boundary", c.judged_near_boundary},
+              {"answered_within_tolerance", c.answered_within_tolerance}};
 }
 
 std::string counts_line(const char* what, const explicit_::VerifyCounts& c) {
   return fmt::format(
-      "  {:<8} {:>8} checked: {} feasible, {} infeasible, {} within the boundary band; holes {}, "
-      "extra {}, wrong {}\n",
-      what, c.checked, c.feasible, c.infeasible, c.near_boundary, c.holes, c.extra, c.wrong);
+      "  {:<8} {:>8} checked: {} feasible, {} infeasible, {} within the boundary band{}; holes {}, "
+      "extra {}, wrong {}{}\n",
+      what, c.checked, c.feasible, c.infeasible, c.near_boundary,
+      c.judged_near_boundary > 0 ? fmt::format(" ({} of them judged by their optimum)", c.judged_near_boundary) : "",
+      c.holes, c.extra, c.wrong,
+      c.answered_within_tolerance > 0
+          ? fmt::format(" ({} infeasible answered within the point location's tolerance)", c.answered_within_tolerance)
+          : "");
 }
 
 int run_verify(const VerifyOptions& o) {
@@ -86,6 +98,7 @@ int run_verify(const VerifyOptions& o) {
 
   explicit_::VerifySettings vs;
   vs.samples = o.samples;
+  vs.facets = o.facets;
   vs.seed = o.seed;
   vs.centres = o.centres;
   vs.threads = o.threads;
@@ -130,6 +143,7 @@ int run_verify(const VerifyOptions& o) {
            {"samples", counts_json(rep.samples)},
            {"centres", counts_json(rep.centres)},
            {"points", counts_json(rep.points)},
+           {"facets", counts_json(rep.facets)},
            {"max_error", rep.max_error},
            {"reference_disagreements", rep.reference_disagreements},
            {"reference_failures", rep.reference_failures},
@@ -150,6 +164,9 @@ int run_verify(const VerifyOptions& o) {
     fmt::print("{}: {} ({} regions, status {})\n", o.solution, rep.passed() ? "passed" : "FAILED", sol.regions.size(),
                mpqp::to_string(sol.status));
     fmt::print("{}", counts_line("samples", rep.samples));
+    if (o.facets > 0)
+      fmt::print("{}  (both sides of the facets met by {} rays from region centres, at 5e-10 to 1e-6)\n",
+                 counts_line("facets", rep.facets), o.facets);
     if (o.centres) fmt::print("{}", counts_line("centres", rep.centres));
     if (o.enumerate) {
       fmt::print("{}  (the Chebyshev centres of the {} regions of an exhaustive enumeration, {}, {:.1f} s)\n",
@@ -164,7 +181,7 @@ int run_verify(const VerifyOptions& o) {
     if (rep.vacuous)
       fmt::print(
           "  nothing was checked: no parameter was strictly feasible, and {} lay within {:.0e} of the "
-          "feasible set's boundary\n",
+          "feasible set's boundary with no optimum found to judge the law by\n",
           rep.samples.near_boundary + rep.centres.near_boundary + rep.points.near_boundary, vs.boundary);
     fmt::print("  largest law error {:.3g} (relative; tolerance {:.0e})\n", rep.max_error, vs.tolerance);
     fmt::print("  reference solvers: {} disagreements (largest gap {:.3g}), {} failures\n", rep.reference_disagreements,
@@ -191,7 +208,10 @@ const Command verify_command(45, [](CLI::App& app, CLI::App*& sub) -> Runner {
                   "The spec (TOML) or mpQP file (JSON) it was made from (default: the source the solution names)");
   sub->add_option("--samples", o->samples, "Random parameters in the region of interest")
       ->check(CLI::NonNegativeNumber);
-  sub->add_option("--seed", o->seed, "Seed of the samples");
+  sub->add_option("--facets", o->facets,
+                  "Facet probes: parameters on both sides of the facets met by this many rays from region centres")
+      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--seed", o->seed, "Seed of the samples and facet probes");
   sub->add_flag("--centres", o->centres, "Also check every region's Chebyshev centre");
   sub->add_flag("--enumerate", o->enumerate,
                 "Also check the Chebyshev centres of the regions of an exhaustive enumeration of the active sets");

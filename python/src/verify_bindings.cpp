@@ -23,6 +23,8 @@ py::dict counts(const explicit_::VerifyCounts& c) {
   d["extra"] = c.extra;
   d["wrong"] = c.wrong;
   d["answered_near_boundary"] = c.answered_near_boundary;
+  d["answered_within_tolerance"] = c.answered_within_tolerance;
+  d["judged_near_boundary"] = c.judged_near_boundary;
   return d;
 }
 
@@ -67,9 +69,11 @@ py::dict certify(const explicit_::SolutionFile& file, const model::DiscreteLti& 
 }
 
 py::dict verify(const mpc::ParametricQp& qp, const mpqp::ExplicitSolution& sol, long samples, unsigned seed,
-                bool centres, const std::vector<Vector>& points, int threads, double tolerance, double boundary) {
+                bool centres, const std::vector<Vector>& points, int threads, double tolerance, double boundary,
+                long facets) {
   explicit_::VerifySettings s;
   s.samples = samples;
+  s.facets = facets;
   s.seed = seed;
   s.centres = centres;
   s.points = points;
@@ -87,6 +91,7 @@ py::dict verify(const mpc::ParametricQp& qp, const mpqp::ExplicitSolution& sol, 
   d["samples"] = counts(r.samples);
   d["centres"] = counts(r.centres);
   d["points"] = counts(r.points);
+  d["facets"] = counts(r.facets);
   d["max_error"] = r.max_error;
   d["reference_disagreements"] = r.reference_disagreements;
   d["reference_failures"] = r.reference_failures;
@@ -140,8 +145,8 @@ py::dict enumerate(const mpc::ParametricQp& qp, double time_limit) {
 void bind_verify(py::module_& m) {
   const char* doc =
       "Checks a solution against its QP at random parameters of the region of interest (and, with "
-      "centres=True, at every region's Chebyshev centre, and at the given points) by independent online "
-      "solves: holes (feasible, no region), extra (infeasible, a region answers), wrong laws. Returns a dict; "
+      "centres=True, at every region's Chebyshev centre, and at the given points), and on both sides of the "
+      "facets met by `facets` rays from region centres, by independent online solves: holes (feasible, no region), extra (infeasible, a region answers), wrong laws. Returns a dict; "
       "'passed' is False on any failure, and when nothing was checked ('vacuous': the solution has regions "
       "but no parameter was strictly feasible).";
   m.def("certify", &certify, py::arg("solution"), py::arg("model"), py::arg("problem") = py::none(),
@@ -151,16 +156,16 @@ void bind_verify(py::module_& m) {
         "(the ParametricQp or CondensedMpc) checks the domain's boundary rows against the QP (as empc certify).");
   m.def("verify", &verify, py::arg("problem"), py::arg("solution"), py::arg("samples") = 10000, py::arg("seed") = 1,
         py::arg("centres") = false, py::arg("points") = std::vector<Vector>{}, py::arg("threads") = 0,
-        py::arg("tolerance") = 1e-7, py::arg("boundary") = 1e-7, doc);
+        py::arg("tolerance") = 1e-7, py::arg("boundary") = 1e-7, py::arg("facets") = 1000, doc);
   m.def(
       "verify",
       [](const mpc::CondensedMpc& cm, const mpqp::ExplicitSolution& sol, long samples, unsigned seed, bool centres,
-         const std::vector<Vector>& points, int threads, double tolerance, double boundary) {
-        return verify(cm.qp, sol, samples, seed, centres, points, threads, tolerance, boundary);
+         const std::vector<Vector>& points, int threads, double tolerance, double boundary, long facets) {
+        return verify(cm.qp, sol, samples, seed, centres, points, threads, tolerance, boundary, facets);
       },
       py::arg("problem"), py::arg("solution"), py::arg("samples") = 10000, py::arg("seed") = 1,
       py::arg("centres") = false, py::arg("points") = std::vector<Vector>{}, py::arg("threads") = 0,
-      py::arg("tolerance") = 1e-7, py::arg("boundary") = 1e-7, doc);
+      py::arg("tolerance") = 1e-7, py::arg("boundary") = 1e-7, py::arg("facets") = 1000, doc);
   m.def("enumerate_regions", &enumerate, py::arg("problem"), py::arg("time_limit") = 60.0,
         "Exhaustive enumeration of the optimal active sets with full-dimensional regions (a reference for "
         "solve_mpqp; exponential: it stops at time_limit and says so in 'complete').");

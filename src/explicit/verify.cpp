@@ -9,7 +9,6 @@
 #include <mutex>
 #include <random>
 #include <thread>
-#include <unordered_map>
 
 #include "empc/core/error.hpp"
 #include "empc/explicit/explicit_controller.hpp"
@@ -23,21 +22,13 @@ namespace empc::explicit_ {
 
 long VerifyReport::failures_total() const {
   long n = 0;
-  for (const VerifyCounts* c : {&samples, &centres, &points}) n += c->holes + c->extra + c->wrong;
+  for (const VerifyCounts* c : {&samples, &centres, &points, &facets}) n += c->holes + c->extra + c->wrong;
   return n;
 }
 
 namespace {
 
 constexpr std::size_t kExamplesPerKind = 5;
-
-struct VectorHash {
-  std::size_t operator()(const std::vector<int>& v) const {
-    std::uint64_t h = 0x9E3779B97F4A7C15ULL;
-    for (int x : v) h = (h ^ static_cast<std::uint64_t>(x)) * 0x100000001B3ULL;
-    return static_cast<std::size_t>(h ^ (h >> 29));
-  }
-};
 
 // The box the samples are drawn from: the region of interest where it is finite, else the extent of
 // the feasible parameters (two LPs over (z, theta)), widened by a tenth on each side so that
@@ -61,12 +52,55 @@ void sampling_box(const mpc::ParametricQp& qp, Vector& lo, Vector& hi) {
   }
 }
 
+bool in_region_of_interest(const mpc::ParametricQp& qp, const Vector& th) {
+  for (Index j = 0; j < th.size(); ++j)
+    if (!(th(j) >= qp.theta_lb(j) && th(j) <= qp.theta_ub(j))) return false;
+  return qp.theta_A.rows() == 0 || ((qp.theta_A * th - qp.theta_b).array() <= 0).all();
+}
+
+// The facet probes' parameters (where 3), drawn from a stream of their own: the samples stay as they
+// are whether or not probes are asked for.
+void add_facet_probes(const mpc::ParametricQp& qp, const mpqp::ExplicitSolution& sol, const VerifySettings& s,
+                      std::vector<Vector>& thetas, std::vector<int>& where) {
+  if (s.facets <= 0 || sol.regions.empty()) return;
+  const Index p = qp.p();
+  std::mt19937_64 gen(static_cast<std::uint64_t>(s.seed) + 0x9E3779B97F4A7C15ULL);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_int_distribution<std::size_t> pick(0, sol.regions.size() - 1);
+  Vector d(p);
+  for (long f = 0; f < s.facets; ++f) {
+    const mpqp::CriticalRegion& r = sol.regions[pick(gen)];
+    for (Index j = 0; j < p; ++j) d(j) = normal(gen);
+    if (!(d.norm() > 0) || r.E.rows() == 0) continue;
+    d.normalize();
+    // The first row the ray centre + t d meets.
+    const Vector Ed = r.E * d;
+    const Vector slack = r.e - r.E * r.center;
+    Index row = -1;
+    double t = std::numeric_limits<double>::infinity();
+    for (Index i = 0; i < Ed.size(); ++i)
+      if (Ed(i) > 1e-12 && slack(i) / Ed(i) < t) {
+        t = slack(i) / Ed(i);
+        row = i;
+      }
+    if (row < 0 || !std::isfinite(t)) continue;
+    const Vector q = r.center + t * d;
+    for (double off : kFacetOffsets) {
+      Vector th = q + off * r.E.row(row).transpose();
+      if (!th.allFinite() || !in_region_of_interest(qp, th)) continue;
+      thetas.push_back(std::move(th));
+      where.push_back(3);
+    }
+  }
+}
+
 // One parameter's verdict, merged into the report in order.
 struct Verdict {
   int cls = 0;  // -1 feasible, 0 near the boundary, 1 infeasible
   double margin = 0.0;
   int region = -1;
-  bool judged = false;  // a reference solution was found (feasible points)
+  bool judged = false;     // a reference solution was found (feasible points)
+  bool tolerated = false;  // (not feasible) the region holds theta within the tolerance only
   double error = 0.0;
   bool disagree = false, ref_failed = false;
   double gap = 0.0;
@@ -75,7 +109,7 @@ struct Verdict {
 class Checker {
 public:
   Checker(const mpc::ParametricQp& qp, const mpqp::ExplicitSolution& sol, const VerifySettings& s)
-      : qp_(qp), s_(s), law_(sol, sol.n), index_(sol, law_) {
+      : qp_(qp), s_(s), regions_(sol.regions), law_(sol, sol.n), index_(sol, law_) {
     const Index m = qp.m(), n = qp.n();
     // The margin LP's rows: [a_i / |a_i|, -1] (z, t) <= (b + B theta)_i / |a_i|, and t >= -1. Two rows
     // that are one equality written as two inequalities (opposite once scaled to unit norm, B and b
@@ -106,8 +140,6 @@ public:
       }
     for (Index i = 0; i < m; ++i)
       if (qp.A.row(i).norm() == 0) theta_rows_.push_back(i);
-    for (std::size_t r = 0; r < sol.regions.size(); ++r)
-      by_set_.emplace(sol.regions[r].active_set, static_cast<int>(r));
   }
 
   Verdict check(const Vector& theta, qp::DualActiveSetSolver& dual, qp::QpResult& dres) const {
@@ -129,10 +161,13 @@ public:
       v.margin = std::max(v.margin, g > 0 ? -rhs(i) / g : std::numeric_limits<double>::infinity());
     }
     v.cls = v.margin < -s_.boundary ? -1 : v.margin > s_.boundary ? 1 : 0;
-    if (v.cls != -1) {
+    if (v.cls == 1) {
       v.region = index_.locate(theta);
+      v.tolerated = v.region >= 0 && law_.containment(v.region, theta.data()) == Containment::tolerated;
       return v;
     }
+    // Feasible, or within the boundary band: the law is judged where a reference is found (in the band,
+    // only an optimum whose KKT conditions hold, e.g. where the feasible set of z has no interior).
     const Vector f = qp_.f + qp_.F * theta;
     dual.solve(f, rhs, dres);
     // (started at the margin LP's point: strictly feasible)
@@ -148,26 +183,26 @@ public:
     } else {
       v.ref_failed = true;
     }
-    // The reference: the optimum of an active set that a solver ended with, from its KKT system in
-    // long double, when it satisfies the optimality conditions (the solvers' own answers carry the
-    // rounding of their factorisations, 1e-6 on ill-conditioned sets); else the feasible answer of
-    // lower cost (the QP is strictly convex: |z - z*|^2 <= 2 (cost(z) - cost(z*)) / lambda_min(H)).
-    if (dual_ok) ref = kkt_optimum(dres.active_set, f, rhs);
-    if (pri_ok && ref.size() == 0) ref = kkt_optimum(pri.active_set, f, rhs);
+    // The reference: of the active sets the solvers ended with and the answering region's, the one whose
+    // optimum (its KKT system solved in long double) satisfies the optimality conditions best, when it
+    // satisfies them within 1e-9 (the solvers' own answers carry the rounding of their factorisations,
+    // 1e-6 on ill-conditioned sets, and near a facet of an ill-conditioned problem a set's optimum can
+    // violate a row by 1e-9 and lie 1e-7 from the true one); else the feasible answer of lower cost
+    // (the QP is strictly convex: |z - z*|^2 <= 2 (cost(z) - cost(z*)) / lambda_min(H)). A region's
+    // set that satisfies them is the optimum's, however the region's law was computed.
+    v.region = index_.locate(theta);  // the region that `empc eval` answers with (the sequential search's)
+    KktPoint best;
+    auto consider = [&](const std::vector<int>& W) {
+      KktPoint c = kkt_point(W, f, rhs);
+      if (c.residual < best.residual) best = std::move(c);
+    };
+    if (dual_ok) consider(dres.active_set);
+    if (pri_ok) consider(pri.active_set);
+    if (v.region >= 0) consider(regions_[static_cast<std::size_t>(v.region)].active_set);
+    if (best.residual <= 1.0) ref = best.z;
+    if (v.cls == 0 && ref.size() == 0) return v;
     if (ref.size() == 0 && (dual_ok || pri_ok))
       ref = !pri_ok || (dual_ok && better(dres.z, pri.z, f, rhs)) ? dres.z : pri.z;
-    // The region: first by the optimal active set (and its part with positive multipliers), else by
-    // the sequential search that `empc eval` makes.
-    if (dual_ok) {
-      for (int pass = 0; pass < 2 && v.region < 0; ++pass) {
-        std::vector<int> key;
-        for (int i : dres.active_set)
-          if (pass == 0 || dres.lambda(i) > 1e-12) key.push_back(i);
-        if (const auto it = by_set_.find(key); it != by_set_.end() && law_.contains(it->second, theta.data()))
-          v.region = it->second;
-      }
-    }
-    if (v.region < 0) v.region = index_.locate(theta);
     if (v.region >= 0 && ref.size() == n) {
       Vector z(n);
       law_.apply_law(v.region, theta.data(), z.data());
@@ -179,10 +214,16 @@ public:
   }
 
 private:
+  struct KktPoint {
+    Vector z;
+    double residual = std::numeric_limits<double>::infinity();
+  };
+
   // The optimum of the QP for active set W from [H A_W'; A_W 0] [z; lambda] = [-f; rhs_W] in long
-  // double (LU with full pivoting), or an empty vector when it is not optimal: a multiplier below
-  // -1e-9 or a constraint violated by more than 1e-9 (relative to the sizes involved).
-  Vector kkt_optimum(const std::vector<int>& W, const Vector& f, const Vector& rhs) const {
+  // double (LU with full pivoting), and how far it is from satisfying the optimality conditions: the
+  // largest of its most negative multiplier over 1e-9 (1 + |f|) and its largest row violation over
+  // 1e-9 (1 + |z|), so that at most 1 means within 1e-9 (infinite when the system is singular).
+  KktPoint kkt_point(const std::vector<int>& W, const Vector& f, const Vector& rhs) const {
     using LMatrix = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
     using LVector = Eigen::Matrix<long double, Eigen::Dynamic, 1>;
     const Index n = qp_.n(), k = static_cast<Index>(W.size());
@@ -196,17 +237,24 @@ private:
       K.block(0, n + a, n, 1) = qp_.A.row(i).transpose().cast<long double>();
       r(n + a) = rhs(i);
     }
+    KktPoint out;
     const Eigen::FullPivLU<LMatrix> lu(K);
-    if (!lu.isInvertible()) return {};
+    if (!lu.isInvertible()) return out;
     const LVector x = lu.solve(r);
-    const Vector z = x.head(n).cast<double>();
-    const double zscale = 1.0 + z.lpNorm<Eigen::Infinity>();
+    out.z = x.head(n).cast<double>();
+    if (!out.z.allFinite()) return out;
+    const double fscale = 1e-9 * (1.0 + f.lpNorm<Eigen::Infinity>());
+    const double zscale = 1e-9 * (1.0 + out.z.lpNorm<Eigen::Infinity>());
+    double worst = 0.0;
     for (Index a = 0; a < k; ++a)
-      if (!(x(n + a) * rownorm_(W[static_cast<std::size_t>(a)]) >= -1e-9 * (1.0 + f.lpNorm<Eigen::Infinity>())))
-        return {};
-    for (Index i = 0; i < qp_.m(); ++i)
-      if ((qp_.A.row(i).dot(z) - rhs(i)) / rownorm_(i) > 1e-9 * zscale) return {};
-    return z.allFinite() ? z : Vector();
+      worst = std::max(worst, -static_cast<double>(x(n + a)) * rownorm_(W[static_cast<std::size_t>(a)]) / fscale);
+    const LVector zl = x.head(n);
+    for (Index i = 0; i < qp_.m(); ++i) {
+      const long double s = qp_.A.row(i).cast<long double>().dot(zl) - static_cast<long double>(rhs(i));
+      worst = std::max(worst, static_cast<double>(s) / rownorm_(i) / zscale);
+    }
+    out.residual = std::isfinite(worst) ? worst : std::numeric_limits<double>::infinity();
+    return out;
   }
 
   // Whether a is a better solution than b: feasible (within rounding) and of lower cost.
@@ -226,12 +274,12 @@ private:
 
   const mpc::ParametricQp& qp_;
   const VerifySettings& s_;
+  const std::vector<mpqp::CriticalRegion>& regions_;
   ExplicitController law_;
   BoxIndex index_;  // the sequential search's answers, located through boxes
   Matrix J_;
   Vector rownorm_;
   std::vector<Index> theta_rows_;  // rows without a z part
-  std::unordered_map<std::vector<int>, int, VectorHash> by_set_;
 };
 
 }  // namespace
@@ -280,6 +328,7 @@ VerifyReport verify_solution(const mpc::ParametricQp& problem, const mpqp::Expli
     thetas.push_back(pt);
     where.push_back(2);
   }
+  add_facet_probes(problem, solution, settings, thetas, where);
 
   // The rows at unit norm (the same problem): the tolerances of the margin and of the references then
   // mean the same for a row however it was scaled.
@@ -325,10 +374,15 @@ VerifyReport verify_solution(const mpc::ParametricQp& problem, const mpqp::Expli
   for (auto& th : pool) th.join();
   if (error) std::rethrow_exception(error);
 
-  std::size_t examples[3][3] = {};  // [kind][where]
+  std::size_t examples[3][4] = {};  // [kind][where]
+  long first_facet = -1;            // the index in `thetas` of the first facet probe's parameter
   for (std::size_t j = 0; j < thetas.size(); ++j) {
     const Verdict& v = verdicts[j];
-    VerifyCounts& c = where[j] == 0 ? rep.samples : where[j] == 1 ? rep.centres : rep.points;
+    if (where[j] == 3 && first_facet < 0) first_facet = static_cast<long>(j);
+    VerifyCounts& c = where[j] == 0   ? rep.samples
+                      : where[j] == 1 ? rep.centres
+                      : where[j] == 2 ? rep.points
+                                      : rep.facets;
     ++c.checked;
     int kind = -1;
     if (v.cls == -1) {
@@ -348,24 +402,35 @@ VerifyReport verify_solution(const mpc::ParametricQp& problem, const mpqp::Expli
       rep.max_reference_gap = std::max(rep.max_reference_gap, v.gap);
     } else if (v.cls == 1) {
       ++c.infeasible;
-      if (v.region >= 0) {
+      if (v.region >= 0 && v.tolerated) {
+        ++c.answered_within_tolerance;
+      } else if (v.region >= 0) {
         ++c.extra;
         kind = 1;
       }
     } else {
       ++c.near_boundary;
       if (v.region >= 0) ++c.answered_near_boundary;
+      if (v.judged) {
+        ++c.judged_near_boundary;
+        rep.max_error = std::max(rep.max_error, v.error);
+        if (!(v.error <= settings.tolerance)) {
+          ++c.wrong;
+          kind = 2;
+        }
+      }
     }
     if (kind >= 0 && examples[kind][where[j]]++ < kExamplesPerKind) {
       static const char* kinds[] = {"hole", "extra", "wrong"};
-      static const char* places[] = {"sample", "centre", "point"};
+      static const char* places[] = {"sample", "centre", "point", "facet"};
       VerifyFailure f;
       f.kind = kinds[kind];
       f.where = places[where[j]];
       f.index = where[j] == 0   ? static_cast<long>(j)
                 : where[j] == 1 ? static_cast<long>(j) - settings.samples
-                                : static_cast<long>(j) - settings.samples -
-                                      (settings.centres ? static_cast<long>(solution.regions.size()) : 0);
+                : where[j] == 2 ? static_cast<long>(j) - settings.samples -
+                                      (settings.centres ? static_cast<long>(solution.regions.size()) : 0)
+                                : static_cast<long>(j) - first_facet;
       f.theta = thetas[j];
       f.margin = v.margin;
       f.error = v.error;
@@ -373,8 +438,12 @@ VerifyReport verify_solution(const mpc::ParametricQp& problem, const mpqp::Expli
       rep.failures.push_back(std::move(f));
     }
   }
-  rep.vacuous = !solution.regions.empty() && rep.samples.feasible + rep.centres.feasible + rep.points.feasible == 0 &&
-                rep.samples.near_boundary + rep.centres.near_boundary + rep.points.near_boundary > 0;
+  long judged = 0, near = 0;
+  for (const VerifyCounts* c : {&rep.samples, &rep.centres, &rep.points, &rep.facets}) {
+    judged += c->feasible + c->judged_near_boundary;
+    near += c->near_boundary;
+  }
+  rep.vacuous = !solution.regions.empty() && judged == 0 && near > 0;
   rep.seconds = elapsed();
   return rep;
 }

@@ -87,6 +87,70 @@ TEST(Verify, FindsAHoleAnExtraRegionAndAWrongLaw) {
   EXPECT_EQ(w.samples.holes + w.samples.extra, 0);
 }
 
+// A crack 1e-7 wide between two neighbours (one region's facet moved in): uniform samples do not land
+// in it, the facet probes do, and they pass the solution as solved.
+TEST(Verify, FacetProbesFindACrackThatSamplesMiss) {
+  const auto qp = testing::random_mpqp(3, {.n = 3, .m = 12, .p = 2, .margin = 0.1});
+  const auto good = solved(qp);
+  VerifySettings s;
+  s.samples = 4000;
+  s.facets = 2000;
+  const auto g = verify_solution(qp, good, s);
+  EXPECT_TRUE(g.passed());
+  EXPECT_GT(g.facets.feasible, 4000);
+  EXPECT_LE(g.max_error, 1e-9);
+  std::size_t a = 0;
+  Index row = -1;
+  for (std::size_t r = 0; r < good.regions.size() && row < 0; ++r)
+    for (std::size_t i = 0; i < good.regions[r].neighbours.size() && row < 0; ++i)
+      if (good.regions[r].neighbours[i] >= 0) a = r, row = static_cast<Index>(i);
+  ASSERT_GE(row, 0);
+  auto cracked = good;
+  cracked.regions[a].e(row) -= 1e-7;
+  const auto c = verify_solution(qp, cracked, s);
+  EXPECT_EQ(c.samples.holes, 0);
+  EXPECT_GT(c.facets.holes, 0);
+  EXPECT_EQ(c.facets.extra + c.facets.wrong, 0);
+  bool listed = false;
+  for (const auto& f : c.failures) listed = listed || (f.kind == "hole" && f.where == "facet");
+  EXPECT_TRUE(listed);
+  // The same probes with the crack closed again: the same parameters, none failing.
+  s.facets = 0;
+  EXPECT_EQ(verify_solution(qp, cracked, s).facets.checked, 0);
+}
+
+// Where the feasible set of z is one point for every parameter (z1 <= 0, z2 <= 0, z1 + z2 >= 0), every
+// parameter lies in the boundary band; the law is judged by the optimum there, not called unchecked.
+TEST(Verify, APointFeasibleSetIsJudgedByItsOptimum) {
+  mpc::ParametricQp qp;
+  qp.H = Matrix::Identity(2, 2);
+  qp.f = Vector::Zero(2);
+  qp.F = (Matrix(2, 1) << 1.0, -2.0).finished();
+  qp.A = (Matrix(3, 2) << 1, 0, 0, 1, -1, -1).finished();
+  qp.b = Vector::Zero(3);
+  qp.B = Matrix::Zero(3, 1);
+  qp.theta_lb = Vector::Constant(1, -1.0);
+  qp.theta_ub = Vector::Constant(1, 1.0);
+  qp.theta_A.resize(0, 1);
+  qp.theta_b.resize(0);
+  const auto sol = solved(qp);
+  ASSERT_FALSE(sol.regions.empty());
+  VerifySettings s;
+  s.samples = 500;
+  s.facets = 100;
+  const auto rep = verify_solution(qp, sol, s);
+  EXPECT_TRUE(rep.passed());
+  EXPECT_FALSE(rep.vacuous);
+  EXPECT_EQ(rep.samples.near_boundary, 500);
+  EXPECT_EQ(rep.samples.judged_near_boundary, 500);
+  EXPECT_LE(rep.max_error, 1e-12);
+  auto wrong = sol;
+  for (auto& r : wrong.regions) r.k(0) += 1e-3;
+  const auto w = verify_solution(qp, wrong, s);
+  EXPECT_EQ(w.samples.wrong, 500);
+  EXPECT_FALSE(w.passed());
+}
+
 TEST(Verify, SameReportForEveryThreadCount) {
   const auto qp = testing::random_mpqp(4, {.n = 4, .m = 14, .p = 3, .degenerate = true, .margin = 0.2});
   auto sol = solved(qp);
