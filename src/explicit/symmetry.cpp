@@ -45,7 +45,10 @@ public:
     if (g.center.size() > 0) return true;
     const qp::ChebyshevBall ball = qp::chebyshev_ball(g.region.E, g.region.e);
     ++lps_;
-    if (ball.status != qp::LpStatus::optimal || !(ball.radius > 0)) {
+    // (A sliver's ball can come out of radius 0 to rounding; a centre its rows hold within the
+    // tolerance serves.)
+    if (ball.status != qp::LpStatus::optimal ||
+        !(ball.radius > 0 || (g.region.E * ball.center - g.region.e).maxCoeff() <= s_.tolerance)) {
       reason_ = fmt::format("region {} has no interior point", r);
       return false;
     }
@@ -129,15 +132,16 @@ public:
   }
 
   // Whether region s (with the mirrored law) is the mirror image of region r (its centre known).
-  bool mirror_of(int r, int s) const {
+  bool mirror_of(int r, int s) {
     const RegionGeometry& a = geo_[static_cast<std::size_t>(r)];
     const RegionGeometry& b = geo_[static_cast<std::size_t>(s)];
     const double tol = s_.tolerance;
     const Vector m = -a.center;
     if (!law_.contains_stored(s, m.data())) return false;
-    if (a.region.E.rows() != b.region.E.rows()) return false;
     // Each row (a_i, b_i) of r mirrors to (-a_i, b_i), which must be a row of s (rows compared as
-    // unit vectors with scaled offsets).
+    // unit vectors with scaled offsets) or hold on all of s (an LP): the minimal descriptions of a
+    // sliver and of its mirror image can differ by a row that is redundant in one to rounding. (Every
+    // region is checked against its image, so the rows of s are held to r's in turn.)
     for (Index i = 0; i < a.region.E.rows(); ++i) {
       const double na = a.region.E.row(i).norm();
       if (!(na > 0)) return false;
@@ -148,9 +152,18 @@ public:
         match = close(a.region.e(i) / na, b.region.e(k) / nb, tol);
         for (Index j = 0; j < p_ && match; ++j) match = std::abs(a.region.E(i, j) / na + b.region.E(k, j) / nb) <= tol;
       }
-      if (!match) return false;
+      if (!match && !holds_on(s, Vector(-a.region.E.row(i).transpose() / na), a.region.e(i) / na)) return false;
     }
     return true;
+  }
+
+  // Whether c'theta <= d on all of region s (within the tolerance): an LP over its rows.
+  bool holds_on(int s, const Vector& c, double d) {
+    if (!centre(s)) return false;
+    const RegionGeometry& g = geo_[static_cast<std::size_t>(s)];
+    const qp::LpResult lp = qp::solve_lp(-c, g.region.E, g.region.e, g.center);
+    ++lps_;
+    return lp.status == qp::LpStatus::optimal && -lp.objective <= d + s_.tolerance * (1.0 + std::abs(d));
   }
 
   // Range of c'theta over region r: the box first, the LPs only when the box straddles.

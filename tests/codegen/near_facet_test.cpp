@@ -3,6 +3,7 @@
 // and at a leaf of a tree that lists both.
 #include <gtest/gtest.h>
 
+#include <string>
 #include <vector>
 
 #include "codegen/codegen_support.hpp"
@@ -30,11 +31,11 @@ explicit_::ExplicitController steep_law(double gap = 0) {
   return law;
 }
 
-TEST(NearFacet, TheGeneratedCodeTakesTheRegionThatHoldsTheParameterWithinItsRows) {
-  if (!testing::have_program("cc")) GTEST_SKIP() << "no C compiler";
-  const explicit_::ExplicitController law = steep_law();
-  // past 0 (in region 1), before 0 (in region 0), past the outer facet theta <= 1 (region 1 only)
-  const std::vector<double> at = {5e-10, 9e-10, -5e-10, 1 + 5e-10};
+// The generated code at each parameter of `at`, with the leaf listing the regions in order and
+// reversed: found, the library's answer bit for bit, and `expect` (the law of the region that should
+// answer).
+void expect_generated_answers(const explicit_::ExplicitController& law, const std::vector<double>& at,
+                              const std::vector<double>& expect, const std::string& prefix) {
   std::vector<Vector> thetas;
   for (double x : at) thetas.push_back(Vector::Constant(1, x));
   explicit_::SearchTree tree = sequential_tree(2, 1);
@@ -42,7 +43,7 @@ TEST(NearFacet, TheGeneratedCodeTakesTheRegionThatHoldsTheParameterWithinItsRows
     SCOPED_TRACE(reversed);
     if (reversed) tree.leaf_regions[0] = {1, 0};
     CodegenSettings o;
-    o.prefix = reversed ? "near_rev" : "near_seq";
+    o.prefix = prefix + (reversed ? "_rev" : "_seq");
     const GeneratedCode code = generate_c(law, tree, o);
     const auto got = testing::compile_and_run(code, testing::temp_folder(o.prefix), thetas);
     ASSERT_EQ(got.size(), thetas.size());
@@ -52,37 +53,23 @@ TEST(NearFacet, TheGeneratedCodeTakesTheRegionThatHoldsTheParameterWithinItsRows
       double u = 0;
       ASSERT_EQ(law.evaluate(&at[i], &u), explicit_::EvalStatus::found);
       EXPECT_EQ(got[i].u(0), u);
-      EXPECT_EQ(u, at[i] < 0 ? 1e6 * at[i] : 0.0);
+      EXPECT_EQ(u, expect[i]);
     }
   }
+}
+
+TEST(NearFacet, TheGeneratedCodeTakesTheRegionThatHoldsTheParameterWithinItsRows) {
+  if (!testing::have_program("cc")) GTEST_SKIP() << "no C compiler";
+  // past 0 (in region 1), before 0 (in region 0), past the outer facet theta <= 1 (region 1 only)
+  expect_generated_answers(steep_law(), {5e-10, 9e-10, -5e-10, 1 + 5e-10}, {0.0, 0.0, 1e6 * -5e-10, 0.0}, "near");
 }
 
 // In a crack between the regions (region 1 starts at 3e-10: a gap narrower than the tolerance), the
 // generated code, like the library, takes the region the parameter is least far past, in either order.
 TEST(NearFacet, InACrackTheGeneratedCodeTakesTheRegionLeastFarPast) {
   if (!testing::have_program("cc")) GTEST_SKIP() << "no C compiler";
-  const explicit_::ExplicitController law = steep_law(3e-10);
-  const std::vector<double> at = {1e-10, 2e-10};  // nearer region 0, nearer region 1
-  std::vector<Vector> thetas;
-  for (double x : at) thetas.push_back(Vector::Constant(1, x));
-  explicit_::SearchTree tree = sequential_tree(2, 1);
-  for (const bool reversed : {false, true}) {
-    SCOPED_TRACE(reversed);
-    if (reversed) tree.leaf_regions[0] = {1, 0};
-    CodegenSettings o;
-    o.prefix = reversed ? "crack_rev" : "crack_seq";
-    const GeneratedCode code = generate_c(law, tree, o);
-    const auto got = testing::compile_and_run(code, testing::temp_folder(o.prefix), thetas);
-    ASSERT_EQ(got.size(), thetas.size());
-    for (std::size_t i = 0; i < at.size(); ++i) {
-      SCOPED_TRACE(at[i]);
-      ASSERT_EQ(got[i].status, 0);
-      double u = 0;
-      ASSERT_EQ(law.evaluate(&at[i], &u), explicit_::EvalStatus::found);
-      EXPECT_EQ(got[i].u(0), u);
-      EXPECT_EQ(u, i == 0 ? 1e6 * at[i] : 0.0);
-    }
-  }
+  // nearer region 0 (its law 1e6 theta), nearer region 1 (0)
+  expect_generated_answers(steep_law(3e-10), {1e-10, 2e-10}, {1e6 * 1e-10, 0.0}, "crack");
 }
 
 }  // namespace

@@ -212,6 +212,40 @@ TEST(Symmetry, HandMadeOddLawKnownAnswers) {
   }
 }
 
+// The odd law above with a row in region [-2, -1] that its mirror image [1, 2] lacks: redundant there
+// (theta <= 0), the two are mirror images all the same (minimal descriptions of slivers differ so); a
+// row that cuts the region (theta <= -1.5) leaves it without one.
+TEST(Symmetry, ARedundantRowOnOneSideKeepsTheMirrorImage) {
+  auto law_with_row = [](double b) {
+    std::vector<PwaRegion> regions(3);
+    const double cuts[4] = {-2, -1, 1, 2};
+    const double K[3] = {0, 1, 0}, k[3] = {-1, 0, 1};
+    for (int i = 0; i < 3; ++i) {
+      auto& r = regions[static_cast<std::size_t>(i)];
+      r.E = (Matrix(2, 1) << -1.0, 1.0).finished();
+      r.e = (Vector(2) << -cuts[i], cuts[i + 1]).finished();
+      r.K = Matrix::Constant(1, 1, K[i]);
+      r.k = Vector::Constant(1, k[i]);
+    }
+    regions[0].E = (Matrix(3, 1) << -1.0, 1.0, 1.0).finished();
+    regions[0].e = (Vector(3) << 2.0, -1.0, b).finished();
+    ExplicitController law(regions, 1, 1);
+    law.set_complete(true);
+    return law;
+  };
+  std::string why;
+  const ExplicitController redundant = law_with_row(0.0);
+  ASSERT_TRUE(is_point_symmetric(redundant, &why)) << why;
+  const ExplicitController half = symmetric_half(redundant);
+  double u = 99;
+  for (double t : {-1.9, -1.5, -0.5, 0.5, 1.5, 1.9}) {
+    ASSERT_EQ(half.evaluate(&t, &u), EvalStatus::found) << t;
+    EXPECT_EQ(u, std::clamp(t, -1.0, 1.0)) << t;
+  }
+  EXPECT_FALSE(is_point_symmetric(law_with_row(-1.5), &why));
+  EXPECT_NE(why.find("has no mirror image"), std::string::npos) << why;
+}
+
 // The middle region of the odd law above with its lower row given twice: after the cut, each copy is
 // implied by the other, but not both may go (the region would lose its lower bound and swallow
 // parameters outside the feasible set).
