@@ -164,19 +164,26 @@ TEST(Symmetry, AsymmetricLawsAreRecognised) {
   EXPECT_THROW(half.set_mirror(Vector::Unit(5, 0)), Error);        // wrong size
 }
 
-// A hand-made odd law on [-2, 2]: u = -1 on [-2, -1], theta on [-1, 1], 1 on [1, 2]. The half keeps
-// theta <= 0 (the first axis cuts one region), and the known values come back on both sides.
-TEST(Symmetry, HandMadeOddLawKnownAnswers) {
+// The regions of an odd law on [-2, 2]: u = -1 on [-2, -1], theta on [-1, 1], 1 on [1, 2].
+std::vector<PwaRegion> odd_law_regions() {
   std::vector<PwaRegion> regions(3);
   const double cuts[4] = {-2, -1, 1, 2};
   const double K[3] = {0, 1, 0}, k[3] = {-1, 0, 1};
   for (int i = 0; i < 3; ++i) {
-    regions[static_cast<std::size_t>(i)].E = (Matrix(2, 1) << -1.0, 1.0).finished();
-    regions[static_cast<std::size_t>(i)].e = (Vector(2) << -cuts[i], cuts[i + 1]).finished();
-    regions[static_cast<std::size_t>(i)].K = Matrix::Constant(1, 1, K[i]);
-    regions[static_cast<std::size_t>(i)].k = Vector::Constant(1, k[i]);
-    regions[static_cast<std::size_t>(i)].neighbours = {i - 1, i == 2 ? -1 : i + 1};
+    auto& r = regions[static_cast<std::size_t>(i)];
+    r.E = (Matrix(2, 1) << -1.0, 1.0).finished();
+    r.e = (Vector(2) << -cuts[i], cuts[i + 1]).finished();
+    r.K = Matrix::Constant(1, 1, K[i]);
+    r.k = Vector::Constant(1, k[i]);
   }
+  return regions;
+}
+
+// A hand-made odd law on [-2, 2]: u = -1 on [-2, -1], theta on [-1, 1], 1 on [1, 2]. The half keeps
+// theta <= 0 (the first axis cuts one region), and the known values come back on both sides.
+TEST(Symmetry, HandMadeOddLawKnownAnswers) {
+  std::vector<PwaRegion> regions = odd_law_regions();
+  for (int i = 0; i < 3; ++i) regions[static_cast<std::size_t>(i)].neighbours = {i - 1, i == 2 ? -1 : i + 1};
   ExplicitController law(regions, 1, 1);
   law.set_complete(true);
   SymmetryReport rep;
@@ -217,16 +224,7 @@ TEST(Symmetry, HandMadeOddLawKnownAnswers) {
 // row that cuts the region (theta <= -1.5) leaves it without one.
 TEST(Symmetry, ARedundantRowOnOneSideKeepsTheMirrorImage) {
   auto law_with_row = [](double b) {
-    std::vector<PwaRegion> regions(3);
-    const double cuts[4] = {-2, -1, 1, 2};
-    const double K[3] = {0, 1, 0}, k[3] = {-1, 0, 1};
-    for (int i = 0; i < 3; ++i) {
-      auto& r = regions[static_cast<std::size_t>(i)];
-      r.E = (Matrix(2, 1) << -1.0, 1.0).finished();
-      r.e = (Vector(2) << -cuts[i], cuts[i + 1]).finished();
-      r.K = Matrix::Constant(1, 1, K[i]);
-      r.k = Vector::Constant(1, k[i]);
-    }
+    std::vector<PwaRegion> regions = odd_law_regions();
     regions[0].E = (Matrix(3, 1) << -1.0, 1.0, 1.0).finished();
     regions[0].e = (Vector(3) << 2.0, -1.0, b).finished();
     ExplicitController law(regions, 1, 1);
@@ -250,16 +248,7 @@ TEST(Symmetry, ARedundantRowOnOneSideKeepsTheMirrorImage) {
 // implied by the other, but not both may go (the region would lose its lower bound and swallow
 // parameters outside the feasible set).
 TEST(Symmetry, DuplicatedRowsSurviveTheCut) {
-  std::vector<PwaRegion> regions(3);
-  const double cuts[4] = {-2, -1, 1, 2};
-  const double K[3] = {0, 1, 0}, k[3] = {-1, 0, 1};
-  for (int i = 0; i < 3; ++i) {
-    auto& r = regions[static_cast<std::size_t>(i)];
-    r.E = (Matrix(2, 1) << -1.0, 1.0).finished();
-    r.e = (Vector(2) << -cuts[i], cuts[i + 1]).finished();
-    r.K = Matrix::Constant(1, 1, K[i]);
-    r.k = Vector::Constant(1, k[i]);
-  }
+  std::vector<PwaRegion> regions = odd_law_regions();
   regions[1].E = (Matrix(4, 1) << -1.0, 1.0, -1.0, 1.0).finished();  // each row twice
   regions[1].e = (Vector(4) << 1.0, 1.0, 1.0, 1.0).finished();
   ExplicitController law(regions, 1, 1);

@@ -114,9 +114,11 @@ TEST(Verify, FacetProbesFindACrackThatSamplesMiss) {
   bool listed = false;
   for (const auto& f : c.failures) listed = listed || (f.kind == "hole" && f.where == "facet");
   EXPECT_TRUE(listed);
-  // The same probes with the crack closed again: the same parameters, none failing.
+  // Without probes the samples alone pass the cracked solution.
   s.facets = 0;
-  EXPECT_EQ(verify_solution(qp, cracked, s).facets.checked, 0);
+  const auto alone = verify_solution(qp, cracked, s);
+  EXPECT_EQ(alone.facets.checked, 0);
+  EXPECT_TRUE(alone.passed());
 }
 
 // Where the feasible set of z is one point for every parameter (z1 <= 0, z2 <= 0, z1 + z2 >= 0), every
